@@ -1,0 +1,237 @@
+r"""Active stress protocol: the motor stress :math:`\sigma_m(x, t)` of the 1D model.
+
+The motor stress is a uniform background :math:`\sigma_{out}` switched on at :math:`t = 0`
+plus, inside the activation region :math:`|x| < l_0`, the activation stress
+:math:`\sigma_0(t) = \sum_i f_i(t)` of the light pulses (seed, Suppl. Note Fig. 1B and 2):
+
+.. math::
+
+    \sigma_m(x, t) = \sigma_{out} H(t) + \sigma_0(t)\, H(l_0 - |x|),
+
+    f_i(t) = \begin{cases}
+        0 & t < t_{on,i} \\
+        \sigma_{act,i}\,(1 - e^{-(t - t_{on,i})/\tau_{act,i}}) & t_{on,i} \le t < t_{off,i} \\
+        \sigma_{rel,i} + (f_i(t_{off,i}) - \sigma_{rel,i})\, e^{-(t - t_{off,i})/\tau_{rel,i}}
+            & t \ge t_{off,i}
+    \end{cases}
+
+("exponential plateauing of the active stress with activation and relaxation time constants",
+seed Suppl. Note Fig. 2). Stresses in Pa, times in s. Pulses add up (the model is linear);
+they must not overlap.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rhofit._checks import require_finite, require_nonnegative, require_positive
+
+__all__ = ["Pulse", "StressProtocol", "Segment"]
+
+
+@dataclass(frozen=True)
+class Pulse:
+    """One light pulse: on at ``t_on_s``, off at ``t_off_s``.
+
+    The stress rises towards ``sigma_act_Pa`` with time constant ``tau_act_s`` and, after
+    ``t_off_s``, relaxes from the value it reached towards ``sigma_rel_Pa`` with ``tau_rel_s``.
+    """
+
+    t_on_s: float
+    t_off_s: float
+    sigma_act_Pa: float
+    tau_act_s: float
+    tau_rel_s: float
+    sigma_rel_Pa: float = 0.0
+
+    def __post_init__(self) -> None:
+        t_on = require_nonnegative("t_on_s", self.t_on_s, "s")
+        t_off = require_finite("t_off_s", self.t_off_s)
+        if not t_off > t_on:
+            msg = (
+                f"t_off_s must be > t_on_s = {t_on:g} s (a pulse ends after it starts), "
+                f"got {t_off:g}"
+            )
+            raise ValueError(msg)
+        object.__setattr__(self, "t_on_s", t_on)
+        object.__setattr__(self, "t_off_s", t_off)
+        object.__setattr__(
+            self, "sigma_act_Pa", require_nonnegative("sigma_act_Pa", self.sigma_act_Pa, "Pa")
+        )
+        object.__setattr__(self, "tau_act_s", require_positive("tau_act_s", self.tau_act_s, "s"))
+        object.__setattr__(self, "tau_rel_s", require_positive("tau_rel_s", self.tau_rel_s, "s"))
+        object.__setattr__(
+            self, "sigma_rel_Pa", require_nonnegative("sigma_rel_Pa", self.sigma_rel_Pa, "Pa")
+        )
+
+    @property
+    def sigma_off_Pa(self) -> float:
+        """Stress reached when the light goes off, :math:`f(t_{off})`."""
+        d = (self.t_off_s - self.t_on_s) / self.tau_act_s
+        return self.sigma_act_Pa * float(-np.expm1(-d))
+
+    def stress(self, t: np.ndarray) -> np.ndarray:
+        """:math:`f(t)` in Pa."""
+        t = np.asarray(t, dtype=float)
+        on = (t >= self.t_on_s) & (t < self.t_off_s)
+        off = t >= self.t_off_s
+        out = np.zeros_like(t)
+        out[on] = -self.sigma_act_Pa * np.expm1(-(t[on] - self.t_on_s) / self.tau_act_s)
+        s_off = self.sigma_off_Pa
+        out[off] = self.sigma_rel_Pa + (s_off - self.sigma_rel_Pa) * np.exp(
+            -(t[off] - self.t_off_s) / self.tau_rel_s
+        )
+        return out
+
+    def rate(self, t: np.ndarray, left: bool = False) -> np.ndarray:
+        """:math:`df/dt` in Pa/s (right derivative at the break points, or left)."""
+        t = np.asarray(t, dtype=float)
+        if left:
+            on = (t > self.t_on_s) & (t <= self.t_off_s)
+            off = t > self.t_off_s
+        else:
+            on = (t >= self.t_on_s) & (t < self.t_off_s)
+            off = t >= self.t_off_s
+        out = np.zeros_like(t)
+        out[on] = (self.sigma_act_Pa / self.tau_act_s) * np.exp(
+            -(t[on] - self.t_on_s) / self.tau_act_s
+        )
+        out[off] = -((self.sigma_off_Pa - self.sigma_rel_Pa) / self.tau_rel_s) * np.exp(
+            -(t[off] - self.t_off_s) / self.tau_rel_s
+        )
+        return out
+
+    def integral(self, t: np.ndarray) -> np.ndarray:
+        r""":math:`\int_0^t f\,dt'` in Pa·s."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros_like(t)
+        on = (t >= self.t_on_s) & (t < self.t_off_s)
+        off = t >= self.t_off_s
+
+        def rise(dt: np.ndarray) -> np.ndarray:
+            # int_0^dt sigma (1 - e^{-r/tau}) dr = sigma (dt - tau (1 - e^{-dt/tau}))
+            ta = self.tau_act_s
+            return self.sigma_act_Pa * (dt + ta * np.expm1(-dt / ta))
+
+        out[on] = rise(t[on] - self.t_on_s)
+        full = rise(np.array(self.t_off_s - self.t_on_s))
+        dt = t[off] - self.t_off_s
+        s_off = self.sigma_off_Pa
+        tr = self.tau_rel_s
+        out[off] = (
+            full + self.sigma_rel_Pa * dt - (s_off - self.sigma_rel_Pa) * tr * np.expm1(-dt / tr)
+        )
+        return out
+
+
+@dataclass(frozen=True)
+class Segment:
+    r"""The activation stress on one interval :math:`[t_0, t_1)` between break points.
+
+    :math:`\sigma_0(t) = c_0 + \sum_m c_m e^{-\mu_m (t - t_0)}` with ``rates`` :math:`\mu_m`
+    (1/s) and ``amplitudes`` :math:`c_m` (Pa) at the start of the interval.
+    """
+
+    t0: float
+    t1: float
+    constant: float
+    rates: tuple[float, ...]
+    amplitudes: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class StressProtocol:
+    """Background stress ``sigma_out_Pa`` (uniform, switched on at t = 0) and light pulses."""
+
+    sigma_out_Pa: float = 0.0
+    pulses: tuple[Pulse, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "sigma_out_Pa", require_nonnegative("sigma_out_Pa", self.sigma_out_Pa, "Pa")
+        )
+        pulses = tuple(self.pulses)
+        for i, p in enumerate(pulses):
+            if not isinstance(p, Pulse):
+                msg = f"pulses[{i}] must be a Pulse, got {type(p).__name__}"
+                raise TypeError(msg)
+        order = sorted(range(len(pulses)), key=lambda i: pulses[i].t_on_s)
+        for a, b in zip(order, order[1:], strict=False):
+            if pulses[b].t_on_s < pulses[a].t_off_s:
+                msg = (
+                    f"pulses overlap: pulse {b + 1} starts at t_on_s = {pulses[b].t_on_s:g} s "
+                    f"before pulse {a + 1} ends at t_off_s = {pulses[a].t_off_s:g} s; "
+                    "each pulse must start at or after the end of the previous one"
+                )
+                raise ValueError(msg)
+        object.__setattr__(self, "pulses", tuple(pulses[i] for i in order))
+
+    # --- time functions -------------------------------------------------------------
+    def sigma_out(self, t: np.ndarray) -> np.ndarray:
+        """Background stress at times ``t`` (0 before t = 0, the value at 0+ at t = 0)."""
+        t = np.asarray(t, dtype=float)
+        return np.where(t >= 0.0, self.sigma_out_Pa, 0.0)
+
+    def sigma_0(self, t: np.ndarray) -> np.ndarray:
+        """Activation stress :math:`\\sigma_0(t)` in Pa."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros_like(t)
+        for p in self.pulses:
+            out = out + p.stress(t)
+        return out
+
+    def sigma_0_rate(self, t: np.ndarray, left: bool = False) -> np.ndarray:
+        """:math:`d\\sigma_0/dt` in Pa/s (right derivative at break points, or left)."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros_like(t)
+        for p in self.pulses:
+            out = out + p.rate(t, left=left)
+        return out
+
+    def sigma_0_integral(self, t: np.ndarray) -> np.ndarray:
+        """:math:`\\int_0^t \\sigma_0` in Pa·s."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros_like(t)
+        for p in self.pulses:
+            out = out + p.integral(t)
+        return out
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Times at which the protocol is not smooth: 0 and every t_on, t_off."""
+        pts = {0.0}
+        for p in self.pulses:
+            pts.add(p.t_on_s)
+            pts.add(p.t_off_s)
+        return tuple(sorted(pts))
+
+    @property
+    def fastest_time_s(self) -> float:
+        """Shortest time constant of the protocol (inf without pulses)."""
+        taus = [min(p.tau_act_s, p.tau_rel_s) for p in self.pulses]
+        return min(taus) if taus else float("inf")
+
+    def segments(self, t_end: float) -> list[Segment]:
+        """Split ``[0, t_end]`` at the break points; each piece is constant + exponentials."""
+        knots = [b for b in self.breakpoints if b < t_end] + [float(t_end)]
+        segs: list[Segment] = []
+        for t0, t1 in zip(knots[:-1], knots[1:], strict=True):
+            const = 0.0
+            amps: dict[float, float] = {}
+            for p in self.pulses:
+                if t0 < p.t_on_s:
+                    continue
+                if t0 < p.t_off_s:  # rising
+                    const += p.sigma_act_Pa
+                    mu = 1.0 / p.tau_act_s
+                    a = -p.sigma_act_Pa * np.exp(-(t0 - p.t_on_s) * mu)
+                else:  # relaxing
+                    const += p.sigma_rel_Pa
+                    mu = 1.0 / p.tau_rel_s
+                    a = (p.sigma_off_Pa - p.sigma_rel_Pa) * np.exp(-(t0 - p.t_off_s) * mu)
+                amps[mu] = amps.get(mu, 0.0) + float(a)
+            rates = tuple(amps)
+            segs.append(Segment(t0, t1, const, rates, tuple(amps[m] for m in rates)))
+        return segs

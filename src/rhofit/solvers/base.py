@@ -1,0 +1,196 @@
+r"""What every solver takes and gives: the request, the options and the solution.
+
+All solvers evaluate the same observables of the 1D active Maxwell bar
+(:mod:`rhofit.model`): displacement :math:`u(X, t)` of material points X (signed, measured
+from the centre of the activation region), material paths :math:`X + u(X, t)`, flow velocity
+:math:`\dot u(X, t)`, stress profiles :math:`\Sigma(x, t)` and the strain energy
+:math:`W(t)` in pJ. The displacement is computed from the integrated Maxwell law
+
+.. math::
+
+    c\eta\,\partial_x u = \tau(\Sigma - \sigma_m) + \int_0^t (\Sigma - \sigma_m)\,dt' ,
+
+so :math:`u(X) = [\tau (S - M) + \int_0^t (S - M)]/(c\eta)` with
+:math:`S = \int_0^X \Sigma\,dx` and :math:`M = \int_0^X \sigma_m\,dx` (closed form); it holds in
+every scene and needs no derivative of :math:`\Sigma`.
+
+At a break point of the protocol the velocity is the left derivative, the limit from before
+(on glass the velocity is continuous in time; with substrate springs it jumps with the motor
+stress rate).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rhofit._checks import require_positive
+from rhofit.model import MaxwellBar
+from rhofit.protocol import StressProtocol
+
+__all__ = [
+    "Request",
+    "Solution",
+    "SolverOptions",
+    "NonFiniteSolutionError",
+    "motor_stress_integrals",
+]
+
+
+class NonFiniteSolutionError(FloatingPointError):
+    """A solver produced NaN or infinity."""
+
+
+def _array(name: str, value: object, *, allow_empty: bool = True) -> np.ndarray:
+    arr = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
+    if arr.size == 0 and not allow_empty:
+        msg = f"{name} must not be empty"
+        raise ValueError(msg)
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)][0]
+        msg = f"{name} must be finite, got {bad!r}"
+        raise ValueError(msg)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Request:
+    """What to compute.
+
+    ``t_s``: output times (s, >= 0; t = 0 means 0+, just after the background stress is on).
+    ``x_um``: material points X (µm, signed, |X| <= L) for displacement and velocity.
+    ``profile_x_um``: positions for stress profiles. ``velocity`` and ``strain_energy`` switch
+    those observables on; a scene computes only what is asked.
+    """
+
+    t_s: np.ndarray
+    x_um: np.ndarray = field(default_factory=lambda: np.empty(0))
+    profile_x_um: np.ndarray = field(default_factory=lambda: np.empty(0))
+    velocity: bool = False
+    strain_energy: bool = False
+
+    def __post_init__(self) -> None:
+        t = _array("t_s", self.t_s, allow_empty=False)
+        if np.any(t < 0):
+            msg = f"t_s must be >= 0 (the model starts at t = 0), got {t.min():g}"
+            raise ValueError(msg)
+        object.__setattr__(self, "t_s", t)
+        object.__setattr__(self, "x_um", _array("x_um", self.x_um))
+        object.__setattr__(self, "profile_x_um", _array("profile_x_um", self.profile_x_um))
+        if self.velocity and self.x_um.size == 0:
+            msg = "velocity requested but no material points x_um given"
+            raise ValueError(msg)
+
+    def check_against(self, bar: MaxwellBar) -> None:
+        for name in ("x_um", "profile_x_um"):
+            arr = getattr(self, name)
+            if arr.size and np.max(np.abs(arr)) > bar.L_um * (1 + 1e-12):
+                msg = (
+                    f"{name} must lie in [-L_um, L_um] = [-{bar.L_um:g}, {bar.L_um:g}] um, "
+                    f"got {arr[np.argmax(np.abs(arr))]:g}"
+                )
+                raise ValueError(msg)
+        if self.strain_energy and not bar.has_springs:
+            msg = "strain energy requested in the glass scene, which has no substrate springs"
+            raise ValueError(msg)
+
+    @property
+    def wants_u(self) -> bool:
+        return self.x_um.size > 0
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Resolution and accuracy options; ``None`` means the solver's documented default.
+
+    ``n_elements``, ``dt_s``: finite elements and time step (``fe-bdf1``, ``fe-bdf2``,
+    ``seed``). ``grade``: FE only; after each break point of the protocol the steps start small
+    (resolving the fastest time constant) and grow geometrically by ``grade_ratio`` to ``dt_s``.
+    ``tol``: ``exact`` only; the requested accuracy of every observable relative to its
+    largest magnitude. ``max_modes``: ``exact`` only; the largest truncation it may use.
+    """
+
+    n_elements: int | None = None
+    dt_s: float | None = None
+    grade: bool = True
+    grade_ratio: float = 1.3
+    tol: float = 1e-8
+    max_modes: int = 1 << 18
+
+    def __post_init__(self) -> None:
+        if self.n_elements is not None and (
+            int(self.n_elements) != self.n_elements or self.n_elements < 2
+        ):
+            msg = f"n_elements must be an integer >= 2, got {self.n_elements!r}"
+            raise ValueError(msg)
+        if self.dt_s is not None:
+            require_positive("dt_s", self.dt_s, "s")
+        if not (math.isfinite(self.grade_ratio) and 1.0 < self.grade_ratio <= 2.0):
+            msg = f"grade_ratio must be in (1, 2], got {self.grade_ratio!r}"
+            raise ValueError(msg)
+        if not (math.isfinite(self.tol) and 1e-14 <= self.tol < 1):
+            msg = f"tol must be in [1e-14, 1), got {self.tol!r}"
+            raise ValueError(msg)
+        if int(self.max_modes) != self.max_modes or self.max_modes < 8:
+            msg = f"max_modes must be an integer >= 8, got {self.max_modes!r}"
+            raise ValueError(msg)
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """Observables on the requested times (rows) and points (columns).
+
+    ``displacement_um`` and ``velocity_um_per_s``: shape (n_t, n_x), or None;
+    ``stress_Pa``: (n_t, n_profile), or None; ``strain_energy_pJ``: (n_t,), or None.
+    """
+
+    solver: str
+    t_s: np.ndarray
+    x_um: np.ndarray
+    profile_x_um: np.ndarray
+    displacement_um: np.ndarray | None = None
+    velocity_um_per_s: np.ndarray | None = None
+    stress_Pa: np.ndarray | None = None
+    strain_energy_pJ: np.ndarray | None = None
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("displacement_um", "velocity_um_per_s", "stress_Pa", "strain_energy_pJ"):
+            arr = getattr(self, name)
+            if arr is None:
+                continue
+            if not np.all(np.isfinite(arr)):
+                idx = np.argwhere(~np.isfinite(arr))[0]
+                t = self.t_s[idx[0]]
+                msg = (
+                    f"solver {self.solver!r} produced a non-finite {name} at t = {t:g} s "
+                    f"({self.info.get('resolution', '')}); it is unstable or diverged here"
+                )
+                raise NonFiniteSolutionError(msg)
+
+    def paths_um(self) -> np.ndarray:
+        """Material paths :math:`x(t) = X + u(X, t)`, shape (n_t, n_x)."""
+        if self.displacement_um is None:
+            msg = "no displacement in this solution: request material points x_um"
+            raise ValueError(msg)
+        return self.x_um[None, :] + self.displacement_um
+
+
+def motor_stress_integrals(
+    protocol: StressProtocol, l0_um: float, x: np.ndarray, t: np.ndarray, left: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Closed forms on (t, x >= 0) of :math:`M = \int_0^x \sigma_m`, its time integral and rate.
+
+    :math:`M(x,t) = \sigma_{out} x + \sigma_0(t) \min(x, l_0)` for :math:`t \ge 0`; the rate
+    is the right derivative at break points, or the left one with ``left``.
+    """
+    xin = np.minimum(x, l0_um)[None, :]
+    t = np.asarray(t, dtype=float)[:, None]
+    s_out = protocol.sigma_out_Pa
+    m = s_out * x[None, :] + protocol.sigma_0(t) * xin
+    im = s_out * t * x[None, :] + protocol.sigma_0_integral(t) * xin
+    mt = protocol.sigma_0_rate(t, left=left) * xin
+    return m, im, mt

@@ -1,0 +1,19 @@
+"""Shared test set-up: headless plotting, strict floating point, a seeded generator."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+np.seterr(all="raise", under="ignore")
+sys.path.insert(0, str(Path(__file__).parent))  # tests/laplace_reference.py and helpers
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20170619)
