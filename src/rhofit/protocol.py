@@ -72,58 +72,42 @@ class Pulse:
         d = (self.t_off_s - self.t_on_s) / self.tau_act_s
         return self.sigma_act_Pa * float(-np.expm1(-d))
 
+    def _since(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Time into the rise (clipped to [0, t_off - t_on]) and time since t_off (>= 0)."""
+        t = np.asarray(t, dtype=float)
+        a = np.clip(t - self.t_on_s, 0.0, self.t_off_s - self.t_on_s)
+        b = np.maximum(t - self.t_off_s, 0.0)
+        return a, b
+
     def stress(self, t: np.ndarray) -> np.ndarray:
         """:math:`f(t)` in Pa."""
-        t = np.asarray(t, dtype=float)
-        on = (t >= self.t_on_s) & (t < self.t_off_s)
-        off = t >= self.t_off_s
-        out = np.zeros_like(t)
-        out[on] = -self.sigma_act_Pa * np.expm1(-(t[on] - self.t_on_s) / self.tau_act_s)
-        s_off = self.sigma_off_Pa
-        out[off] = self.sigma_rel_Pa + (s_off - self.sigma_rel_Pa) * np.exp(
-            -(t[off] - self.t_off_s) / self.tau_rel_s
-        )
-        return out
+        a, b = self._since(t)
+        rise = -self.sigma_act_Pa * np.expm1(-a / self.tau_act_s)
+        return rise + (self.sigma_off_Pa - self.sigma_rel_Pa) * np.expm1(-b / self.tau_rel_s)
 
     def rate(self, t: np.ndarray, left: bool = False) -> np.ndarray:
         """:math:`df/dt` in Pa/s (right derivative at the break points, or left)."""
         t = np.asarray(t, dtype=float)
+        a, b = self._since(t)
         if left:
-            on = (t > self.t_on_s) & (t <= self.t_off_s)
-            off = t > self.t_off_s
+            on, off = (t > self.t_on_s) & (t <= self.t_off_s), t > self.t_off_s
         else:
-            on = (t >= self.t_on_s) & (t < self.t_off_s)
-            off = t >= self.t_off_s
-        out = np.zeros_like(t)
-        out[on] = (self.sigma_act_Pa / self.tau_act_s) * np.exp(
-            -(t[on] - self.t_on_s) / self.tau_act_s
+            on, off = (t >= self.t_on_s) & (t < self.t_off_s), t >= self.t_off_s
+        up = (self.sigma_act_Pa / self.tau_act_s) * np.exp(-a / self.tau_act_s)
+        down = ((self.sigma_off_Pa - self.sigma_rel_Pa) / self.tau_rel_s) * np.exp(
+            -b / self.tau_rel_s
         )
-        out[off] = -((self.sigma_off_Pa - self.sigma_rel_Pa) / self.tau_rel_s) * np.exp(
-            -(t[off] - self.t_off_s) / self.tau_rel_s
-        )
-        return out
+        return np.where(on, up, 0.0) - np.where(off, down, 0.0)
 
     def integral(self, t: np.ndarray) -> np.ndarray:
         r""":math:`\int_0^t f\,dt'` in Pa·s."""
-        t = np.asarray(t, dtype=float)
-        out = np.zeros_like(t)
-        on = (t >= self.t_on_s) & (t < self.t_off_s)
-        off = t >= self.t_off_s
-
-        def rise(dt: np.ndarray) -> np.ndarray:
-            # int_0^dt sigma (1 - e^{-r/tau}) dr = sigma (dt - tau (1 - e^{-dt/tau}))
-            ta = self.tau_act_s
-            return self.sigma_act_Pa * (dt + ta * np.expm1(-dt / ta))
-
-        out[on] = rise(t[on] - self.t_on_s)
-        full = rise(np.array(self.t_off_s - self.t_on_s))
-        dt = t[off] - self.t_off_s
-        s_off = self.sigma_off_Pa
-        tr = self.tau_rel_s
-        out[off] = (
-            full + self.sigma_rel_Pa * dt - (s_off - self.sigma_rel_Pa) * tr * np.expm1(-dt / tr)
+        a, b = self._since(t)
+        ta, tr = self.tau_act_s, self.tau_rel_s
+        rise = self.sigma_act_Pa * (a + ta * np.expm1(-a / ta))
+        relax = self.sigma_rel_Pa * b - (self.sigma_off_Pa - self.sigma_rel_Pa) * tr * np.expm1(
+            -b / tr
         )
-        return out
+        return rise + relax
 
 
 @dataclass(frozen=True)

@@ -180,17 +180,30 @@ class Solution:
 
 
 def motor_stress_integrals(
-    protocol: StressProtocol, l0_um: float, x: np.ndarray, t: np.ndarray, left: bool = False
+    protocol: StressProtocol,
+    l0_um: float,
+    x: np.ndarray,
+    t: np.ndarray,
+    left: bool = False,
+    samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     r"""Closed forms on (t, x >= 0) of :math:`M = \int_0^x \sigma_m`, its time integral and rate.
 
     :math:`M(x,t) = \sigma_{out} x + \sigma_0(t) \min(x, l_0)` for :math:`t \ge 0`; the rate
-    is the right derivative at break points, or the left one with ``left``.
+    is the right derivative at break points, or the left one with ``left``. ``samples``:
+    :math:`\sigma_0`, its integral and its rate at ``t`` if already known.
     """
     xin = np.minimum(x, l0_um)[None, :]
-    t = np.asarray(t, dtype=float)[:, None]
+    t = np.asarray(t, dtype=float)
+    if samples is None:
+        samples = (
+            protocol.sigma_0(t),
+            protocol.sigma_0_integral(t),
+            protocol.sigma_0_rate(t, left=left),
+        )
+    sig0, isig0, dsig0 = (np.asarray(a)[:, None] for a in samples)
     s_out = protocol.sigma_out_Pa
-    m = s_out * x[None, :] + protocol.sigma_0(t) * xin
-    im = s_out * t * x[None, :] + protocol.sigma_0_integral(t) * xin
-    mt = protocol.sigma_0_rate(t, left=left) * xin
+    m = s_out * x[None, :] + sig0 * xin
+    im = s_out * t[:, None] * x[None, :] + isig0 * xin
+    mt = dsig0 * xin
     return m, im, mt

@@ -18,6 +18,7 @@ sum the slowly converging elastic part of the modal series in closed form.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -35,11 +36,9 @@ class ElasticShapes:
         last = [0.0, E, 1.0] if end == "free" else [0.0, -E, 1.0]
         mat = np.array([[1.0 + e2, -1.0, -E], [1.0 - e2, 1.0, -E], last])
         self.c = np.array([[1.0, 1.0], [1.0, 0.0]])  # (c_in, c_out) of all, in
-        coef = []
-        for c_in, c_out in self.c:
-            rhs = np.array([c_out - c_in, 0.0, -c_out if end == "free" else 0.0])
-            coef.append(np.linalg.solve(mat, rhs))
-        self.coef = np.array(coef)  # rows: all, in; columns: A, P, Q
+        c_in, c_out = self.c[:, 0], self.c[:, 1]
+        rhs = np.stack([c_out - c_in, 0.0 * c_in, -c_out if end == "free" else 0.0 * c_in])
+        self.coef = np.linalg.solve(mat, rhs).T  # rows: all, in; columns: A, P, Q
 
     def value(self, x: np.ndarray) -> np.ndarray:
         """(2, n_x): w_all(x), w_in(x) for 0 <= x <= L."""
@@ -69,6 +68,7 @@ class ElasticShapes:
         )
         return np.where(x <= l0, inner, outer)
 
+    @functools.cached_property
     def gradient_gram(self) -> np.ndarray:
         """2 x 2 matrix :math:`\\int_0^L w_i' w_j'\\,dx` (i, j in all, in)."""
         L, l0, lw = self.L, self.l0, self.l

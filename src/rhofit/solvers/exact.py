@@ -83,12 +83,13 @@ def _simplex(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     small = big < 1e-2
     # series: sum_{j,k} (-a)^j (-b)^k / (j + k + 2)!, to total order 4
     if np.any(small):
+        # complete homogeneous polynomials h_m(x, y) = sum_j x^j y^(m-j), by recursion
         x, y = -a[small], -b[small]
-        acc = np.zeros(x.shape)
-        for order in range(5):
-            f = 1.0 / math.factorial(order + 2)
-            term = sum(x**j * y ** (order - j) for j in range(order + 1))
-            acc = acc + f * term
+        acc = np.full(x.shape, 0.5)
+        hm_prev, hm = np.ones(x.shape), x + y  # h_0, h_1
+        for order in range(1, 5):
+            acc = acc + hm / math.factorial(order + 2)
+            hm_prev, hm = hm, (x + y) * hm - x * y * hm_prev
         out[small] = acc
     rest = ~small
     if np.any(rest):
@@ -128,10 +129,30 @@ def _conv2(lam: np.ndarray, mu: float, T: np.ndarray, F: np.ndarray, Phi: np.nda
     return out
 
 
-class _Modes:
-    """Wave numbers, rates and projections of the modes ``n0 <= n < n1``."""
+class _Timeline:
+    """The protocol sampled once per solve: its segments and sigma_0 at the output times."""
 
-    def __init__(self, bar: MaxwellBar, n0: int, n1: int) -> None:
+    def __init__(self, protocol: StressProtocol, t: np.ndarray) -> None:
+        t_end = float(t.max())
+        self.t = t
+        self.protocol = protocol
+        self.sigma_out = protocol.sigma_out_Pa
+        self.segs = protocol.segments(t_end) if t_end > 0 else protocol.segments(1.0)[:1]
+        self.rates = np.array(sorted({r for sg in self.segs for r in sg.rates}))
+        self.sig0 = protocol.sigma_0(t)
+        self.dsig0 = protocol.sigma_0_rate(t, left=True)
+        self.isig0 = protocol.sigma_0_integral(t)
+
+
+class _Modes:
+    r"""Wave numbers, rates and projections of the modes ``n0 <= n < n1``.
+
+    ``extra`` appends pseudo-modes with (p, q) = (1, 0), (0, 1), rate ``extra``, B = 1 and no
+    own time constant: their coefficient is the convolution of the protocol with
+    :math:`e^{-\lambda t}` (used by :class:`_ElasticPart`).
+    """
+
+    def __init__(self, bar: MaxwellBar, n0: int, n1: int, extra: float | None = None) -> None:
         L, l0 = bar.L_um, bar.l0_um
         idx = np.arange(n0, n1, dtype=float)
         if bar.end == "free":
@@ -141,30 +162,156 @@ class _Modes:
             k = idx * math.pi / L
             norm = np.where(idx == 0, L, L / 2)
         kk = np.where(k > 0, k, 1.0)
-        self.k = k
-        self.norm = norm
         # int_0^L cos(kx) = sin(kL)/k ; int_0^l0 cos(kx) = sin(k l0)/k  (k = 0: L, l0)
-        self.p = np.where(k > 0, np.sin(k * L) / kk, L) / norm
-        self.q = np.where(k > 0, np.sin(k * l0) / kk, l0) / norm
+        p = np.where(k > 0, np.sin(k * L) / kk, L) / norm
+        q = np.where(k > 0, np.sin(k * l0) / kk, l0) / norm
         tau = bar.tau_s
-        self.A = 1.0 + (bar.ell_um * k) ** 2
-        self.B = tau * (1.0 + (bar.penetration_length_um * k) ** 2)
-        self.lam = self.A / self.B
-        self.beta = 1.0 - self.lam * tau
-        self.tau = tau
+        A = 1.0 + (bar.ell_um * k) ** 2
+        B = tau * (1.0 + (bar.penetration_length_um * k) ** 2)
+        taus = np.full(k.size, tau)
+        self.n = k.size
+        if extra is not None:
+            k = np.concatenate([k, [0.0, 0.0]])
+            p, q = np.concatenate([p, [1.0, 0.0]]), np.concatenate([q, [0.0, 1.0]])
+            A, B = np.concatenate([A, [0.0, 0.0]]), np.concatenate([B, [1.0, 1.0]])
+            taus = np.concatenate([taus, [0.0, 0.0]])
+        self.k, self.p, self.q, self.A, self.B, self.taus = k, p, q, A, B, taus
+        self.lam = A / B if extra is None else np.concatenate([A[:-2] / B[:-2], [extra] * 2])
+        self.beta = (
+            1.0 - self.lam * taus
+            if extra is None
+            else np.concatenate([1.0 - self.lam[:-2] * taus[:-2], [1.0, 1.0]])
+        )
 
-    def sin_over_k(self, x: np.ndarray) -> np.ndarray:
-        """Matrix (n_modes, n_x) of :math:`\\sin(k_n x)/k_n` (x for k = 0)."""
-        k = self.k[:, None]
+    def subset(self, mask: np.ndarray) -> _Modes:
+        """The columns selected by ``mask`` (a shallow copy)."""
+        sub = object.__new__(_Modes)
+        for name in ("k", "p", "q", "A", "B", "taus", "lam", "beta"):
+            setattr(sub, name, getattr(self, name)[mask])
+        sub.n = int(np.count_nonzero(mask))
+        return sub
+
+    def sin_over_k(self, x: np.ndarray, cols: slice) -> np.ndarray:
+        """Matrix (n_modes, n_x) of sin(k_n x)/k_n (x for k = 0)."""
+        k = self.k[cols, None]
         kk = np.where(k > 0, k, 1.0)
         return np.where(k > 0, np.sin(k * x[None, :]) / kk, x[None, :])
 
 
 def _coefficients(
-    modes: _Modes,
-    protocol: StressProtocol,
-    t: np.ndarray,
-    need_integral: bool,
+    modes: _Modes, tl: _Timeline, need_integral: bool, need_rate: bool = True
+) -> dict[str, np.ndarray]:
+    """Mode coefficients at the times of ``tl`` (see :func:`_coefficients_general`).
+
+    Columns with a rate :math:`\\lambda_n` well apart from every rate of the protocol take
+    the separable fast path (:func:`_coefficients_fast`); the others (λ within a relative 1e-4
+    of a protocol rate) the general one.
+    """
+    rates, t = tl.rates, tl.t
+    lam = modes.lam
+    ok = np.ones(lam.size, dtype=bool)
+    if rates.size:
+        gap = np.abs(lam[:, None] - rates[None, :]) / np.maximum(lam[:, None], rates[None, :])
+        ok &= np.all(gap > 1e-4, axis=1)
+    if np.all(ok):
+        return _coefficients_fast(modes, tl, need_integral, need_rate)
+    if not np.any(ok):
+        return _coefficients_general(modes, tl, need_integral)
+    fast = _coefficients_fast(modes.subset(ok), tl, need_integral, need_rate)
+    slow = _coefficients_general(modes.subset(~ok), tl, need_integral)
+    out = {}
+    for key in fast:
+        if fast[key] is None or slow[key] is None:
+            out[key] = None
+            continue
+        val = np.empty((t.size, lam.size))
+        val[:, ok], val[:, ~ok] = fast[key], slow[key]
+        out[key] = val
+    return out
+
+
+def _coefficients_fast(
+    modes: _Modes, tl: _Timeline, need_integral: bool, need_rate: bool = True
+) -> dict[str, np.ndarray]:
+    """Vectorised form of :func:`_coefficients_general` for λ_n apart from the protocol's rates.
+
+    :math:`s_n = p_n\\sigma_{out} + q_n\\sigma_0(t)` and its integral are closed forms of the
+    protocol. For :math:`z_n`, with :math:`e = \\mathrm{expm1}(-\\lambda T)`,
+    :math:`\\Phi_0 = -e/\\lambda` (T for λ = 0) and
+    :math:`d_m = \\beta q\\,c_m/(\\lambda - \\mu_m)` over a segment's exponentials,
+    :math:`z = z_0 + e\\,(z_0 - \\sum_m d_m) + \\beta c\\,\\Phi_0 + \\sum_m
+    \\mathrm{expm1}(-\\mu_m T)\\, d_m`. All output times and all segment ends are evaluated
+    in one pass from a zero state; the segment-start states then follow from the short
+    recurrence :math:`z_{k+1} = e^{-\\lambda L_k} z_k + w_k`.
+    """
+    t, segs = tl.t, tl.segs
+    nseg = len(segs)
+    starts = np.array([sg.t0 for sg in segs])
+    r = max(1, max(len(sg.rates) for sg in segs))
+    MU = np.ones((nseg, r))
+    AM = np.zeros((nseg, r))
+    for k, sg in enumerate(segs):
+        MU[k, : len(sg.rates)] = sg.rates
+        AM[k, : len(sg.rates)] = sg.amplitudes
+    C0 = np.array([sg.constant for sg in segs])
+    seg_of = np.clip(np.searchsorted(starts, t, side="left") - 1, 0, nseg - 1)
+    rows = np.concatenate([seg_of, np.arange(nseg - 1)])
+    T = np.concatenate([t - starts[seg_of], np.diff(starts)])[:, None]
+    lam, beta, B = modes.lam[None, :], modes.beta[None, :], modes.B[None, :]
+    taus, A, p, q = modes.taus[None, :], modes.A[None, :], modes.p[None, :], modes.q[None, :]
+    pos = lam > 0
+    inv_lam = np.where(pos, 1.0 / np.where(pos, lam, 1.0), 0.0)
+    em = np.expm1(-lam * T)
+    phi0 = em * -inv_lam
+    if not np.all(pos):
+        phi0[:, ~pos[0]] = T  # lam = 0: int_0^T dr
+    bconst = (beta * p * tl.sigma_out) + C0[rows][:, None] * (beta * q)
+    # d_m per segment (nseg, r, n); the sums over a row's exponentials become one product
+    # with a block matrix that holds expm1(-mu T) in the row's segment block
+    D = (beta * q)[None, :, :] * AM[:, :, None] / (lam[None, :, :] - MU[:, :, None])
+    Dsum = D.sum(axis=1)[rows]
+    D = D.reshape(nseg * r, -1)
+    em_mu = np.expm1(-MU[rows] * T)
+    cols = rows[:, None] * r + np.arange(r)[None, :]
+    blk = np.zeros((rows.size, nseg * r))
+    np.put_along_axis(blk, cols, em_mu, axis=1)
+    w = bconst * phi0 - em * Dsum + blk @ D
+    if need_integral:
+        x = lam * T
+        series = x < _SMALL
+        psi0 = np.where(series, 0.0, (T - phi0) * inv_lam)  # series also covers lam = 0
+        if np.any(series):
+            xs = np.broadcast_to(x, series.shape)[series]
+            Ts = np.broadcast_to(T, series.shape)[series]
+            poly = 1 / 2 - xs * (1 / 6 - xs * (1 / 24 - xs * (1 / 120 - xs * (1 / 720))))
+            psi0[series] = Ts**2 * poly
+        np.put_along_axis(blk, cols, -em_mu / MU[rows], axis=1)  # int_0^T e^{-mu r} dr
+        y = bconst * psi0 - phi0 * Dsum + blk @ D
+    # states at the segment starts
+    m = t.size
+    n = lam.shape[1]
+    Z = np.zeros((nseg, n))
+    IZ = np.zeros((nseg, n))
+    for k in range(nseg - 1):
+        e = m + k
+        Z[k + 1] = (1.0 + em[e]) * Z[k] + w[e]
+        if need_integral:
+            IZ[k + 1] = IZ[k] + phi0[e] * Z[k] + y[e]
+    z = (1.0 + em[:m]) * Z[seg_of] + w[:m]
+    s = p * tl.sigma_out + q * tl.sig0[:, None]
+    a = (taus * s + z) / B
+    out = {"a": a, "da": None, "Ia": None}
+    if need_rate:
+        out["da"] = (s - A * a + taus * (q * tl.dsig0[:, None])) / B
+    if need_integral:
+        Is = p * (tl.sigma_out * t[:, None]) + q * tl.isig0[:, None]
+        Iz = IZ[seg_of] + phi0[:m] * Z[seg_of] + y[:m]
+        out["Ia"] = (taus * Is + Iz) / B
+    return out
+
+
+def _coefficients_general(
+    modes: _Modes, tl: _Timeline, need_integral: bool
 ) -> dict[str, np.ndarray]:
     """Mode coefficients at times ``t``.
 
@@ -172,30 +319,47 @@ def _coefficients(
     ``need_integral``). A time that falls on a break point (t > 0) is evaluated at the end of
     the segment before it: :math:`a_n` and its integral are continuous there, and ``da`` is
     the left derivative. (The flow velocity is continuous in time; its right-hand series
-    carries the jump of :math:`s_n'`, which decays only like 1/k.)
+    carries the jump of :math:`s_n'`, which decays only like 1/k.) One pass over the
+    segments: each evaluates its output times and the state at its end together.
     """
-    t_end = float(t.max())
-    segs = protocol.segments(t_end) if t_end > 0 else protocol.segments(1.0)[:1]
-    starts = np.array([s.t0 for s in segs])
-    lam, beta, tau, B = modes.lam[None, :], modes.beta[None, :], modes.tau, modes.B[None, :]
+    t, segs = tl.t, tl.segs
+    starts = np.array([sg.t0 for sg in segs])
+    lam, beta, B = modes.lam[None, :], modes.beta[None, :], modes.B[None, :]
+    taus, A = modes.taus[None, :], modes.A[None, :]
     p, q = modes.p[None, :], modes.q[None, :]
-    s_out = protocol.sigma_out_Pa
+    pos = lam > 0
+    lam_safe = np.where(pos, lam, 1.0)
+    s_out = tl.sigma_out
     n = modes.k.size
-
-    def advance(seg, T, z0, Is0, Iz0):
-        """Values at T (column, s) after the start of ``seg`` given the state there."""
-        T = T[:, None]
-        em = np.expm1(-lam * T)
+    seg_of = np.clip(np.searchsorted(starts, t, side="left") - 1, 0, len(segs) - 1)
+    a = np.empty((t.size, n))
+    da = np.empty((t.size, n))
+    Ia = np.empty((t.size, n)) if need_integral else None
+    z0 = np.zeros((1, n))
+    Is0 = np.zeros((1, n))
+    Iz0 = np.zeros((1, n))
+    for k, seg in enumerate(segs):
+        rows = np.flatnonzero(seg_of == k)
+        last = k == len(segs) - 1
+        if rows.size == 0 and last:
+            break
+        T = np.concatenate([t[rows] - seg.t0, [] if last else [seg.t1 - seg.t0]])[:, None]
+        lT = lam * T
+        em = np.expm1(-lT)
         E = 1.0 + em
-        const = p * s_out + q * seg.constant  # (1, n)
-        phi0 = T * _h(lam * T)  # int_0^T e^{-lam r} dr (lam = 0 allowed)
+        phi0 = np.where(pos, -em / lam_safe, T)  # int_0^T e^{-lam r} dr
+        const = p * s_out + q * seg.constant
         z = E * z0 + beta * const * phi0
         s = const + np.zeros_like(z)
         ds = np.zeros_like(z)
         Is = Is0 + const * T
-        Iz = None
         if need_integral:
-            psi0 = _conv2(lam, 0.0, T, T + 0.0 * lam, phi0)
+            direct = lT > _SMALL
+            psi0 = np.where(direct, (T - phi0) / lam_safe, 0.0)
+            if not np.all(direct):
+                close = ~direct
+                Tb = np.broadcast_to(T, close.shape)[close]
+                psi0[close] = Tb**2 * _simplex(0.0 * Tb, np.broadcast_to(lT, close.shape)[close])
             Iz = Iz0 + z0 * phi0 + beta * const * psi0
         for mu, c in zip(seg.rates, seg.amplitudes, strict=True):
             amp = q * c
@@ -203,48 +367,21 @@ def _coefficients(
             phi = _conv(lam, mu, T, E)
             z = z + beta * amp * phi
             s = s + amp * emu
-            ds = ds - amp * mu * emu
+            ds = ds - (amp * mu) * emu
             F = T * _h(mu * T)
             Is = Is + amp * F
             if need_integral:
                 Iz = Iz + beta * amp * _conv2(lam, mu, T, F, phi)
-        return z, s, ds, Is, Iz
-
-    # state at each segment start
-    nseg = len(segs)
-    z0 = np.zeros((nseg, n))
-    Is0 = np.zeros((nseg, n))
-    Iz0 = np.zeros((nseg, n))
-    for k in range(nseg - 1):
-        T = np.array([segs[k].t1 - segs[k].t0])
-        z, _, _, Is, Iz = advance(segs[k], T, z0[k], Is0[k], Iz0[k])
-        z0[k + 1], Is0[k + 1] = z[0], Is[0]
+        m = rows.size
+        a[rows] = (taus * s[:m] + z[:m]) / B
+        da[rows] = (s[:m] - A * a[rows] + taus * ds[:m]) / B
         if need_integral:
-            Iz0[k + 1] = Iz[0]
-
-    seg_of = np.clip(np.searchsorted(starts, t, side="left") - 1, 0, nseg - 1)
-    a = np.empty((t.size, n))
-    da = np.empty((t.size, n))
-    Ia = np.empty((t.size, n)) if need_integral else None
-    for k in np.unique(seg_of):
-        rows = np.flatnonzero(seg_of == k)
-        T = t[rows] - segs[k].t0
-        z, s, ds, Is, Iz = advance(segs[k], T, z0[k], Is0[k], Iz0[k])
-        a[rows] = (tau * s + z) / B
-        da[rows] = (s - modes.A[None, :] * a[rows] + tau * ds) / B
-        if need_integral:
-            Ia[rows] = (tau * Is + Iz) / B
+            Ia[rows] = (taus * Is[:m] + Iz[:m]) / B
+        if not last:
+            z0, Is0 = z[m:], Is[m:]
+            if need_integral:
+                Iz0 = Iz[m:]
     return {"a": a, "da": da, "Ia": Ia}
-
-
-class _TwoShapes:
-    """Two pseudo-modes (p, q) = (1, 0) and (0, 1) with one rate: convolutions of the protocol."""
-
-    def __init__(self, lam: float) -> None:
-        self.k = np.zeros(2)
-        self.p, self.q = np.array([1.0, 0.0]), np.array([0.0, 1.0])
-        self.lam = np.full(2, lam)
-        self.beta, self.B, self.A, self.tau = np.ones(2), np.ones(2), np.zeros(2), 0.0
 
 
 class _ElasticPart:
@@ -260,69 +397,88 @@ class _ElasticPart:
     :math:`r_n = a_n - e_n` decays like :math:`k^{-5}` instead of :math:`k^{-3}`.
     """
 
-    def __init__(self, bar: MaxwellBar, protocol: StressProtocol, t: np.ndarray) -> None:
+    def __init__(self, bar: MaxwellBar, tl: _Timeline, conv: dict) -> None:
         tau, lp, ell = bar.tau_s, bar.penetration_length_um, bar.ell_um
-        lam = ell**2 / (tau * lp**2)
+        lam = self.rate(bar)
         beta = 1.0 - ell**2 / lp**2
-        conv = _coefficients(_TwoShapes(lam), protocol, t, need_integral=True)
-        phi, psi = conv["a"], conv["Ia"]  # columns: sigma_out H(t), sigma_0(t)
-        sig = np.stack([protocol.sigma_out(t), protocol.sigma_0(t)], axis=1)
-        isig = np.stack([protocol.sigma_out_Pa * t, protocol.sigma_0_integral(t)], axis=1)
-        dsig = np.stack([np.zeros_like(t), protocol.sigma_0_rate(t, left=True)], axis=1)
+        phi, psi = conv["a"], conv["Ia"]  # columns: sigma_out H(t), sigma_0(t); psi may be None
+        t = tl.t
+        sig = np.stack([np.full_like(t, tl.sigma_out), tl.sig0], axis=1)
+        isig = np.stack([tl.sigma_out * t, tl.isig0], axis=1)
+        dsig = np.stack([np.zeros_like(t), tl.dsig0], axis=1)
         k = beta / tau
         self.g = sig + k * phi  # (n_t, 2): g_out, g_in
-        self.ig = isig + k * psi
+        self.ig = None if psi is None else isig + k * psi
         self.dg = dsig + k * (sig - lam * phi)
         self.shapes = ElasticShapes(bar.L_um, bar.l0_um, lp, bar.end)
         self.tau = tau
 
-    def coefficients(self, modes: _Modes, key: str) -> np.ndarray:
+    @staticmethod
+    def rate(bar: MaxwellBar) -> float:
+        return bar.ell_um**2 / (bar.tau_s * bar.penetration_length_um**2)
+
+    def coefficients(self, modes: _Modes, cols: slice, key: str) -> np.ndarray:
         """e_n (``g``), its time integral (``ig``) or derivative (``dg``) on (n_t, n_modes)."""
         g = getattr(self, key)
-        w = (self.tau / modes.B)[None, :]
-        return w * (g[:, 0:1] * modes.p[None, :] + g[:, 1:2] * modes.q[None, :])
+        w = (self.tau / modes.B[cols])[None, :]
+        return w * (g[:, 0:1] * modes.p[None, cols] + g[:, 1:2] * modes.q[None, cols])
 
 
-def _mode_sums(
+def _series(
     bar: MaxwellBar,
-    protocol: StressProtocol,
     request: Request,
-    t: np.ndarray,
-    n0: int,
-    n1: int,
+    modes: _Modes,
+    coef: dict[str, np.ndarray],
+    cols: slice,
     elastic: _ElasticPart | None,
 ) -> dict[str, np.ndarray]:
-    """Contributions of the modes n0 <= n < n1 to every requested series.
+    """Sums over the modes ``cols`` of every requested series.
 
     With ``elastic``, the series are of the remainder r_n = a_n - e_n (the strain energy of
     2 e_n r_n + r_n^2); the closed-form part is added in :func:`_observables`.
     """
+    a = coef["a"][:, cols]
+    e = np.zeros_like(a)
+    if elastic is not None:
+        e = elastic.coefficients(modes, cols, "g")
+        a = a - e
     out: dict[str, np.ndarray] = {}
-    step = max(8, _CHUNK // max(t.size, 1))
+    k = modes.k[cols]
+    if request.profile_x_um.size:
+        out["stress"] = a @ np.cos(k[:, None] * np.abs(request.profile_x_um)[None, :])
+    if request.wants_u:
+        ia = coef["Ia"][:, cols]
+        if elastic is not None:
+            ia = ia - elastic.coefficients(modes, cols, "ig")
+        sk = modes.sin_over_k(np.abs(request.x_um), cols)
+        out["S"] = a @ sk
+        out["IS"] = ia @ sk
+        if request.velocity:
+            da = coef["da"][:, cols]
+            if elastic is not None:
+                da = da - elastic.coefficients(modes, cols, "dg")
+            out["St"] = da @ sk
+    if request.strain_energy:
+        w = k**2 * (bar.L_um / 2)  # int_0^L sin^2(k x) dx = L/2 for k > 0
+        out["W"] = bar.energy_factor() * PJ_PER_PA_UM3 * ((a * (a + 2 * e)) @ w)
+    return out
+
+
+def _mode_sums(
+    bar: MaxwellBar,
+    tl: _Timeline,
+    request: Request,
+    n0: int,
+    n1: int,
+    elastic: _ElasticPart | None,
+) -> dict[str, np.ndarray]:
+    """Contributions of the modes n0 <= n < n1, in chunks of bounded memory."""
+    out: dict[str, np.ndarray] = {}
+    step = max(8, _CHUNK // max(tl.t.size, 1))
     for c0 in range(n0, n1, step):
         modes = _Modes(bar, c0, min(n1, c0 + step))
-        coef = _coefficients(modes, protocol, t, need_integral=request.wants_u)
-        a, ia, da = coef["a"], coef["Ia"], coef["da"]
-        e = np.zeros_like(a)
-        if elastic is not None:
-            e = elastic.coefficients(modes, "g")
-            a = a - e
-            if request.wants_u:
-                ia = ia - elastic.coefficients(modes, "ig")
-                if request.velocity:
-                    da = da - elastic.coefficients(modes, "dg")
-        part: dict[str, np.ndarray] = {}
-        if request.profile_x_um.size:
-            part["stress"] = a @ np.cos(modes.k[:, None] * np.abs(request.profile_x_um)[None, :])
-        if request.wants_u:
-            sk = modes.sin_over_k(np.abs(request.x_um))
-            part["S"] = a @ sk
-            part["IS"] = ia @ sk
-            if request.velocity:
-                part["St"] = da @ sk
-        if request.strain_energy:
-            w = modes.k**2 * (bar.L_um / 2)  # int_0^L sin^2(k x) dx = L/2 for k > 0
-            part["W"] = bar.energy_factor() * PJ_PER_PA_UM3 * ((a * (a + 2 * e)) @ w)
+        coef = _coefficients(modes, tl, request.wants_u, request.velocity)
+        part = _series(bar, request, modes, coef, slice(0, modes.n), elastic)
         for key, val in part.items():
             out[key] = out[key] + val if key in out else val
     return out
@@ -330,13 +486,13 @@ def _mode_sums(
 
 def _observables(
     bar: MaxwellBar,
-    protocol: StressProtocol,
+    tl: _Timeline,
     request: Request,
-    t: np.ndarray,
     raw: dict,
     elastic: _ElasticPart | None,
 ) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
+    t = tl.t
     raw = dict(raw)
     if elastic is not None:  # add the part summed in closed form
         sh = elastic.shapes
@@ -349,7 +505,7 @@ def _observables(
             if "St" in raw:
                 raw["St"] = raw["St"] + elastic.dg @ wi
         if "W" in raw:
-            gram = sh.gradient_gram()
+            gram = sh.gradient_gram
             we = np.einsum("ti,ij,tj->t", elastic.g, gram, elastic.g)
             raw["W"] = raw["W"] + bar.energy_factor() * PJ_PER_PA_UM3 * we
     at0 = (t == 0.0) if bar.scene == "glass" else np.zeros(t.size, dtype=bool)
@@ -358,14 +514,16 @@ def _observables(
         if np.any(at0):
             # glass at 0+: Sigma = sigma_m exactly (the series converges only in L2 there)
             xp = np.abs(request.profile_x_um)
-            s = np.full(xp.shape, protocol.sigma_out_Pa)  # sigma_0(0) = 0: pulses rise from 0
+            s = np.full(xp.shape, tl.sigma_out)  # sigma_0(0) = 0: pulses rise from 0
             if bar.end == "free":
                 s = np.where(xp >= bar.L_um, 0.0, s)
             out["stress"][at0] = s
     if "S" in raw:
         xs = np.abs(request.x_um)
         sign = np.where(request.x_um < 0, -1.0, 1.0)[None, :]
-        m, im, mt = motor_stress_integrals(protocol, bar.l0_um, xs, t, left=True)
+        m, im, mt = motor_stress_integrals(
+            tl.protocol, bar.l0_um, xs, t, left=True, samples=(tl.sig0, tl.isig0, tl.dsig0)
+        )
         ceta = bar.c * bar.eta_Pa_s
         u = (bar.tau_s * (raw["S"] - m) + (raw["IS"] - im)) / ceta
         u[at0] = 0.0  # glass at 0+: no instantaneous displacement without springs
@@ -391,14 +549,23 @@ def solve_exact(
     request.check_against(bar)
     t, inv = np.unique(request.t_s, return_inverse=True)
     later = (t > 0) if bar.scene == "glass" else np.ones(t.size, dtype=bool)
-    elastic = _ElasticPart(bar, protocol, t) if bar.has_springs else None
-    n_done, n = _N0 // 2, _N0
-    raw = _mode_sums(bar, protocol, request, t, 0, n_done, elastic)
+    # first pass: the first modes (and the closed-form part's time functions) at once; with
+    # springs the remainder series falls like k^-5 and half as many suffice to start
+    n = _N0 // 2 if bar.has_springs else _N0
+    extra = _ElasticPart.rate(bar) if bar.has_springs else None
+    modes = _Modes(bar, 0, n, extra=extra)
+    tl = _Timeline(protocol, t)
+    coef = _coefficients(modes, tl, request.wants_u, request.velocity)
+    elastic = None
+    if bar.has_springs:
+        conv = {key: None if val is None else val[:, n:] for key, val in coef.items()}
+        elastic = _ElasticPart(bar, tl, conv)
+    raw = _series(bar, request, modes, coef, slice(0, n // 2), elastic)
+    added = _series(bar, request, modes, coef, slice(n // 2, n), elastic)
     while True:
-        added = _mode_sums(bar, protocol, request, t, n_done, n, elastic)
-        part = _observables(bar, protocol, request, t, raw, elastic)
+        part = _observables(bar, tl, request, raw, elastic)
         raw = {key: raw[key] + added[key] for key in raw}
-        full = _observables(bar, protocol, request, t, raw, elastic)
+        full = _observables(bar, tl, request, raw, elastic)
         worst = 0.0
         for key, val in full.items():
             val, ref = val[later], part[key][later]  # glass at 0+ is set exactly
@@ -414,7 +581,8 @@ def solve_exact(
                 "or avoid output times very close to t = 0 with an incompatible initial stress"
             )
             raise TruncationError(msg)
-        n_done, n = n, 2 * n
+        added = _mode_sums(bar, tl, request, n, 2 * n, elastic)
+        n *= 2
     info = {"modes": n, "estimated_error": worst, "resolution": f"{n} modes"}
     return Solution(
         solver="exact",
