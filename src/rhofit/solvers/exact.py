@@ -550,8 +550,8 @@ def solve_exact(
     t, inv = np.unique(request.t_s, return_inverse=True)
     later = (t > 0) if bar.scene == "glass" else np.ones(t.size, dtype=bool)
     # first pass: the first modes (and the closed-form part's time functions) at once; with
-    # springs the remainder series falls like k^-5 and half as many suffice to start
-    n = _N0 // 2 if bar.has_springs else _N0
+    # springs the remainder series falls like k^-5 and a quarter as many suffice to start
+    n = _N0 // 4 if bar.has_springs else _N0
     extra = _ElasticPart.rate(bar) if bar.has_springs else None
     modes = _Modes(bar, 0, n, extra=extra)
     tl = _Timeline(protocol, t)
