@@ -1,0 +1,200 @@
+"""rhofit simulate end to end: P.yaml in, tidy parquet out, clear errors on bad input."""
+
+import doctest
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import rhofit.solvers
+from rhofit.cli import main
+from rhofit.io.tables import read_metadata
+
+GLASS = """\
+E_Pa: 2300
+eta_Pa_s: 6.8e6
+gamma_Pa_s_per_um2: 3.0e4
+L_um: 30
+l0_um: 2.5
+sigma_out_Pa: 300
+pulses:
+  - {t_on_s: 300, t_off_s: 1200, sigma_act_Pa: 3000, tau_act_s: 60, tau_rel_s: 120,
+     sigma_rel_Pa: 150}
+"""
+
+SUBSTRATE = """\
+E_Pa: 2300
+eta_Pa_s: 1.25e7
+lp_um: 13.6
+width_um: 20
+L_um: 25
+l0_um: 5
+sigma_out_Pa: 2000
+pulses:
+  - {t_on_s: 300, t_off_s: 600, sigma_act_Pa: 4000, tau_act_s: 60, tau_rel_s: 150}
+  - {t_on_s: 1500, t_off_s: 1800, sigma_act_Pa: 3500, tau_act_s: 50, tau_rel_s: 200}
+"""
+
+
+def _write(tmp_path, text, name="P.yaml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_docstring_examples():
+    assert doctest.testmod(rhofit.solvers, raise_on_error=False).failed == 0
+
+
+def test_simulate_glass(tmp_path):
+    p = _write(tmp_path, GLASS)
+    out = tmp_path / "u.parquet"
+    rc = main(
+        [
+            "simulate",
+            "glass",
+            "--params",
+            str(p),
+            "--x-um",
+            "3,5,10",
+            "--t-s",
+            "100,300",
+            "--out",
+            str(out),
+            "--velocity",
+        ]
+    )
+    assert rc == 0
+    df = pd.read_parquet(out)
+    assert list(df.columns) == ["x_um", "t_s", "u_um", "v_um_per_s"]
+    assert len(df) == 6
+    assert np.all(df.u_um <= 0)  # inflow towards the centre before and at the onset
+    meta = read_metadata(out)
+    assert meta["solver"] == "exact" and meta["scene"] == "glass"
+
+
+@pytest.mark.parametrize("solver", ["exact", "fe-bdf2", "fe-bdf1", "seed"])
+def test_simulate_substrate_all_solvers_agree(tmp_path, solver):
+    p = _write(tmp_path, SUBSTRATE)
+    out = tmp_path / f"{solver}.parquet"
+    assert (
+        main(
+            [
+                "simulate",
+                "substrate",
+                "--params",
+                str(p),
+                "--t-s",
+                "10:2400:25",
+                "--solver",
+                solver,
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    df = pd.read_parquet(out)
+    assert list(df.columns) == ["t_s", "strain_energy_pJ"]
+    ref = pd.read_parquet(out) if solver == "exact" else None
+    if solver != "exact":
+        main(
+            [
+                "simulate",
+                "substrate",
+                "--params",
+                str(p),
+                "--t-s",
+                "10:2400:25",
+                "--out",
+                str(tmp_path / "ref.parquet"),
+            ]
+        )
+        ref = pd.read_parquet(tmp_path / "ref.parquet")
+    rel = np.max(np.abs(df.strain_energy_pJ - ref.strain_energy_pJ)) / ref.strain_energy_pJ.max()
+    assert rel < 5e-3
+
+
+def test_simulate_full_has_both(tmp_path):
+    text = SUBSTRATE.replace("lp_um: 13.6", "lp_um: 13.6\ngamma_Pa_s_per_um2: 3.0e4")
+    p = _write(tmp_path, text)
+    out = tmp_path / "f.parquet"
+    assert (
+        main(
+            [
+                "simulate",
+                "full",
+                "--params",
+                str(p),
+                "--x-um=-4,8",
+                "--t-s",
+                "0:600:4",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    df = pd.read_parquet(out)
+    assert list(df.columns) == ["x_um", "t_s", "u_um", "strain_energy_pJ"]
+    w = df.pivot(index="t_s", columns="x_um", values="strain_energy_pJ")
+    np.testing.assert_array_equal(w[-4.0], w[8.0])
+
+
+@pytest.mark.parametrize(
+    ("edit", "expected"),
+    [
+        (("eta_Pa_s: 6.8e6", "eta: 6.8e6"), "P.yaml:2: unknown key 'eta'"),
+        (
+            ("gamma_Pa_s_per_um2: 3.0e4", "gamma_Pa_s_per_um2: 3.0e4\nlp_um: 4"),
+            "P.yaml:4: lp_um is not a parameter of the glass scene",
+        ),
+        (("E_Pa: 2300", "E_Pa: -2300"), "P.yaml:1: E_Pa must be finite and > 0"),
+        (("l0_um: 2.5", "l0_um: 31"), "P.yaml:5: l0_um must be < L_um"),
+        (("t_off_s: 1200", "t_off_s: 200"), "P.yaml:8: pulses[0]: t_off_s must be > t_on_s"),
+        (("tau_act_s: 60", "tau_act_s: .nan"), "P.yaml:8: pulses[0]: tau_act_s must be finite"),
+        (("sigma_rel_Pa: 150}", "sigma_rel: 150}"), "P.yaml:8: pulses[0]: unknown"),
+        (("E_Pa: 2300", "E_Pa: [2300"), "P.yaml:"),
+    ],
+)
+def test_bad_parameter_files_name_file_line_and_key(tmp_path, capsys, edit, expected):
+    p = _write(tmp_path, GLASS.replace(*edit))
+    rc = main(
+        [
+            "simulate",
+            "glass",
+            "--params",
+            str(p),
+            "--x-um",
+            "3",
+            "--t-s",
+            "100",
+            "--out",
+            str(tmp_path / "o.parquet"),
+        ]
+    )
+    assert rc == 1
+    err = capsys.readouterr().err
+    assert expected in err
+    assert not (tmp_path / "o.parquet").exists()
+
+
+def test_missing_file_and_bad_lists(tmp_path, capsys):
+    rc = main(
+        [
+            "simulate",
+            "glass",
+            "--params",
+            str(tmp_path / "nope.yaml"),
+            "--x-um",
+            "3",
+            "--t-s",
+            "1",
+            "--out",
+            str(tmp_path / "o.parquet"),
+        ]
+    )
+    assert rc == 1 and "nope.yaml: file not found" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["simulate", "glass", "--params", "x", "--x-um", "3,a", "--t-s", "1", "--out", "o"])
+    assert "--x-um: expected comma-separated numbers" in capsys.readouterr().err
