@@ -13,6 +13,7 @@ report: "workflow/report/workflow.rst"
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/verification.smk"
+include: "workflow/rules/synth.smk"
 
 
 rule all:

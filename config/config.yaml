@@ -6,3 +6,11 @@ verification:
   quick: false
   # timing repeats per resolution; the report keeps the minimum (the machine is shared)
   repeats: 5
+
+synthetic:
+  # seed of the synthetic cohort (rule synthetic_cohort, `rhofit synth`); the shipped data
+  # were made with this seed
+  seed: 20170619
+  # marked paths per kymograph and points per path (the seed marked 10 x 13)
+  paths_per_kymograph: 10
+  points_per_path: 13

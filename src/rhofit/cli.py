@@ -78,6 +78,38 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_inputs(args: argparse.Namespace) -> int:
+    from rhofit.io.cells import describe, read_cell_data
+    from rhofit.io.sheet import DEFAULT_CONDITIONS, read_cell_sheet
+
+    conditions = tuple(args.conditions.split(",")) if args.conditions else DEFAULT_CONDITIONS
+    sheet_errors: list[InputError] = []
+    cells = read_cell_sheet(args.sheet, conditions=conditions, root=args.root, errors=sheet_errors)
+    for exc in sheet_errors:
+        print(f"FAIL {exc}")
+    failed = len(sheet_errors)
+    for cell in cells:
+        try:
+            data = read_cell_data(cell)
+        except InputError as exc:
+            failed += 1
+            print(f"FAIL {cell.cell_id}: {exc}")
+            continue
+        print(f"ok   {describe(data)}")
+    total = len(cells) + len(sheet_errors)
+    print(f"{total - failed} of {total} cells passed")
+    return 1 if failed else 0
+
+
+def _synth(args: argparse.Namespace) -> int:
+    from rhofit.synth import CohortSpec, make_cohort
+
+    spec = CohortSpec(seed=args.seed, n_paths=args.paths, n_points=args.points)
+    truth = make_cohort(args.out, args.sheet, spec, root=args.root)
+    print(f"wrote {truth.cell_id.nunique()} cells to {args.out}, sheet {args.sheet}")
+    return 0
+
+
 def _verify(args: argparse.Namespace) -> int:
     from rhofit.verification_report import build_report
 
@@ -113,6 +145,25 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--tol", type=float, default=1e-8, help="exact: relative tolerance")
     s.add_argument("--velocity", action="store_true", help="also write v_um_per_s")
     s.set_defaults(func=_simulate)
+
+    c = sub.add_parser("check-inputs", help="validate the cell sheet and every cell's data")
+    c.add_argument("sheet", help="cell sheet, e.g. config/cells.tsv")
+    c.add_argument("--root", default=".", help="directory the data paths are relative to")
+    c.add_argument(
+        "--conditions",
+        default=None,
+        help="allowed conditions, comma separated (default: 3T3,zyxin_null,rescue)",
+    )
+    c.set_defaults(func=_check_inputs)
+
+    y = sub.add_parser("synth", help="write the synthetic cohort and its cell sheet")
+    y.add_argument("--out", default="data/synthetic")
+    y.add_argument("--sheet", default="config/cells.tsv")
+    y.add_argument("--root", default=".", help="directory the sheet's paths are relative to")
+    y.add_argument("--seed", type=int, default=20170619)
+    y.add_argument("--paths", type=int, default=10, help="marked paths per kymograph")
+    y.add_argument("--points", type=int, default=13, help="marked points per path")
+    y.set_defaults(func=_synth)
 
     v = sub.add_parser(
         "verify", help="build the verification report (error vs run time, stiff cases)"

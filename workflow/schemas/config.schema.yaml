@@ -14,4 +14,12 @@ properties:
         description: timing repeats; the minimum is kept
     required: [quick, repeats]
     additionalProperties: false
-required: [verification]
+  synthetic:
+    type: object
+    properties:
+      seed: {type: integer, minimum: 0}
+      paths_per_kymograph: {type: integer, minimum: 2}
+      points_per_path: {type: integer, minimum: 3}
+    required: [seed, paths_per_kymograph, points_per_path]
+    additionalProperties: false
+required: [verification, synthetic]

@@ -8,9 +8,14 @@ __all__ = ["InputError"]
 
 
 class InputError(ValueError):
-    """Bad input. ``str(err)`` reads ``FILE:LINE: what is wrong`` (line omitted if unknown)."""
+    """Bad input. ``str(err)`` reads ``FILE:LINE: what is wrong`` (line omitted if unknown).
 
-    def __init__(self, path: str | Path, what: str, line: int | None = None) -> None:
+    ``line`` is a 1-based line number, or a place such as ``"ROI p1 (entry 3)"``.
+    """
+
+    def __init__(self, path: str | Path, what: str, line: int | str | None = None) -> None:
+        if isinstance(line, float) or hasattr(line, "dtype"):
+            line = int(line)
         self.path = str(path)
         self.line = line
         self.what = what
