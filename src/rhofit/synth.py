@@ -388,9 +388,30 @@ def make_cohort(
     for r in rows:
         lines.append("\t".join(_fmt(v) for v in r.values()))
     sheet.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    (out / "README.md").write_text(_README, encoding="utf-8")
     truth_df = pd.DataFrame(truth)
     write_parquet(truth_df, out / "truth.parquet", {"seed": spec.seed, "generator": "rhofit synth"})
     return truth_df
+
+
+_README = """# The synthetic cohort
+
+Made by `rhofit synth` (seed 20170619; see `src/rhofit/synth.py` for the distributions),
+listed in `config/cells.tsv`, truth in `truth.parquet` (one row per cell and parameter:
+`cell_id, condition, scene, parameter, value, unit`; parameters named as the keys of
+`rhofit simulate`'s P.yaml, identifiable combinations as `tau_s`, `ell_um`,
+`sigma_act_over_gamma_um2_per_s`, ...; strain-energy cells number their pulses, e.g.
+`tau_act_s_2`).
+
+* `<condition>_kNN/`: a kymograph cell (glass scene): `kymograph.tif` (calibrated ImageJ
+  TIFF, x = position in µm, y = time in s, 10 s per row), `RoiSet.zip` (the 10 marked paths
+  as ImageJ segmented lines, in pixels; the sheet's `data`), `paths.csv` (the same paths as
+  a tidy table in µm and s).
+* `3T3_sNN/strain_energy.csv`: a strain-energy trace (substrate scene, three pulses).
+
+This directory's files are regenerated bit for bit by `rhofit synth` (from the repository
+root; the TIFF header records the tifffile version that wrote it).
+"""
 
 
 def _fmt(v) -> str:
