@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -110,6 +111,52 @@ def _synth(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fit(args: argparse.Namespace) -> int:
+    import time
+
+    import yaml
+
+    from rhofit.fit.cell import fit_cell
+    from rhofit.fit.output import fit_options, write_fit
+    from rhofit.fit.parameters import read_parameter_table
+    from rhofit.io.sheet import DEFAULT_CONDITIONS, read_cell_sheet
+
+    cfg = {}
+    if args.config and Path(args.config).is_file():
+        cfg = yaml.safe_load(Path(args.config).read_text()) or {}
+    fcfg = dict(cfg.get("fit", {}))
+    if args.starts is not None:
+        fcfg["n_starts"] = args.starts
+    if args.no_profiles:
+        fcfg["profiles"] = False
+    options = fit_options(fcfg)
+    params = args.params or fcfg.get("parameters", "config/parameters.tsv")
+    table = read_parameter_table(params)
+    conditions = tuple(cfg.get("conditions", DEFAULT_CONDITIONS))
+    cells = {c.cell_id: c for c in read_cell_sheet(args.sheet, conditions, root=args.root)}
+    if args.cell not in cells:
+        print(f"rhofit fit: no cell {args.cell!r} in {args.sheet}", file=sys.stderr)
+        return 1
+    t0 = time.perf_counter()
+
+    def progress(msg: str) -> None:
+        if not args.quiet:
+            print(
+                f"[{time.perf_counter() - t0:6.1f} s] {args.cell}: {msg}",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    fit = fit_cell(cells[args.cell], table, options, progress)
+    write_fit(fit, args.out, {"parameters_file": str(params), "sheet": str(args.sheet)})
+    m = fit.meta
+    print(
+        f"{args.cell}: {m['status']}, f = {m['f']:.3f}, noise {m['noise_sd']:.3g}, "
+        f"{m['nfev']} evaluations, {m['time_total_s']:.1f} s -> {args.out}"
+    )
+    return 0
+
+
 def _verify(args: argparse.Namespace) -> int:
     from rhofit.verification_report import build_report
 
@@ -164,6 +211,20 @@ def _parser() -> argparse.ArgumentParser:
     y.add_argument("--paths", type=int, default=10, help="marked paths per kymograph")
     y.add_argument("--points", type=int, default=13, help="marked points per path")
     y.set_defaults(func=_synth)
+
+    f = sub.add_parser("fit", help="fit one cell of the sheet (multistart, profiles)")
+    f.add_argument("--sheet", default="config/cells.tsv")
+    f.add_argument("--cell", required=True, help="cell_id")
+    f.add_argument(
+        "--out", required=True, help="output parquet (siblings .curves, .starts, .profiles)"
+    )
+    f.add_argument("--config", default="config/config.yaml", help="fit options (key fit)")
+    f.add_argument("--params", default=None, help="parameter table (default from config)")
+    f.add_argument("--root", default=".", help="directory the sheet's data paths are relative to")
+    f.add_argument("--starts", type=int, default=None, help="number of starts")
+    f.add_argument("--no-profiles", action="store_true", help="skip profiles (quick look)")
+    f.add_argument("--quiet", action="store_true", help="no progress display")
+    f.set_defaults(func=_fit)
 
     v = sub.add_parser(
         "verify", help="build the verification report (error vs run time, stiff cases)"

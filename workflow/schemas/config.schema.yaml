@@ -2,6 +2,43 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: rhofit pipeline configuration (config/config.yaml)
 type: object
 properties:
+  cells: {type: string}
+  conditions:
+    type: array
+    items: {type: string}
+    minItems: 1
+  fit:
+    type: object
+    properties:
+      parameters: {type: string}
+      n_starts: {type: integer, minimum: 1}
+      seed: {type: integer, minimum: 0}
+      start_spread_decades: {type: number, exclusiveMinimum: 0}
+      simplex_step_decades: {type: number, exclusiveMinimum: 0}
+      xatol_decades: {type: number, exclusiveMinimum: 0}
+      fatol: {type: number, exclusiveMinimum: 0}
+      maxfev_per_dim: {type: integer, minimum: 10}
+      solver_tol: {type: number, exclusiveMinimum: 0, maximum: 0.1}
+      profiles: {type: boolean}
+      level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      profile_max_steps: {type: integer, minimum: 1}
+      scale:
+        type: object
+        properties:
+          kymograph:
+            type: object
+            properties:
+              parameter: {enum: [E_Pa, eta_Pa_s, gamma_Pa_s_per_um2, sigma_act_Pa, sigma_rel_Pa, sigma_out_Pa]}
+              value: {type: number, exclusiveMinimum: 0}
+            required: [parameter, value]
+          strain_energy:
+            type: object
+            properties:
+              parameter: {enum: [E_Pa, eta_Pa_s, sigma_out_Pa]}
+              value: {type: number, exclusiveMinimum: 0}
+            required: [parameter, value]
+      lp: {enum: [fixed, banerjee_marchetti]}
+    additionalProperties: false
   verification:
     type: object
     properties:
@@ -22,4 +59,4 @@ properties:
       points_per_path: {type: integer, minimum: 3}
     required: [seed, paths_per_kymograph, points_per_path]
     additionalProperties: false
-required: [verification, synthetic]
+required: [cells, conditions, fit, verification, synthetic]

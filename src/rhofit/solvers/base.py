@@ -111,6 +111,9 @@ class SolverOptions:
     (resolving the fastest time constant) and grow geometrically by ``grade_ratio`` to ``dt_s``.
     ``tol``: ``exact`` only; the requested accuracy of every observable relative to its
     largest magnitude. ``max_modes``: ``exact`` only; the largest truncation it may use.
+    ``strict``: ``exact`` only; if the tolerance is not reached within ``max_modes``, raise
+    (True) or return the result of ``max_modes`` modes with its estimated error in
+    ``info["estimated_error"]`` (False; the fits use it at extreme trial parameters).
     """
 
     n_elements: int | None = None
@@ -119,6 +122,7 @@ class SolverOptions:
     grade_ratio: float = 1.3
     tol: float = 1e-8
     max_modes: int = 1 << 18
+    strict: bool = True
 
     def __post_init__(self) -> None:
         if self.n_elements is not None and (

@@ -44,344 +44,22 @@ coefficients of S and W decay like :math:`k^{-4}` once t > 0, so their tails fal
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from rhofit.model import PJ_PER_PA_UM3, MaxwellBar
 from rhofit.protocol import StressProtocol
 from rhofit.solvers.base import Request, Solution, SolverOptions, motor_stress_integrals
 from rhofit.solvers.elastic import ElasticShapes
+from rhofit.solvers.modal import Modes, Timeline, coefficients
 
-__all__ = ["solve_exact", "TruncationError"]
+__all__ = ["solve_exact", "ModalField", "TruncationError"]
 
 _N0 = 64
 _CHUNK = 1 << 20  # at most this many (time, mode) pairs in memory at once
-_SMALL = 0.1  # below this argument the direct formulas lose digits: use the stable ones
 
 
 class TruncationError(RuntimeError):
     """The modal series did not reach the requested tolerance within ``max_modes``."""
-
-
-def _h(x: np.ndarray) -> np.ndarray:
-    """:math:`h(x) = (1 - e^{-x})/x`, :math:`h(0) = 1`, for x >= 0."""
-    x = np.asarray(x, dtype=float)
-    out = 1.0 - 0.5 * x
-    big = x > 1e-8
-    xb = x[big]
-    out[big] = -np.expm1(-xb) / xb
-    return out
-
-
-def _simplex(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    r""":math:`G(a, b) = \iint_{s_1+s_2\le 1} e^{-a s_1 - b s_2}\,ds`, symmetric, for a, b >= 0."""
-    a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
-    m = np.minimum(a, b)
-    big = np.maximum(a, b)
-    out = np.empty(m.shape)
-    small = big < 1e-2
-    # series: sum_{j,k} (-a)^j (-b)^k / (j + k + 2)!, to total order 4
-    if np.any(small):
-        # complete homogeneous polynomials h_m(x, y) = sum_j x^j y^(m-j), by recursion
-        x, y = -a[small], -b[small]
-        acc = np.full(x.shape, 0.5)
-        hm_prev, hm = np.ones(x.shape), x + y  # h_0, h_1
-        for order in range(1, 5):
-            acc = acc + hm / math.factorial(order + 2)
-            hm_prev, hm = hm, (x + y) * hm - x * y * hm_prev
-        out[small] = acc
-    rest = ~small
-    if np.any(rest):
-        mr, Mr = m[rest], big[rest]
-        out[rest] = (_h(mr) - np.exp(-mr) * _h(Mr - mr)) / Mr
-    return out
-
-
-def _conv(lam: np.ndarray, mu: float, T: np.ndarray, E: np.ndarray) -> np.ndarray:
-    r""":math:`\Phi = \int_0^T e^{-\lambda(T-r)} e^{-\mu r} dr`; ``E`` = :math:`e^{-\lambda T}`."""
-    d = lam - mu
-    dT = np.abs(d) * T
-    direct = dT > _SMALL
-    safe = np.where(direct, d, 1.0)
-    out = np.where(direct, (np.exp(-mu * T) - E) / safe, 0.0)
-    if not np.all(direct):
-        lamb = np.broadcast_to(lam, out.shape)
-        Tb = np.broadcast_to(T, out.shape)
-        close = ~direct
-        lc, Tc = lamb[close], Tb[close]
-        out[close] = Tc * np.exp(-np.minimum(lc, mu) * Tc) * _h(np.abs(lc - mu) * Tc)
-    return out
-
-
-def _conv2(lam: np.ndarray, mu: float, T: np.ndarray, F: np.ndarray, Phi: np.ndarray) -> np.ndarray:
-    r""":math:`\Psi = \int_0^T \Phi`, with ``F`` = :math:`\int_0^T e^{-\mu r} dr`."""
-    lT = lam * T
-    direct = lT > _SMALL
-    safe = np.where(direct, lam, 1.0)
-    out = np.where(direct, (F - Phi) / safe, 0.0)
-    if not np.all(direct):
-        lamb = np.broadcast_to(lam, out.shape)
-        Tb = np.broadcast_to(T, out.shape)
-        close = ~direct
-        lc, Tc = lamb[close], Tb[close]
-        out[close] = Tc**2 * _simplex(mu * Tc, lc * Tc)
-    return out
-
-
-class _Timeline:
-    """The protocol sampled once per solve: its segments and sigma_0 at the output times."""
-
-    def __init__(self, protocol: StressProtocol, t: np.ndarray) -> None:
-        t_end = float(t.max())
-        self.t = t
-        self.protocol = protocol
-        self.sigma_out = protocol.sigma_out_Pa
-        self.segs = protocol.segments(t_end) if t_end > 0 else protocol.segments(1.0)[:1]
-        self.rates = np.array(sorted({r for sg in self.segs for r in sg.rates}))
-        self.sig0 = protocol.sigma_0(t)
-        self.dsig0 = protocol.sigma_0_rate(t, left=True)
-        self.isig0 = protocol.sigma_0_integral(t)
-
-
-class _Modes:
-    r"""Wave numbers, rates and projections of the modes ``n0 <= n < n1``.
-
-    ``extra`` appends pseudo-modes with (p, q) = (1, 0), (0, 1), rate ``extra``, B = 1 and no
-    own time constant: their coefficient is the convolution of the protocol with
-    :math:`e^{-\lambda t}` (used by :class:`_ElasticPart`).
-    """
-
-    def __init__(self, bar: MaxwellBar, n0: int, n1: int, extra: float | None = None) -> None:
-        L, l0 = bar.L_um, bar.l0_um
-        idx = np.arange(n0, n1, dtype=float)
-        if bar.end == "free":
-            k = (idx + 0.5) * math.pi / L
-            norm = np.full(idx.size, L / 2)
-        else:
-            k = idx * math.pi / L
-            norm = np.where(idx == 0, L, L / 2)
-        kk = np.where(k > 0, k, 1.0)
-        # int_0^L cos(kx) = sin(kL)/k ; int_0^l0 cos(kx) = sin(k l0)/k  (k = 0: L, l0)
-        p = np.where(k > 0, np.sin(k * L) / kk, L) / norm
-        q = np.where(k > 0, np.sin(k * l0) / kk, l0) / norm
-        tau = bar.tau_s
-        A = 1.0 + (bar.ell_um * k) ** 2
-        B = tau * (1.0 + (bar.penetration_length_um * k) ** 2)
-        taus = np.full(k.size, tau)
-        self.n = k.size
-        if extra is not None:
-            k = np.concatenate([k, [0.0, 0.0]])
-            p, q = np.concatenate([p, [1.0, 0.0]]), np.concatenate([q, [0.0, 1.0]])
-            A, B = np.concatenate([A, [0.0, 0.0]]), np.concatenate([B, [1.0, 1.0]])
-            taus = np.concatenate([taus, [0.0, 0.0]])
-        self.k, self.p, self.q, self.A, self.B, self.taus = k, p, q, A, B, taus
-        self.lam = A / B if extra is None else np.concatenate([A[:-2] / B[:-2], [extra] * 2])
-        self.beta = (
-            1.0 - self.lam * taus
-            if extra is None
-            else np.concatenate([1.0 - self.lam[:-2] * taus[:-2], [1.0, 1.0]])
-        )
-
-    def subset(self, mask: np.ndarray) -> _Modes:
-        """The columns selected by ``mask`` (a shallow copy)."""
-        sub = object.__new__(_Modes)
-        for name in ("k", "p", "q", "A", "B", "taus", "lam", "beta"):
-            setattr(sub, name, getattr(self, name)[mask])
-        sub.n = int(np.count_nonzero(mask))
-        return sub
-
-    def sin_over_k(self, x: np.ndarray, cols: slice) -> np.ndarray:
-        """Matrix (n_modes, n_x) of sin(k_n x)/k_n (x for k = 0)."""
-        k = self.k[cols, None]
-        kk = np.where(k > 0, k, 1.0)
-        return np.where(k > 0, np.sin(k * x[None, :]) / kk, x[None, :])
-
-
-def _coefficients(
-    modes: _Modes, tl: _Timeline, need_integral: bool, need_rate: bool = True
-) -> dict[str, np.ndarray]:
-    """Mode coefficients at the times of ``tl`` (see :func:`_coefficients_general`).
-
-    Columns with a rate :math:`\\lambda_n` well apart from every rate of the protocol take
-    the separable fast path (:func:`_coefficients_fast`); the others (λ within a relative 1e-4
-    of a protocol rate) the general one.
-    """
-    rates, t = tl.rates, tl.t
-    lam = modes.lam
-    ok = np.ones(lam.size, dtype=bool)
-    if rates.size:
-        gap = np.abs(lam[:, None] - rates[None, :]) / np.maximum(lam[:, None], rates[None, :])
-        ok &= np.all(gap > 1e-4, axis=1)
-    if np.all(ok):
-        return _coefficients_fast(modes, tl, need_integral, need_rate)
-    if not np.any(ok):
-        return _coefficients_general(modes, tl, need_integral)
-    fast = _coefficients_fast(modes.subset(ok), tl, need_integral, need_rate)
-    slow = _coefficients_general(modes.subset(~ok), tl, need_integral)
-    out = {}
-    for key in fast:
-        if fast[key] is None or slow[key] is None:
-            out[key] = None
-            continue
-        val = np.empty((t.size, lam.size))
-        val[:, ok], val[:, ~ok] = fast[key], slow[key]
-        out[key] = val
-    return out
-
-
-def _coefficients_fast(
-    modes: _Modes, tl: _Timeline, need_integral: bool, need_rate: bool = True
-) -> dict[str, np.ndarray]:
-    """Vectorised form of :func:`_coefficients_general` for λ_n apart from the protocol's rates.
-
-    :math:`s_n = p_n\\sigma_{out} + q_n\\sigma_0(t)` and its integral are closed forms of the
-    protocol. For :math:`z_n`, with :math:`e = \\mathrm{expm1}(-\\lambda T)`,
-    :math:`\\Phi_0 = -e/\\lambda` (T for λ = 0) and
-    :math:`d_m = \\beta q\\,c_m/(\\lambda - \\mu_m)` over a segment's exponentials,
-    :math:`z = z_0 + e\\,(z_0 - \\sum_m d_m) + \\beta c\\,\\Phi_0 + \\sum_m
-    \\mathrm{expm1}(-\\mu_m T)\\, d_m`. All output times and all segment ends are evaluated
-    in one pass from a zero state; the segment-start states then follow from the short
-    recurrence :math:`z_{k+1} = e^{-\\lambda L_k} z_k + w_k`.
-    """
-    t, segs = tl.t, tl.segs
-    nseg = len(segs)
-    starts = np.array([sg.t0 for sg in segs])
-    r = max(1, max(len(sg.rates) for sg in segs))
-    MU = np.ones((nseg, r))
-    AM = np.zeros((nseg, r))
-    for k, sg in enumerate(segs):
-        MU[k, : len(sg.rates)] = sg.rates
-        AM[k, : len(sg.rates)] = sg.amplitudes
-    C0 = np.array([sg.constant for sg in segs])
-    seg_of = np.clip(np.searchsorted(starts, t, side="left") - 1, 0, nseg - 1)
-    rows = np.concatenate([seg_of, np.arange(nseg - 1)])
-    T = np.concatenate([t - starts[seg_of], np.diff(starts)])[:, None]
-    lam, beta, B = modes.lam[None, :], modes.beta[None, :], modes.B[None, :]
-    taus, A, p, q = modes.taus[None, :], modes.A[None, :], modes.p[None, :], modes.q[None, :]
-    pos = lam > 0
-    inv_lam = np.where(pos, 1.0 / np.where(pos, lam, 1.0), 0.0)
-    em = np.expm1(-lam * T)
-    phi0 = em * -inv_lam
-    if not np.all(pos):
-        phi0[:, ~pos[0]] = T  # lam = 0: int_0^T dr
-    bconst = (beta * p * tl.sigma_out) + C0[rows][:, None] * (beta * q)
-    # d_m per segment (nseg, r, n); the sums over a row's exponentials become one product
-    # with a block matrix that holds expm1(-mu T) in the row's segment block
-    D = (beta * q)[None, :, :] * AM[:, :, None] / (lam[None, :, :] - MU[:, :, None])
-    Dsum = D.sum(axis=1)[rows]
-    D = D.reshape(nseg * r, -1)
-    em_mu = np.expm1(-MU[rows] * T)
-    cols = rows[:, None] * r + np.arange(r)[None, :]
-    blk = np.zeros((rows.size, nseg * r))
-    np.put_along_axis(blk, cols, em_mu, axis=1)
-    w = bconst * phi0 - em * Dsum + blk @ D
-    if need_integral:
-        x = lam * T
-        series = x < _SMALL
-        psi0 = np.where(series, 0.0, (T - phi0) * inv_lam)  # series also covers lam = 0
-        if np.any(series):
-            xs = np.broadcast_to(x, series.shape)[series]
-            Ts = np.broadcast_to(T, series.shape)[series]
-            poly = 1 / 2 - xs * (1 / 6 - xs * (1 / 24 - xs * (1 / 120 - xs * (1 / 720))))
-            psi0[series] = Ts**2 * poly
-        np.put_along_axis(blk, cols, -em_mu / MU[rows], axis=1)  # int_0^T e^{-mu r} dr
-        y = bconst * psi0 - phi0 * Dsum + blk @ D
-    # states at the segment starts
-    m = t.size
-    n = lam.shape[1]
-    Z = np.zeros((nseg, n))
-    IZ = np.zeros((nseg, n))
-    for k in range(nseg - 1):
-        e = m + k
-        Z[k + 1] = (1.0 + em[e]) * Z[k] + w[e]
-        if need_integral:
-            IZ[k + 1] = IZ[k] + phi0[e] * Z[k] + y[e]
-    z = (1.0 + em[:m]) * Z[seg_of] + w[:m]
-    s = p * tl.sigma_out + q * tl.sig0[:, None]
-    a = (taus * s + z) / B
-    out = {"a": a, "da": None, "Ia": None}
-    if need_rate:
-        out["da"] = (s - A * a + taus * (q * tl.dsig0[:, None])) / B
-    if need_integral:
-        Is = p * (tl.sigma_out * t[:, None]) + q * tl.isig0[:, None]
-        Iz = IZ[seg_of] + phi0[:m] * Z[seg_of] + y[:m]
-        out["Ia"] = (taus * Is + Iz) / B
-    return out
-
-
-def _coefficients_general(
-    modes: _Modes, tl: _Timeline, need_integral: bool
-) -> dict[str, np.ndarray]:
-    """Mode coefficients at times ``t``.
-
-    ``a``: :math:`a_n`; ``da``: :math:`a_n'`; ``Ia``: :math:`\\int_0^t a_n` (if
-    ``need_integral``). A time that falls on a break point (t > 0) is evaluated at the end of
-    the segment before it: :math:`a_n` and its integral are continuous there, and ``da`` is
-    the left derivative. (The flow velocity is continuous in time; its right-hand series
-    carries the jump of :math:`s_n'`, which decays only like 1/k.) One pass over the
-    segments: each evaluates its output times and the state at its end together.
-    """
-    t, segs = tl.t, tl.segs
-    starts = np.array([sg.t0 for sg in segs])
-    lam, beta, B = modes.lam[None, :], modes.beta[None, :], modes.B[None, :]
-    taus, A = modes.taus[None, :], modes.A[None, :]
-    p, q = modes.p[None, :], modes.q[None, :]
-    pos = lam > 0
-    lam_safe = np.where(pos, lam, 1.0)
-    s_out = tl.sigma_out
-    n = modes.k.size
-    seg_of = np.clip(np.searchsorted(starts, t, side="left") - 1, 0, len(segs) - 1)
-    a = np.empty((t.size, n))
-    da = np.empty((t.size, n))
-    Ia = np.empty((t.size, n)) if need_integral else None
-    z0 = np.zeros((1, n))
-    Is0 = np.zeros((1, n))
-    Iz0 = np.zeros((1, n))
-    for k, seg in enumerate(segs):
-        rows = np.flatnonzero(seg_of == k)
-        last = k == len(segs) - 1
-        if rows.size == 0 and last:
-            break
-        T = np.concatenate([t[rows] - seg.t0, [] if last else [seg.t1 - seg.t0]])[:, None]
-        lT = lam * T
-        em = np.expm1(-lT)
-        E = 1.0 + em
-        phi0 = np.where(pos, -em / lam_safe, T)  # int_0^T e^{-lam r} dr
-        const = p * s_out + q * seg.constant
-        z = E * z0 + beta * const * phi0
-        s = const + np.zeros_like(z)
-        ds = np.zeros_like(z)
-        Is = Is0 + const * T
-        if need_integral:
-            direct = lT > _SMALL
-            psi0 = np.where(direct, (T - phi0) / lam_safe, 0.0)
-            if not np.all(direct):
-                close = ~direct
-                Tb = np.broadcast_to(T, close.shape)[close]
-                psi0[close] = Tb**2 * _simplex(0.0 * Tb, np.broadcast_to(lT, close.shape)[close])
-            Iz = Iz0 + z0 * phi0 + beta * const * psi0
-        for mu, c in zip(seg.rates, seg.amplitudes, strict=True):
-            amp = q * c
-            emu = np.exp(-mu * T)
-            phi = _conv(lam, mu, T, E)
-            z = z + beta * amp * phi
-            s = s + amp * emu
-            ds = ds - (amp * mu) * emu
-            F = T * _h(mu * T)
-            Is = Is + amp * F
-            if need_integral:
-                Iz = Iz + beta * amp * _conv2(lam, mu, T, F, phi)
-        m = rows.size
-        a[rows] = (taus * s[:m] + z[:m]) / B
-        da[rows] = (s[:m] - A * a[rows] + taus * ds[:m]) / B
-        if need_integral:
-            Ia[rows] = (taus * Is[:m] + Iz[:m]) / B
-        if not last:
-            z0, Is0 = z[m:], Is[m:]
-            if need_integral:
-                Iz0 = Iz[m:]
-    return {"a": a, "da": da, "Ia": Ia}
 
 
 class _ElasticPart:
@@ -397,7 +75,7 @@ class _ElasticPart:
     :math:`r_n = a_n - e_n` decays like :math:`k^{-5}` instead of :math:`k^{-3}`.
     """
 
-    def __init__(self, bar: MaxwellBar, tl: _Timeline, conv: dict) -> None:
+    def __init__(self, bar: MaxwellBar, tl: Timeline, conv: dict) -> None:
         tau, lp, ell = bar.tau_s, bar.penetration_length_um, bar.ell_um
         lam = self.rate(bar)
         beta = 1.0 - ell**2 / lp**2
@@ -417,7 +95,7 @@ class _ElasticPart:
     def rate(bar: MaxwellBar) -> float:
         return bar.ell_um**2 / (bar.tau_s * bar.penetration_length_um**2)
 
-    def coefficients(self, modes: _Modes, cols: slice, key: str) -> np.ndarray:
+    def coefficients(self, modes: Modes, cols: slice, key: str) -> np.ndarray:
         """e_n (``g``), its time integral (``ig``) or derivative (``dg``) on (n_t, n_modes)."""
         g = getattr(self, key)
         w = (self.tau / modes.B[cols])[None, :]
@@ -427,7 +105,7 @@ class _ElasticPart:
 def _series(
     bar: MaxwellBar,
     request: Request,
-    modes: _Modes,
+    modes: Modes,
     coef: dict[str, np.ndarray],
     cols: slice,
     elastic: _ElasticPart | None,
@@ -466,19 +144,26 @@ def _series(
 
 def _mode_sums(
     bar: MaxwellBar,
-    tl: _Timeline,
+    tl: Timeline,
     request: Request,
     n0: int,
     n1: int,
     elastic: _ElasticPart | None,
+    chunks: list | None = None,
 ) -> dict[str, np.ndarray]:
-    """Contributions of the modes n0 <= n < n1, in chunks of bounded memory."""
+    """Contributions of the modes n0 <= n < n1, in chunks of bounded memory.
+
+    With ``chunks`` (a list), the coefficients of every chunk are appended to it.
+    """
     out: dict[str, np.ndarray] = {}
     step = max(8, _CHUNK // max(tl.t.size, 1))
     for c0 in range(n0, n1, step):
-        modes = _Modes(bar, c0, min(n1, c0 + step))
-        coef = _coefficients(modes, tl, request.wants_u, request.velocity)
-        part = _series(bar, request, modes, coef, slice(0, modes.n), elastic)
+        modes = Modes(bar, c0, min(n1, c0 + step))
+        coef = coefficients(modes, tl, request.wants_u, request.velocity)
+        cols = slice(0, modes.n)
+        if chunks is not None:
+            chunks.append((modes, coef, cols))
+        part = _series(bar, request, modes, coef, cols, elastic)
         for key, val in part.items():
             out[key] = out[key] + val if key in out else val
     return out
@@ -486,7 +171,7 @@ def _mode_sums(
 
 def _observables(
     bar: MaxwellBar,
-    tl: _Timeline,
+    tl: Timeline,
     request: Request,
     raw: dict,
     elastic: _ElasticPart | None,
@@ -538,28 +223,36 @@ def _observables(
     return out
 
 
-def solve_exact(
+class _Converged:
+    """The outcome of the truncation loop: observables, and optionally the coefficients."""
+
+    def __init__(self, tl, elastic, full, n, worst, chunks) -> None:
+        self.tl, self.elastic, self.full = tl, elastic, full
+        self.n, self.worst, self.chunks = n, worst, chunks
+
+
+def _converge(
     bar: MaxwellBar,
     protocol: StressProtocol,
     request: Request,
-    options: SolverOptions | None = None,
-) -> Solution:
-    """Evaluate the modal solution on ``request`` to the tolerance ``options.tol``."""
-    options = options or SolverOptions()
-    request.check_against(bar)
-    t, inv = np.unique(request.t_s, return_inverse=True)
+    t: np.ndarray,
+    options: SolverOptions,
+    keep: bool = False,
+) -> _Converged:
+    """Double the number of modes until N and N/2 agree to ``options.tol`` (module doc)."""
     later = (t > 0) if bar.scene == "glass" else np.ones(t.size, dtype=bool)
     # first pass: the first modes (and the closed-form part's time functions) at once; with
     # springs the remainder series falls like k^-5 and a quarter as many suffice to start
     n = _N0 // 4 if bar.has_springs else _N0
     extra = _ElasticPart.rate(bar) if bar.has_springs else None
-    modes = _Modes(bar, 0, n, extra=extra)
-    tl = _Timeline(protocol, t)
-    coef = _coefficients(modes, tl, request.wants_u, request.velocity)
+    modes = Modes(bar, 0, n, extra=extra)
+    tl = Timeline(protocol, t)
+    coef = coefficients(modes, tl, request.wants_u, request.velocity)
     elastic = None
     if bar.has_springs:
         conv = {key: None if val is None else val[:, n:] for key, val in coef.items()}
         elastic = _ElasticPart(bar, tl, conv)
+    chunks = [(modes, coef, slice(0, n))] if keep else None
     raw = _series(bar, request, modes, coef, slice(0, n // 2), elastic)
     added = _series(bar, request, modes, coef, slice(n // 2, n), elastic)
     while True:
@@ -573,17 +266,33 @@ def solve_exact(
             if scale > 0.0:
                 worst = max(worst, float(np.max(np.abs(val - ref))) / scale)
         if worst <= options.tol:
-            break
+            return _Converged(tl, elastic, full, n, worst, chunks)
         if 2 * n > options.max_modes:
+            if not options.strict:
+                return _Converged(tl, elastic, full, n, worst, chunks)
             msg = (
                 f"exact solver: {n} modes reach a relative accuracy of only {worst:.2e}, "
                 f"short of tol = {options.tol:.1e}; raise max_modes (now {options.max_modes}) "
                 "or avoid output times very close to t = 0 with an incompatible initial stress"
             )
             raise TruncationError(msg)
-        added = _mode_sums(bar, tl, request, n, 2 * n, elastic)
+        added = _mode_sums(bar, tl, request, n, 2 * n, elastic, chunks)
         n *= 2
-    info = {"modes": n, "estimated_error": worst, "resolution": f"{n} modes"}
+
+
+def solve_exact(
+    bar: MaxwellBar,
+    protocol: StressProtocol,
+    request: Request,
+    options: SolverOptions | None = None,
+) -> Solution:
+    """Evaluate the modal solution on ``request`` to the tolerance ``options.tol``."""
+    options = options or SolverOptions()
+    request.check_against(bar)
+    t, inv = np.unique(request.t_s, return_inverse=True)
+    res = _converge(bar, protocol, request, t, options)
+    full = res.full
+    info = {"modes": res.n, "estimated_error": res.worst, "resolution": f"{res.n} modes"}
     return Solution(
         solver="exact",
         t_s=request.t_s,
@@ -595,3 +304,124 @@ def solve_exact(
         strain_energy_pJ=full["W"][inv] if "W" in full else None,
         info=info,
     )
+
+
+class ModalField:
+    """One modal solution at fixed times, evaluated at any material points.
+
+    The coefficients depend on the parameters and the times only, so once they are known
+    (truncated by the rule of this module on ``probe_x``), the displacement
+    :math:`u(X, t)` and the strain :math:`\\partial_X u` at new points cost one small
+    matrix product each. Used by the kymograph fit, which solves for each path's reference
+    position X.
+
+    .. math::
+
+        c\\eta\\,\\partial_X u = \\tau(\\Sigma - \\sigma_m) + \\int_0^t (\\Sigma - \\sigma_m)\\,dt'
+    """
+
+    def __init__(
+        self,
+        bar: MaxwellBar,
+        protocol: StressProtocol,
+        t_s: np.ndarray,
+        probe_x_um: np.ndarray,
+        options: SolverOptions | None = None,
+    ) -> None:
+        options = options or SolverOptions()
+        self.t = np.asarray(t_s, dtype=float)
+        if np.any(np.diff(self.t) <= 0):
+            msg = "ModalField needs strictly increasing times"
+            raise ValueError(msg)
+        request = Request(t_s=self.t, x_um=probe_x_um)
+        request.check_against(bar)
+        self.bar, self.protocol = bar, protocol
+        res = _converge(bar, protocol, request, self.t, options, keep=True)
+        self.modes = res.n
+        self.estimated_error = res.worst
+        self._tl, self._el = res.tl, res.elastic
+        # one matrix of coefficients over all modes (the elastic part taken out)
+        a, ia, k = [], [], []
+        for modes, coef, cols in res.chunks:
+            ac, iac = coef["a"][:, cols], coef["Ia"][:, cols]
+            if self._el is not None:
+                ac = ac - self._el.coefficients(modes, cols, "g")
+                iac = iac - self._el.coefficients(modes, cols, "ig")
+            a.append(ac)
+            ia.append(iac)
+            k.append(modes.k[cols])
+        self._a, self._ia, self._k = np.hstack(a), np.hstack(ia), np.concatenate(k)
+
+    def _check_x(self, x_um) -> np.ndarray:
+        x_um = np.asarray(x_um, dtype=float)
+        if x_um.size and np.max(np.abs(x_um)) > self.bar.L_um * (1 + 1e-12):
+            msg = f"material points must lie in [-L_um, L_um] = +-{self.bar.L_um:g} um"
+            raise ValueError(msg)
+        return x_um
+
+    def displacement(self, x_um: np.ndarray) -> np.ndarray:
+        """u(X, t), shape (n_t, n_x), X signed."""
+        return self.displacement_and_strain(x_um, strain=False)[0]
+
+    def strain(self, x_um: np.ndarray) -> np.ndarray:
+        """:math:`\\partial_X u(X, t)`, shape (n_t, n_x) (even in X)."""
+        return self.displacement_and_strain(x_um)[1]
+
+    def trig(self, x_um: np.ndarray, n_modes: int | None = None) -> tuple:
+        """sin(k_n |X|)/k_n and cos(k_n |X|) for the first ``n_modes`` modes (default: all).
+
+        Fields of the same bar share their wave numbers; pass the result of the field with
+        the most modes to :meth:`displacement_and_strain` of the others.
+        """
+        x_um = self._check_x(x_um)
+        xs = np.abs(x_um)
+        n = n_modes or self._k.size
+        k = (self._k[:n] if n <= self._k.size else self._wavenumbers(n))[:, None]
+        kx = k * xs[None, :]
+        kk = np.where(k > 0, k, 1.0)
+        return x_um, np.where(k > 0, np.sin(kx) / kk, xs[None, :]), np.cos(kx)
+
+    def _wavenumbers(self, n: int) -> np.ndarray:
+        idx = np.arange(n, dtype=float)
+        shift = 0.5 if self.bar.end == "free" else 0.0
+        return (idx + shift) * np.pi / self.bar.L_um
+
+    def displacement_and_strain(
+        self, x_um: np.ndarray, strain: bool = True, trig: tuple | None = None
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """u(X, t) and (with ``strain``) its derivative in X, each (n_t, n_x).
+
+        ``trig``: the result of :meth:`trig` at the same X for at least as many modes.
+        """
+        x_um, sk, ck = trig if trig is not None else self.trig(x_um)
+        xs = np.abs(x_um)
+        nk = self._k.size
+        sk, ck = sk[:nk], ck[:nk]
+        S, IS = self._a @ sk, self._ia @ sk
+        el, tl, bar = self._el, self._tl, self.bar
+        if el is not None:
+            shape = el.shapes.integral(xs)
+            S, IS = S + el.g @ shape, IS + el.ig @ shape
+        inside = (xs < bar.l0_um)[None, :]
+        xin = np.minimum(xs, bar.l0_um)[None, :]
+        t = self.t[:, None]
+        m = tl.sigma_out * xs[None, :] + tl.sig0[:, None] * xin
+        im = tl.sigma_out * t * xs[None, :] + tl.isig0[:, None] * xin
+        ceta = bar.c * bar.eta_Pa_s
+        u = (bar.tau_s * (S - m) + (IS - im)) / ceta
+        at0 = self.t == 0.0
+        if bar.scene == "glass":
+            u[at0] = 0.0
+        u *= np.where(x_um < 0, -1.0, 1.0)[None, :]
+        if not strain:
+            return u, None
+        C, IC = self._a @ ck, self._ia @ ck
+        if el is not None:
+            shape = el.shapes.value(xs)
+            C, IC = C + el.g @ shape, IC + el.ig @ shape
+        sm = tl.sigma_out + tl.sig0[:, None] * inside
+        ism = tl.sigma_out * t + tl.isig0[:, None] * inside
+        e = (bar.tau_s * (C - sm) + (IC - ism)) / ceta
+        if bar.scene == "glass":
+            e[at0] = 0.0
+        return u, e

@@ -1,0 +1,332 @@
+"""Fit one cell: multistart, profiles, identifiability, and the tables that record it.
+
+Tables of a cell fit (:class:`CellFit`):
+
+* ``parameters``: one row per physical parameter and identifiable combination:
+  ``cell_id, condition, scene, parameter, kind, value, ci_low, ci_high, identifiability,
+  unit``. Physical parameters are named as the keys of ``rhofit simulate``'s P.yaml
+  (pulse-numbered in the strain-energy scene, e.g. ``tau_act_s_2``); combinations as
+  ``tau_s``, ``ell_um``, ``sigma_act_over_gamma_um2_per_s``, ``sigma_act_sq_over_E_Pa_1``...;
+  values in the unit of the name. Intervals: 95 % profile-likelihood intervals for the
+  fitted coordinates (``-inf``/``inf`` where open); for physical parameters the data do not
+  identify, the interval is conditional on the scale choice (Wald, from the coordinates'
+  covariance).
+* ``curves``: the fitted model (kymograph: ``path_id, t_s, X_um, x_um, v_um_per_s``;
+  strain energy: ``t_s, strain_energy_pJ``).
+* ``starts``: the multistart waterfall (``start, f, delta_f, nfev, status``).
+* ``profiles``: ``parameter, value, delta_f`` of every profile point.
+* ``meta``: objective, noise, evaluations, status, seed, run times, scale choice.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.stats import norm
+
+from rhofit.fit.coords import EnergyCoords, KymographCoords
+from rhofit.fit.energy import EnergyObjective
+from rhofit.fit.kymograph import KymographObjective
+from rhofit.fit.optimize import FitOptions, cell_seed, multistart
+from rhofit.fit.parameters import PULSE_IDS, ParameterSpec
+from rhofit.fit.profiles import (
+    flat_profile,
+    gauss_newton_hessian,
+    null_directions,
+    profile,
+    standard_errors,
+)
+from rhofit.io.cells import read_cell_data
+from rhofit.io.sheet import Cell
+
+__all__ = ["CellFit", "fit_cell", "UNITS"]
+
+UNITS = {
+    "E_Pa": "Pa",
+    "eta_Pa_s": "Pa s",
+    "gamma_Pa_s_per_um2": "Pa s/um^2",
+    "sigma_act_Pa": "Pa",
+    "sigma_rel_Pa": "Pa",
+    "sigma_out_Pa": "Pa",
+    "tau_act_s": "s",
+    "tau_rel_s": "s",
+    "tau_s": "s",
+    "ell_um": "um",
+    "lp_um": "um",
+}
+
+
+def unit_of(name: str) -> str:
+    head, _, tail = name.rpartition("_")
+    base = head if tail.isdigit() else name
+    if base.endswith("_um2_per_s"):
+        return "um^2/s"
+    if base.endswith("_sq_over_E_Pa"):
+        return "Pa"
+    return UNITS.get(base, "")
+
+
+@dataclass(frozen=True, eq=False)
+class CellFit:
+    cell: Cell
+    parameters: pd.DataFrame
+    curves: pd.DataFrame
+    starts: pd.DataFrame
+    profiles: pd.DataFrame
+    meta: dict
+
+
+def _objective(cell: Cell, specs: dict, options: FitOptions):
+    data = read_cell_data(cell)
+    if cell.scene == "kymograph":
+        coords = KymographCoords(specs["kymograph"], options.scale["kymograph"])
+        return KymographObjective(cell, data.table, coords, options.solver_tol), data
+    coords = EnergyCoords(
+        specs["strain_energy"], options.scale["strain_energy"], len(cell.pulses), lp=options.lp
+    )
+    return EnergyObjective(cell, data.table, coords, options.solver_tol), data
+
+
+def _base(pid: str) -> str:
+    """``tau_act_s_2`` -> ``tau_act_s``; other ids unchanged."""
+    head, _, tail = pid.rpartition("_")
+    return head if tail.isdigit() and head in PULSE_IDS else pid
+
+
+def _physical_specs(obj, specs: dict[str, ParameterSpec]) -> dict[str, ParameterSpec]:
+    """Specs per physical id (strain energy: one per pulse)."""
+    return {pid: specs[_base(pid)] for pid in obj.coords.physical_ids}
+
+
+def fit_cell(
+    cell: Cell,
+    specs: dict[str, dict[str, ParameterSpec]],
+    options: FitOptions | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> CellFit:
+    """Fit one cell of the sheet (see the module docstring for what is returned)."""
+    options = options or FitOptions()
+    t_start = time.perf_counter()
+    obj, _ = _objective(cell, specs, options)
+    coords = obj.coords
+    scene_specs = specs[cell.scene]
+    allc = coords.coords
+    lo = np.array([c.lower for c in allc])
+    hi = np.array([c.upper for c in allc])
+    nom = np.array([c.nominal for c in allc])
+    nl, lin = obj.nl_pos, obj.lin_pos
+    seed = cell_seed(options.seed, cell.cell_id)
+
+    def f_nl(theta_nl):
+        return obj.evaluate(theta_nl).f
+
+    starts, best, t_fit = multistart(f_nl, nom[nl], lo[nl], hi[nl], options, seed, progress)
+    ev = obj.evaluate(best.x)
+    theta = ev.theta
+    status = best.status
+    if np.any((theta - lo < 1e-3) | (hi - theta < 1e-3)) and status == "converged":
+        status = "at_bound"
+
+    def res_full(th):
+        fixed = {name: 10.0 ** th[pos] for name, pos in zip(obj.linear, lin, strict=True)}
+        return obj.evaluate(th[nl], fixed=fixed).residuals
+
+    t_prof = time.perf_counter()
+    profiles, se = {}, np.full(theta.size, np.inf)
+    cov = np.full((theta.size, theta.size), np.nan)
+    if options.profiles:
+        if progress:
+            progress("Gauss-Newton Hessian of the coordinates")
+        H = gauss_newton_hessian(res_full, np.clip(theta, lo + 1e-3, hi - 1e-3))
+        se = standard_errors(H)
+        cov = 2.0 * np.linalg.pinv(0.5 * (H + H.T))
+        for i, name in enumerate(coords.names):
+            if progress:
+                progress(f"profile {i + 1}/{len(coords.names)}: {name}")
+            profiles[name] = _profile_coordinate(obj, i, theta, ev.f, lo, hi, se[i], cov, options)
+    better = min((p.better for p in profiles.values()), default=0.0)
+    if better < -0.05:
+        status += f"; a profile found a better optimum (delta f = {better:.3g})"
+    # physical parameters: directions the data do not see
+    phys = coords.to_physical(theta)
+    pspecs = _physical_specs(obj, scene_specs)
+    pids = list(pspecs)
+    structural, flat, null = set(), {}, np.zeros((len(pids), 0))
+    if options.profiles:
+        if progress:
+            progress("null directions of the physical parameters")
+        psi = np.log10([phys[p] for p in pids])
+        plo = np.log10([max(pspecs[p].lower, 1e-300) for p in pids])
+        phi = np.log10([pspecs[p].upper for p in pids])
+
+        def res_phys(x):
+            return obj.evaluate_physical(phys | dict(zip(pids, (10.0**x).tolist(), strict=True)))
+
+        def f_phys(x):
+            r = res_phys(x)
+            return r.size * math.log(max(float(r @ r), 1e-300) / r.size)
+
+        Hp = gauss_newton_hessian(res_phys, psi)
+        null = null_directions(Hp)
+        for k in range(null.shape[1]):
+            v = null[:, k]
+            for j in np.flatnonzero(np.abs(v) > 0.1):
+                pts = flat_profile(f_phys, psi, ev.f, j, v, plo - 3, phi + 3, options)
+                flat[pids[j]] = pts
+                if pts and max(abs(d) for _, d in pts) < 0.05:
+                    structural.add(pids[j])
+    t_end = time.perf_counter()
+    rows = _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, options)
+    prof_rows = [
+        dict(parameter=name, value=10.0**v, delta_f=d)
+        for name, p in profiles.items()
+        for v, d in zip(p.values, p.delta, strict=True)
+    ] + [
+        dict(parameter=pid, value=phys[pid] * 10.0**off, delta_f=d)
+        for pid, pts in flat.items()
+        for off, d in pts
+    ]
+    n_par = len(coords.names) + obj.n_nuisance
+    meta = {
+        "cell_id": cell.cell_id,
+        "condition": cell.condition,
+        "scene": cell.scene,
+        "f": ev.f,
+        "rss": ev.rss,
+        "n_points": obj.n,
+        "n_parameters": n_par,
+        "noise_sd": math.sqrt(ev.rss / max(obj.n - n_par, 1)),
+        "status": status,
+        "nfev": obj.nevals,
+        "seed": {"entropy": options.seed, "spawn_key": list(seed.spawn_key)},
+        "time_fit_s": t_fit,
+        "time_profiles_s": t_end - t_prof,
+        "time_total_s": time.perf_counter() - t_start,
+        "scale": {"parameter": coords.scale_id, "value": coords.scale_value}
+        if hasattr(coords, "scale_id")
+        else {},
+        "null_directions": {"parameters": pids, "vectors": null.T.tolist()},
+        "truncation": ev.extra.get("truncation", 0.0),
+        "coordinates": coords.names,
+    }
+    starts_df = pd.DataFrame(
+        [
+            dict(start=s.index, f=s.f, delta_f=s.f - best.f, nfev=s.nfev, status=s.status)
+            for s in starts
+        ]
+    )
+    return CellFit(
+        cell, pd.DataFrame(rows), obj.curves(ev), starts_df, pd.DataFrame(prof_rows), meta
+    )
+
+
+def _profile_coordinate(obj, i, theta, f_best, lo, hi, se, cov, options):
+    nl = list(obj.nl_pos)
+    names = obj.coords.names
+    if i in nl:
+        k = nl.index(i)
+        others = [j for j in range(len(nl)) if j != k]
+        base_nl = theta[nl]
+
+        def res_of(x, o):
+            th = base_nl.copy()
+            th[k] = x
+            th[others] = o
+            return obj.evaluate(th).residuals
+
+        o_lo, o_hi = lo[nl][others], hi[nl][others]
+        start = base_nl[others]
+        idx = [nl[j] for j in others]
+    else:
+        name = names[i]
+
+        def res_of(x, o):
+            return obj.evaluate(o, fixed={name: 10.0**x}).residuals
+
+        o_lo, o_hi, start, idx = lo[nl], hi[nl], theta[nl], nl
+    slope = None
+    if np.isfinite(cov[i, i]) and cov[i, i] > 0:
+        slope = cov[idx, i] / cov[i, i]  # regression of the others on x along the valley
+    return profile(
+        res_of, names[i], theta[i], start, f_best, (lo[i], hi[i]), o_lo, o_hi, se, options, slope
+    )
+
+
+def _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, options):
+    z = norm.ppf(0.5 + options.level / 2)
+    coords = obj.coords
+    rows = []
+
+    def add(name, kind, value, lo_, hi_, ident):
+        rows.append(
+            dict(
+                cell_id=cell.cell_id,
+                condition=cell.condition,
+                scene=cell.scene,
+                parameter=name,
+                kind=kind,
+                value=float(value),
+                ci_low=float(lo_),
+                ci_high=float(hi_),
+                identifiability=ident,
+                unit=unit_of(name),
+            )
+        )
+
+    def wald(pid):
+        """Interval of a physical parameter from the coordinates' covariance (scale fixed)."""
+        h = 1e-6
+        base = math.log10(phys[pid])
+        grad = np.empty(theta.size)
+        for j in range(theta.size):
+            th = theta.copy()
+            th[j] += h
+            grad[j] = (math.log10(coords.to_physical(th)[pid]) - base) / h
+        var = float(grad @ cov @ grad)
+        if not np.isfinite(var) or var < 0:
+            return -np.inf, np.inf
+        sd = math.sqrt(var)
+        return 10.0 ** (base - z * sd), 10.0 ** (base + z * sd)
+
+    names = coords.names
+    # physical parameters, in table order (pulse parameters numbered)
+    ids = []
+    for pid in scene_specs:
+        if cell.scene == "strain_energy" and pid in PULSE_IDS:
+            ids += [f"{pid}_{i}" for i in range(1, len(cell.pulses) + 1)]
+        else:
+            ids.append(pid)
+    for pid in ids:
+        value = phys[pid]
+        if pid not in pspecs:
+            add(pid, "parameter", value, value, value, "fixed")
+        elif pid in profiles:
+            p = profiles[pid]
+            add(pid, "parameter", value, 10.0 ** p.ci[0], 10.0 ** p.ci[1], p.identifiability)
+        elif pid in structural:
+            lo_, hi_ = wald(pid)
+            add(pid, "parameter", value, lo_, hi_, "structurally_non_identifiable")
+        else:  # identified through combinations that are not coordinates (e.g. BM mode)
+            lo_, hi_ = wald(pid)
+            add(
+                pid,
+                "parameter",
+                value,
+                lo_,
+                hi_,
+                "identifiable" if np.isfinite(hi_) else "practically_non_identifiable",
+            )
+    for name, value in coords.combinations(phys).items():
+        if name in ids:
+            continue
+        if name in profiles:
+            p = profiles[name]
+            add(name, "combination", value, 10.0 ** p.ci[0], 10.0 ** p.ci[1], p.identifiability)
+        elif name not in names:
+            add(name, "combination", value, value, value, "fixed")
+    return rows

@@ -1,0 +1,103 @@
+r"""The strain-energy objective (substrate scene).
+
+.. math::
+
+    r_i = W_i - W(t_i), \qquad f = n \log(\mathrm{RSS}/n) \quad (\mathrm{RSS\ in\ pJ}^2),
+
+with W from the modal solution (:func:`rhofit.solvers.simulate`, ``exact``) for the physical
+parameters of the coordinates (:class:`~rhofit.fit.coords.EnergyCoords`). Every coordinate is
+a Nelder–Mead dimension. :math:`f` is :math:`-2\log` of the Gaussian likelihood with the
+noise variance profiled out (up to a constant).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from rhofit.fit.coords import EnergyCoords
+from rhofit.fit.evaluation import Evaluation, check_finite
+from rhofit.io.sheet import Cell
+from rhofit.model import MaxwellBar
+from rhofit.protocol import Pulse, StressProtocol
+from rhofit.solvers import Request, SolverOptions, simulate
+
+__all__ = ["EnergyObjective"]
+
+
+class EnergyObjective:
+    """A strain-energy trace of one cell against the substrate scene."""
+
+    def __init__(
+        self, cell: Cell, trace: pd.DataFrame, coords: EnergyCoords, tol: float = 1e-5
+    ) -> None:
+        self.cell, self.coords, self.tol = cell, coords, tol
+        self.t = trace["t_s"].to_numpy()
+        self.w = trace["strain_energy_pJ"].to_numpy()
+        self.n = self.t.size
+        self.n_nuisance = 0
+        self.nonlinear = list(coords.names)
+        self.linear: list[str] = []
+        self.nl_pos = list(range(len(coords.names)))
+        self.lin_pos: list[int] = []
+        self.nevals = 0
+
+    def model(self, phys: dict[str, float]) -> tuple[MaxwellBar, StressProtocol]:
+        c = self.cell
+        bar = MaxwellBar(
+            "substrate",
+            E_Pa=phys["E_Pa"],
+            eta_Pa_s=phys["eta_Pa_s"],
+            lp_um=phys["lp_um"],
+            width_um=c.width_um,
+            L_um=c.L_um,
+            l0_um=c.l0_um,
+        )
+        pulses = tuple(
+            Pulse(
+                a,
+                b,
+                phys[f"sigma_act_Pa_{i}"],
+                phys[f"tau_act_s_{i}"],
+                phys[f"tau_rel_s_{i}"],
+                phys[f"sigma_rel_Pa_{i}"],
+            )
+            for i, (a, b) in enumerate(c.pulses, start=1)
+        )
+        return bar, StressProtocol(phys["sigma_out_Pa"], pulses)
+
+    def predict(self, phys: dict[str, float], t: np.ndarray | None = None) -> np.ndarray:
+        bar, prot = self.model(phys)
+        t = self.t if t is None else t
+        sol = simulate(
+            bar,
+            prot,
+            Request(t_s=t, strain_energy=True),
+            "exact",
+            SolverOptions(tol=self.tol, max_modes=4096, strict=False),
+        )
+        return sol.strain_energy_pJ
+
+    def evaluate(self, theta: np.ndarray, fixed: dict | None = None) -> Evaluation:
+        self.nevals += 1
+        theta = np.asarray(theta, dtype=float)
+        phys = self.coords.to_physical(theta)
+        res = self.w - self.predict(phys)
+        rss = float(res @ res)
+        check_finite(rss, self.cell, phys)
+        f = self.n * math.log(max(rss, 1e-300) / self.n)
+        return Evaluation(f, rss, theta, res, {})
+
+    def evaluate_physical(self, phys: dict[str, float]) -> np.ndarray:
+        """Residuals at physical parameters, computed with them directly."""
+        self.nevals += 1
+        res = self.w - self.predict(phys)
+        check_finite(float(res @ res), self.cell, phys)
+        return res
+
+    def curves(self, ev: Evaluation, dt: float = 5.0) -> pd.DataFrame:
+        phys = self.coords.to_physical(ev.theta)
+        t = np.arange(dt, self.t.max() + dt / 2, dt)
+        return pd.DataFrame({"t_s": t, "strain_energy_pJ": self.predict(phys, t)})

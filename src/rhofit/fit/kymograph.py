@@ -1,0 +1,283 @@
+r"""The kymograph objective with its linear parameters and nuisances solved inside.
+
+Marked points :math:`x_{pi}` (path p, time :math:`t_{pi}`) against the material path
+through the reference position :math:`X_p`:
+
+.. math::
+
+    r_{pi} = x_{pi} - X_p - u(X_p, t_{pi}), \qquad f = n \log(\mathrm{RSS}/n).
+
+On glass u is linear in the stresses divided by the friction,
+:math:`s_j = \sigma_j/\gamma` (µm²/s), :math:`u = \sum_j s_j U_j(X, t; \tau, \ell,
+\tau_{act}, \tau_{rel})`, where :math:`U_j` is the response to a unit :math:`s_j`. The
+objective takes the non-linear coordinates (log10 of τ, ℓ, τ_act, τ_rel: Nelder–Mead's
+dimensions) and solves, for them, the reference positions :math:`X_p` and the
+:math:`s_j` by Gauss–Newton on the joint least-squares problem (variable projection;
+Jacobian :math:`\partial r/\partial X_p = -(1 + \partial_X u)`,
+:math:`\partial r/\partial s_j = -U_j`), the :math:`s_j` kept within their bounds. Any
+:math:`s_j` can be held fixed instead (for its profile).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from rhofit.fit.coords import STRESSES, KymographCoords
+from rhofit.fit.evaluation import Evaluation, check_finite
+from rhofit.io.sheet import Cell
+from rhofit.model import MaxwellBar
+from rhofit.protocol import Pulse, StressProtocol
+from rhofit.solvers import Request, SolverOptions, simulate
+from rhofit.solvers.exact import ModalField
+
+__all__ = ["KymographObjective", "LINEAR"]
+
+LINEAR = tuple(s.replace("_Pa", "_over_gamma_um2_per_s") for s in STRESSES)
+
+
+class KymographObjective:
+    """Marked paths of one kymograph cell against the glass scene."""
+
+    def __init__(
+        self, cell: Cell, paths: pd.DataFrame, coords: KymographCoords, tol: float = 1e-5
+    ) -> None:
+        self.cell, self.coords, self.tol = cell, coords, tol
+        self.path_ids = list(dict.fromkeys(paths["path_id"]))
+        self.t = np.unique(paths["t_s"].to_numpy())
+        index = {pid: j for j, pid in enumerate(self.path_ids)}
+        self.p_idx = paths["path_id"].map(index).to_numpy()
+        self.t_idx = np.searchsorted(self.t, paths["t_s"].to_numpy())
+        self.x_obs = paths["x_um"].to_numpy()
+        self.n = self.x_obs.size
+        first = paths.groupby("path_id", sort=False)["x_um"].first()
+        self.X0 = first.reindex(self.path_ids).to_numpy()
+        self.n_nuisance = len(self.path_ids)
+        names = coords.names
+        self.linear = [n for n in names if n in LINEAR]
+        self.nonlinear = [n for n in names if n not in LINEAR]
+        self.lin_pos = [names.index(n) for n in self.linear]
+        self.nl_pos = [names.index(n) for n in self.nonlinear]
+        lo = np.array([c.lower for c in coords.coords])
+        hi = np.array([c.upper for c in coords.coords])
+        self.lin_lo, self.lin_hi = 10.0 ** lo[self.lin_pos], 10.0 ** hi[self.lin_pos]
+        self.nevals = 0
+
+    # --- the model of unit stresses --------------------------------------------------------
+    def _nonlinear_values(self, theta_nl: np.ndarray) -> dict[str, float]:
+        v = dict(zip(self.nonlinear, (10.0 ** np.asarray(theta_nl)).tolist(), strict=True))
+        for t in ("tau_act_s", "tau_rel_s"):
+            v.setdefault(t, self.coords.specs[t].nominal)
+        return v
+
+    def unit_fields(self, theta_nl: np.ndarray) -> dict[str, ModalField]:
+        """Responses to a unit s_j (gamma = 1) for every stress that moves the paths."""
+        v = self._nonlinear_values(theta_nl)
+        c = self.coords.c
+        eta = v["ell_um"] ** 2 / c
+        bar = MaxwellBar(
+            "glass",
+            E_Pa=eta / v["tau_s"],
+            eta_Pa_s=eta,
+            gamma_Pa_s_per_um2=1.0,
+            L_um=self.cell.L_um,
+            l0_um=self.cell.l0_um,
+        )
+        ta, tr = v["tau_act_s"], v["tau_rel_s"]
+        protocols = {
+            "sigma_out_over_gamma_um2_per_s": StressProtocol(1.0),
+            "sigma_act_over_gamma_um2_per_s": StressProtocol(
+                0.0, tuple(Pulse(a, b, 1.0, ta, tr, 0.0) for a, b in self.cell.pulses)
+            ),
+            "sigma_rel_over_gamma_um2_per_s": StressProtocol(
+                0.0, tuple(Pulse(a, b, 0.0, ta, tr, 1.0) for a, b in self.cell.pulses)
+            ),
+        }
+        probe = np.clip(np.abs(self.X0), 0.0, self.cell.L_um)
+        opts = SolverOptions(tol=self.tol, max_modes=4096, strict=False)
+        return {k: ModalField(bar, p, self.t, probe, opts) for k, p in protocols.items()}
+
+    def _fixed_stress_weights(self, theta_nl: np.ndarray) -> tuple[dict, dict]:
+        """Fixed stresses as s_j = w * s_scale (scale is a free stress) or s_j = const."""
+        co = self.coords
+        v = self._nonlinear_values(theta_nl)
+        prop, const = {}, {}
+        for s in STRESSES:
+            if s in co.free_stresses:
+                continue
+            name = s.replace("_Pa", "_over_gamma_um2_per_s")
+            sigma = co.specs[s].nominal
+            if co.scale_id in co.free_stresses:
+                prop[name] = (
+                    co.scale_id.replace("_Pa", "_over_gamma_um2_per_s"),
+                    sigma / co.scale_value,
+                )
+            else:  # gamma follows from the non-linear coordinates alone
+                f = {
+                    "E_Pa": v["ell_um"] ** 2 / (co.c * v["tau_s"]),
+                    "eta_Pa_s": v["ell_um"] ** 2 / co.c,
+                    "gamma_Pa_s_per_um2": 1.0,
+                }
+                gamma = co.scale_value / f[co.scale_id]
+                const[name] = sigma / gamma
+        return prop, const
+
+    # --- the inner problem ------------------------------------------------------------------
+    def evaluate(self, theta_nl: np.ndarray, fixed: dict[str, float] | None = None) -> Evaluation:
+        """f at the non-linear coordinates, X and the free s_j solved; ``fixed``: s_j held."""
+        self.nevals += 1
+        fixed = fixed or {}
+        fields = self.unit_fields(theta_nl)
+        widest = max(fields.values(), key=lambda fld: fld.modes)
+        prop, const = self._fixed_stress_weights(theta_nl)
+        free = [n for n in self.linear if n not in fixed]
+        lo = np.array([self.lin_lo[self.linear.index(n)] for n in free])
+        hi = np.array([self.lin_hi[self.linear.index(n)] for n in free])
+        L = self.cell.L_um
+        X = np.clip(self.X0.copy(), -L, L)
+        p, ti, m, n = self.p_idx, self.t_idx, X.size, self.n
+        s = np.clip(np.full(len(free), 0.1), lo, hi)  # u is linear in s: one step solves it
+        rows = np.arange(n)
+        iterations = 0
+        for _ in range(30):
+            iterations += 1
+            U, E = {}, {}
+            trig = widest.trig(X)
+            for name, fld in fields.items():
+                u, e = fld.displacement_and_strain(X, trig=trig)
+                U[name], E[name] = u[ti, p], e[ti, p]
+            # columns: free s_j (with the fixed stresses proportional to the scale stress)
+            cols, ecols = [], []
+            for name in free:
+                col, ecol = U[name].copy(), E[name].copy()
+                for dep, (base, w) in prop.items():
+                    if base == name:
+                        col += w * U[dep]
+                        ecol += w * E[dep]
+                cols.append(col)
+                ecols.append(ecol)
+            offset = np.zeros(n)
+            eoff = np.zeros(n)
+            for name, val in list(fixed.items()) + list(const.items()):
+                offset += val * U[name]
+                eoff += val * E[name]
+                for dep, (base, w) in prop.items():
+                    if base == name:
+                        offset += val * w * U[dep]
+                        eoff += val * w * E[dep]
+            A = np.column_stack(cols) if cols else np.zeros((n, 0))
+            Ae = np.column_stack(ecols) if ecols else np.zeros((n, 0))
+            r = self.x_obs - X[p] - offset - A @ s
+            dudx = 1.0 + eoff + Ae @ s
+            J = np.zeros((n, m + len(free)))
+            J[rows, p] = dudx
+            J[:, m:] = A
+            delta, *_ = np.linalg.lstsq(J, r, rcond=None)
+            X_new = np.clip(X + delta[:m], -L, L)
+            s_new = np.clip(s + delta[m:], lo, hi) if free else s
+            # Gauss-Newton converges quadratically here: after a step below 1e-5 um (and 1e-5
+            # relative) the remaining error is ~1e-9, far below the optimiser's tolerance
+            done = np.max(np.abs(X_new - X)) < 1e-5 and (
+                not free or np.max(np.abs(s_new - s) / np.maximum(np.abs(s), 1e-30)) < 1e-5
+            )
+            X, s = X_new, s_new
+            if done:
+                break
+        trig = widest.trig(X)
+        U = {
+            name: fld.displacement_and_strain(X, strain=False, trig=trig)[0][ti, p]
+            for name, fld in fields.items()
+        }
+        svals = dict(zip(free, s.tolist(), strict=True)) | fixed
+        for name, (base, w) in prop.items():
+            svals[name] = w * svals[base]
+        svals |= const
+        model = sum(svals[name] * U[name] for name in U)
+        res = self.x_obs - X[p] - model
+        rss = float(res @ res)
+        theta = np.empty(len(self.coords.names))
+        theta[self.nl_pos] = theta_nl
+        for name, pos in zip(self.linear, self.lin_pos, strict=True):
+            theta[pos] = math.log10(svals[name])
+        check_finite(rss, self.cell, dict(zip(self.coords.names, 10.0**theta, strict=True)))
+        f = n * math.log(max(rss, 1e-300) / n)
+        trunc = max(fld.estimated_error for fld in fields.values())
+        return Evaluation(
+            f, rss, theta, res, {"X_um": X, "iterations": iterations, "truncation": trunc}
+        )
+
+    def evaluate_physical(self, phys: dict[str, float]) -> np.ndarray:
+        """Residuals at physical parameters, computed with them directly (X solved only).
+
+        Used to find non-identifiable directions of the physical parameters from the data.
+        """
+        self.nevals += 1
+        bar, prot = self.model(phys)
+        probe = np.clip(np.abs(self.X0), 0.0, self.cell.L_um)
+        fld = ModalField(
+            bar, prot, self.t, probe, SolverOptions(tol=self.tol, max_modes=4096, strict=False)
+        )
+        L = self.cell.L_um
+        X = np.clip(self.X0.copy(), -L, L)
+        p, ti, m = self.p_idx, self.t_idx, X.size
+        for _ in range(30):
+            u, e = fld.displacement_and_strain(X)
+            r = self.x_obs - X[p] - u[ti, p]
+            d = 1.0 + e[ti, p]
+            step = np.bincount(p, r * d, minlength=m) / np.bincount(p, d * d, minlength=m)
+            X = np.clip(X + step, -L, L)
+            if np.max(np.abs(step)) < 1e-5:
+                break
+        res = self.x_obs - X[p] - fld.displacement(X)[ti, p]
+        check_finite(float(res @ res), self.cell, phys)
+        return res
+
+    # --- outputs ------------------------------------------------------------------------------
+    def model(self, phys: dict[str, float]) -> tuple[MaxwellBar, StressProtocol]:
+        c = self.cell
+        bar = MaxwellBar(
+            "glass",
+            E_Pa=phys["E_Pa"],
+            eta_Pa_s=phys["eta_Pa_s"],
+            gamma_Pa_s_per_um2=phys["gamma_Pa_s_per_um2"],
+            L_um=c.L_um,
+            l0_um=c.l0_um,
+        )
+        pulses = tuple(
+            Pulse(
+                a,
+                b,
+                phys["sigma_act_Pa"],
+                phys["tau_act_s"],
+                phys["tau_rel_s"],
+                phys["sigma_rel_Pa"],
+            )
+            for a, b in c.pulses
+        )
+        return bar, StressProtocol(phys["sigma_out_Pa"], pulses)
+
+    def curves(self, ev: Evaluation, dt: float = 10.0) -> pd.DataFrame:
+        """Fitted material paths on a regular time grid, one row per path and time."""
+        phys = self.coords.to_physical(ev.theta)
+        X = ev.extra["X_um"]
+        t = np.arange(0.0, self.t.max() + dt / 2, dt)
+        bar, prot = self.model(phys)
+        sol = simulate(
+            bar, prot, Request(t_s=t, x_um=X, velocity=True), "exact", SolverOptions(tol=1e-7)
+        )
+        frames = []
+        for j, pid in enumerate(self.path_ids):
+            frames.append(
+                pd.DataFrame(
+                    {
+                        "path_id": pid,
+                        "t_s": t,
+                        "X_um": X[j],
+                        "x_um": X[j] + sol.displacement_um[:, j],
+                        "v_um_per_s": sol.velocity_um_per_s[:, j],
+                    }
+                )
+            )
+        return pd.concat(frames, ignore_index=True)

@@ -1,0 +1,66 @@
+"""Fit options from the pipeline's config, and the files a cell fit is written to.
+
+``write_fit(fit, "FIT.parquet")`` writes
+
+* ``FIT.parquet``: the parameters (schema in :mod:`rhofit.fit.cell`), with the fit's
+  ``meta`` (objective, noise, status, evaluations, seed, run times, scale choice, null
+  directions) in the parquet metadata (:func:`rhofit.io.tables.read_metadata`);
+* ``FIT.curves.parquet``, ``FIT.starts.parquet``, ``FIT.profiles.parquet``.
+
+Every file is written atomically, so an interrupted run leaves no partial output.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rhofit.fit.cell import CellFit
+from rhofit.fit.optimize import FitOptions
+from rhofit.io.tables import write_parquet
+
+__all__ = ["write_fit", "fit_options", "sibling"]
+
+
+def sibling(out: str | Path, kind: str) -> Path:
+    """``FIT.parquet`` -> ``FIT.<kind>.parquet``."""
+    out = Path(out)
+    return out.with_name(f"{out.stem}.{kind}{out.suffix}")
+
+
+def write_fit(fit: CellFit, out: str | Path, extra_meta: dict | None = None) -> list[Path]:
+    meta = dict(fit.meta) | (extra_meta or {})
+    paths = [
+        write_parquet(fit.curves, sibling(out, "curves"), {"cell_id": fit.cell.cell_id}),
+        write_parquet(fit.starts, sibling(out, "starts"), {"cell_id": fit.cell.cell_id}),
+        write_parquet(fit.profiles, sibling(out, "profiles"), {"cell_id": fit.cell.cell_id}),
+    ]
+    paths.append(write_parquet(fit.parameters, out, meta))  # last: its presence means done
+    return paths
+
+
+def fit_options(cfg: dict | None) -> FitOptions:
+    """FitOptions from the ``fit`` section of config.yaml (missing keys: defaults)."""
+    cfg = cfg or {}
+    kw = {}
+    simple = {
+        "n_starts": "n_starts",
+        "seed": "seed",
+        "start_spread_decades": "start_spread",
+        "simplex_step_decades": "simplex_step",
+        "xatol_decades": "xatol",
+        "fatol": "fatol",
+        "maxfev_per_dim": "maxfev_per_dim",
+        "solver_tol": "solver_tol",
+        "profiles": "profiles",
+        "level": "level",
+        "lp": "lp",
+        "profile_max_steps": "profile_max_steps",
+    }
+    for key, attr in simple.items():
+        if key in cfg:
+            kw[attr] = cfg[key]
+    if "scale" in cfg:
+        kw["scale"] = {
+            scene: (v["parameter"], float(v["value"])) for scene, v in cfg["scale"].items()
+        }
+    return FitOptions(**kw)

@@ -1,0 +1,139 @@
+"""The parameter table (``config/parameters.tsv``): PEtab-like, one row per parameter and scene.
+
+Columns: ``parameter_id, scene, scale (log10 | lin), lower, upper, nominal, estimate (0 | 1),
+unit, description``. Parameter ids are the keys of ``rhofit simulate``'s P.yaml; the
+strain-energy pulse parameters apply to every pulse.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from rhofit.io.errors import InputError
+
+__all__ = ["ParameterSpec", "read_parameter_table", "KYMOGRAPH_IDS", "ENERGY_IDS", "PULSE_IDS"]
+
+KYMOGRAPH_IDS = (
+    "E_Pa",
+    "eta_Pa_s",
+    "gamma_Pa_s_per_um2",
+    "sigma_act_Pa",
+    "sigma_rel_Pa",
+    "sigma_out_Pa",
+    "tau_act_s",
+    "tau_rel_s",
+)
+ENERGY_IDS = (
+    "E_Pa",
+    "eta_Pa_s",
+    "sigma_out_Pa",
+    "sigma_act_Pa",
+    "tau_act_s",
+    "tau_rel_s",
+    "sigma_rel_Pa",
+    "lp_um",
+)
+PULSE_IDS = ("sigma_act_Pa", "tau_act_s", "tau_rel_s", "sigma_rel_Pa")
+_COLUMNS = (
+    "parameter_id",
+    "scene",
+    "scale",
+    "lower",
+    "upper",
+    "nominal",
+    "estimate",
+    "unit",
+    "description",
+)
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    parameter_id: str
+    scene: str
+    scale: str
+    lower: float
+    upper: float
+    nominal: float
+    estimate: bool
+    unit: str = ""
+    description: str = ""
+
+
+def read_parameter_table(path: str | Path) -> dict[str, dict[str, ParameterSpec]]:
+    """``{scene: {parameter_id: spec}}``; every bad entry names the file and the line."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(path, "file not found") from None
+    rows = [
+        (n, r)
+        for n, r in enumerate(csv.reader(text.splitlines(), delimiter="\t"), 1)
+        if r and not r[0].startswith("#")
+    ]
+    if not rows:
+        raise InputError(path, "empty parameter table")
+    header_line, header = rows[0]
+    header = [h.strip() for h in header]
+    missing = [c for c in _COLUMNS[:7] if c not in header]
+    if missing:
+        raise InputError(path, f"missing column(s) {', '.join(missing)}", header_line)
+    table: dict[str, dict[str, ParameterSpec]] = {"kymograph": {}, "strain_energy": {}}
+    known = {"kymograph": KYMOGRAPH_IDS, "strain_energy": ENERGY_IDS}
+    for n, r in rows[1:]:
+        rec = dict(zip(header, (v.strip() for v in r), strict=False))
+        scene, pid = rec.get("scene", ""), rec.get("parameter_id", "")
+        if scene not in table:
+            raise InputError(path, f"scene must be kymograph or strain_energy, got {scene!r}", n)
+        if pid not in known[scene]:
+            raise InputError(
+                path,
+                f"unknown parameter {pid!r} for the {scene} scene; known: "
+                f"{', '.join(known[scene])}",
+                n,
+            )
+        if pid in table[scene]:
+            raise InputError(path, f"{pid} listed twice for the {scene} scene", n)
+        scale = rec.get("scale", "")
+        if scale not in ("log10", "lin"):
+            raise InputError(path, f"{pid}: scale must be log10 or lin, got {scale!r}", n)
+        try:
+            lo, hi, nom = (float(rec[c]) for c in ("lower", "upper", "nominal"))
+        except (KeyError, ValueError):
+            raise InputError(path, f"{pid}: lower, upper and nominal must be numbers", n) from None
+        if not all(map(math.isfinite, (lo, hi, nom))) or not lo <= nom <= hi:
+            raise InputError(
+                path, f"{pid}: need lower <= nominal <= upper, got {lo:g}, {nom:g}, {hi:g}", n
+            )
+        if scale == "log10" and lo <= 0:
+            raise InputError(path, f"{pid}: a log10 parameter needs lower > 0, got {lo:g}", n)
+        est = rec.get("estimate", "")
+        if est not in ("0", "1"):
+            raise InputError(path, f"{pid}: estimate must be 0 or 1, got {est!r}", n)
+        if est == "1" and scale != "log10":
+            raise InputError(
+                path,
+                f"{pid}: fitted parameters are fitted in log10 (positive "
+                "and scale-free); set scale log10 or estimate 0",
+                n,
+            )
+        table[scene][pid] = ParameterSpec(
+            pid,
+            scene,
+            scale,
+            lo,
+            hi,
+            nom,
+            est == "1",
+            rec.get("unit", ""),
+            rec.get("description", ""),
+        )
+    for scene, ids in known.items():
+        absent = [p for p in ids if p not in table[scene]]
+        if absent:
+            raise InputError(path, f"the {scene} scene lacks {', '.join(absent)}")
+    return table

@@ -1,0 +1,262 @@
+r"""Profile likelihoods, confidence intervals and the classification of identifiability.
+
+With :math:`f = n\log(\mathrm{RSS}/n)` (:math:`-2\log L` up to a constant), the profile of a
+coordinate :math:`\theta_i` is :math:`\Delta f(v) = \min_{\theta_{-i}} f(v, \theta_{-i}) - \hat
+f`, the other coordinates re-optimised by a bounded trust-region least-squares solver on the
+residuals (``scipy.optimize.least_squares``, far fewer evaluations than Nelder–Mead near an
+optimum), warm-started from the previous point of the walk moved along the Hessian's
+prediction; linear coordinates and nuisances are solved inside the objective. The 95 %
+interval is where :math:`\Delta f < \chi^2_1(0.95) = 3.84`. The walk starts with steps of
+half the Wald standard error (from a finite-difference Hessian), lengthens them where the
+profile is flat, and stops past the threshold or at the parameter's bound.
+
+Classification (see :func:`classify`): ``identifiable`` (the profile crosses the threshold
+on both sides), ``practically_non_identifiable`` (it does not, on at least one side, within
+the bounds: the interval is one-sided or open), ``structurally_non_identifiable`` (a
+direction of the physical parameters along which the data do not change f at all, found
+numerically from the Hessian of f in the physical parameters and confirmed by a profile
+that stays flat over decades).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.stats import chi2
+
+from rhofit.fit.optimize import FitOptions, nelder_mead
+
+__all__ = [
+    "Profile",
+    "profile",
+    "hessian",
+    "gauss_newton_hessian",
+    "classify",
+    "null_directions",
+    "flat_profile",
+    "refit",
+    "standard_errors",
+]
+
+
+@dataclass
+class Profile:
+    name: str
+    values: list = field(default_factory=list)  # log10 of the coordinate
+    delta: list = field(default_factory=list)  # f - f_best
+    better: float = 0.0  # lowest delta seen (< 0: the profile found a better optimum)
+    ci: tuple = (np.nan, np.nan)  # log10 bounds (-inf/+inf: open)
+    closed: tuple = (False, False)
+    identifiability: str = ""
+
+
+def hessian(fun: Callable[[np.ndarray], float], x: np.ndarray, h: float = 1e-2) -> np.ndarray:
+    """Central finite-difference Hessian (step h in the units of x)."""
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    f0 = fun(x)
+    H = np.zeros((n, n))
+    fp = np.empty(n)
+    fm = np.empty(n)
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = h
+        fp[i], fm[i] = fun(x + e), fun(x - e)
+        H[i, i] = (fp[i] - 2 * f0 + fm[i]) / h**2
+    for i in range(n):
+        for j in range(i + 1, n):
+            ei = np.zeros(n)
+            ej = np.zeros(n)
+            ei[i], ej[j] = h, h
+            fpp, fmm = fun(x + ei + ej), fun(x - ei - ej)
+            H[i, j] = H[j, i] = (fpp - fp[i] - fp[j] + 2 * f0 - fm[i] - fm[j] + fmm) / (2 * h**2)
+    return H
+
+
+def gauss_newton_hessian(
+    res_fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray, h: float = 1e-4
+) -> np.ndarray:
+    r"""Hessian of :math:`f = n\log(\mathrm{RSS}/n)` at an optimum from the residuals' Jacobian.
+
+    :math:`\nabla^2 f \approx (2n/\mathrm{RSS})\, J^T J` (the gradient term vanishes at the
+    optimum, the residuals' curvature is neglected as in Gauss–Newton). Only first
+    derivatives are differenced (central, step h in the units of x), so the result is
+    positive semi-definite and exactly singular along directions that leave every residual
+    unchanged, unlike a second-difference Hessian of a slightly noisy f.
+    """
+    x = np.asarray(x, dtype=float)
+    r0 = res_fun(x)
+    J = np.empty((r0.size, x.size))
+    for i in range(x.size):
+        e = np.zeros(x.size)
+        e[i] = h
+        J[:, i] = (res_fun(x + e) - res_fun(x - e)) / (2 * h)
+    return (2 * r0.size / float(r0 @ r0)) * (J.T @ J)
+
+
+def standard_errors(H: np.ndarray) -> np.ndarray:
+    """Wald standard errors of f = -2 log L: sqrt(diag(2 H^-1)); inf along flat directions."""
+    w, v = np.linalg.eigh(0.5 * (H + H.T))
+    scale = max(float(np.max(np.abs(w))), 1e-300)
+    inv = np.where(w > 1e-9 * scale, 1.0 / np.where(w > 0, w, 1.0), np.inf)
+    with np.errstate(invalid="ignore"):
+        var = 2.0 * np.einsum("ik,k,ik->i", v, inv, v)
+    return np.sqrt(np.where(np.isnan(var), np.inf, var))
+
+
+def null_directions(H: np.ndarray, flat: float = 0.1) -> np.ndarray:
+    """Eigenvectors (columns) of the Hessian of f along which f is flat.
+
+    H is in log10 units and f in chi-square units: along an eigenvector with eigenvalue w, a
+    step of one decade changes f by w/2. Directions with w < ``flat`` (a tenfold change
+    costs less than 0.05) are returned; they are then checked by profiles. Use the
+    Gauss–Newton Hessian (:func:`gauss_newton_hessian`): a second-difference Hessian of f
+    has errors of the order of f's third derivatives along strongly correlated directions.
+    """
+    w, v = np.linalg.eigh(0.5 * (H + H.T))
+    return v[:, np.abs(w) < flat]
+
+
+def refit(
+    res_of: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """Minimise the residuals over x within bounds; returns (x, f = n log(RSS/n))."""
+    x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
+    if x0.size == 0:
+        r = res_of(x0)
+    else:
+        sol = least_squares(
+            res_of,
+            x0,
+            bounds=(lo, hi),
+            method="trf",
+            diff_step=1e-4,
+            xtol=1e-6,
+            ftol=1e-8,
+            max_nfev=40 * x0.size,
+        )
+        x0, r = sol.x, sol.fun
+    n = r.size
+    return x0, n * float(np.log(max(float(r @ r), 1e-300) / n))
+
+
+def profile(
+    res_of: Callable[[float, np.ndarray], np.ndarray],
+    name: str,
+    x_best: float,
+    others_best: np.ndarray,
+    f_best: float,
+    bounds: tuple[float, float],
+    others_lo: np.ndarray,
+    others_hi: np.ndarray,
+    se: float,
+    options: FitOptions,
+    slope: np.ndarray | None = None,
+) -> Profile:
+    """Walk both sides of ``x_best``; ``res_of(x, others)`` gives the residuals.
+
+    ``slope``: d(others)/dx along the valley (from the Hessian), for the warm starts.
+    """
+    thr = chi2.ppf(options.level, 1)
+    prof = Profile(name, [x_best], [0.0])
+    lo_b, hi_b = bounds
+    slope = np.zeros(others_best.size) if slope is None else np.nan_to_num(slope)
+    base = float(np.clip(0.8 * se, 0.02, 0.5)) if np.isfinite(se) else 0.3
+    for direction in (-1.0, 1.0):
+        x, others, step = x_best, others_best.copy(), base
+        last = 0.0
+        for _ in range(options.profile_max_steps):
+            x_new = float(np.clip(x + direction * step, lo_b, hi_b))
+            if x_new == x:
+                break
+            start = np.clip(others + slope * (x_new - x), others_lo, others_hi)
+            x = x_new
+            others, fx = refit(lambda o, x=x: res_of(x, o), start, others_lo, others_hi)
+            d = fx - f_best
+            prof.values.append(x)
+            prof.delta.append(d)
+            prof.better = min(prof.better, d)
+            if d > thr + 0.5:
+                break
+            if d - last < 0.7:
+                step = min(1.6 * step, 0.6)
+            last = d
+    order = np.argsort(prof.values)
+    prof.values = list(np.asarray(prof.values)[order])
+    prof.delta = list(np.asarray(prof.delta)[order])
+    prof.ci, prof.closed = _interval(np.asarray(prof.values), np.asarray(prof.delta), x_best, thr)
+    prof.identifiability = classify(prof)
+    return prof
+
+
+def _interval(x: np.ndarray, d: np.ndarray, x0: float, thr: float):
+    i0 = int(np.argmin(np.abs(x - x0)))
+    lo, hi = -np.inf, np.inf
+    closed_lo = closed_hi = False
+    for i in range(i0, 0, -1):
+        if d[i - 1] >= thr > d[i]:
+            lo = x[i] + (x[i - 1] - x[i]) * (thr - d[i]) / (d[i - 1] - d[i])
+            closed_lo = True
+            break
+    for i in range(i0, x.size - 1):
+        if d[i + 1] >= thr > d[i]:
+            hi = x[i] + (x[i + 1] - x[i]) * (thr - d[i]) / (d[i + 1] - d[i])
+            closed_hi = True
+            break
+    return (lo, hi), (closed_lo, closed_hi)
+
+
+def classify(prof: Profile) -> str:
+    """identifiable if the interval closes on both sides, else practically non-identifiable."""
+    if all(prof.closed):
+        return "identifiable"
+    return "practically_non_identifiable"
+
+
+def flat_profile(
+    f_phys: Callable[[np.ndarray], float],
+    x_best: np.ndarray,
+    f_best: float,
+    index: int,
+    direction: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    options: FitOptions,
+    offsets: tuple[float, ...] = (-1.0, 1.0),
+) -> list[tuple[float, float]]:
+    """Profile of physical parameter ``index`` at the given log10 offsets, the others
+    re-optimised from a start moved along ``direction`` (a null direction of the Hessian).
+
+    Returns [(offset, delta f)]: all near 0 for a structurally non-identifiable parameter.
+    """
+    out = []
+    others_idx = [j for j in range(x_best.size) if j != index]
+    for off in offsets:
+        if abs(direction[index]) < 1e-12:
+            break
+        start = x_best + direction * (off / direction[index])
+        start = np.clip(start, lo, hi)
+        xi = x_best[index] + off
+
+        def g(o, xi=xi):
+            full = np.empty(x_best.size)
+            full[index] = xi
+            full[others_idx] = o
+            return f_phys(full)
+
+        _, fx, *_ = nelder_mead(
+            g,
+            start[others_idx],
+            lo[others_idx],
+            hi[others_idx],
+            options,
+            step=0.05,
+            maxfev=40 * len(others_idx),
+            xatol=1e-3,
+            fatol=1e-3,
+        )
+        out.append((off, fx - f_best))
+    return out
