@@ -12,11 +12,15 @@ report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/inputs.smk"
+include: "workflow/rules/fit.smk"
+include: "workflow/rules/pool.smk"
+include: "workflow/rules/figures.smk"
 include: "workflow/rules/verification.smk"
 include: "workflow/rules/synth.smk"
 
 
 rule all:
     input:
-        verification_outputs(),
+        final_outputs(),
     default_target: True

@@ -5,6 +5,8 @@
 cells: config/cells.tsv
 # conditions the sheet may use, in the order of the figures
 conditions: [3T3, zyxin_null, rescue]
+# known truth of the cells (the synthetic cohort); "" for experimental data
+truth: data/synthetic/truth.parquet
 
 fit:
   # parameter table (PEtab-like): what is fitted, scale, bounds, nominal values

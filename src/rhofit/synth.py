@@ -128,6 +128,7 @@ def combinations(p: dict, c: float) -> dict:
     }
     for key in ("sigma_act_Pa", "sigma_rel_Pa", "sigma_out_Pa"):
         out[key.replace("_Pa", "_over_gamma_um2_per_s")] = p[key] / p["gamma_Pa_s_per_um2"]
+        out[key.replace("_Pa", "_over_c_eta_per_s")] = p[key] / (c * p["eta_Pa_s"])
     return out
 
 
@@ -153,6 +154,8 @@ def _unit(name: str) -> str:
     base = name.rsplit("_", 1)[0] if name[-1].isdigit() else name
     if base.endswith("_um2_per_s"):
         return "um^2/s"
+    if base.endswith("_c_eta_per_s"):
+        return "1/s"
     return _UNITS.get(base, "")
 
 
@@ -270,7 +273,8 @@ def _kymograph_cell(
         frame_interval_s=dt,
         coord_units="pixel",
         center_x=center_px,
-        notes="synthetic; tidy copy in paths.csv, image in kymograph.tif",
+        image=str(cell_dir / "kymograph.tif"),
+        notes="synthetic; tidy copy in paths.csv",
     )
     truth_vals = {**p, **combinations(p, bar.c), "L_um": L, "l0_um": l0}
     return row, truth_vals
@@ -327,6 +331,7 @@ def _energy_cell(
         frame_interval_s="",
         coord_units="",
         center_x="",
+        image="",
         notes="synthetic",
     )
     truth_vals = {**p, "tau_s": tau, "L_um": L, "l0_um": l0, "width_um": width}
@@ -362,10 +367,12 @@ def make_cohort(
         else:
             row, vals = _energy_cell(cid, spec, rng, out)
             scene = "strain_energy"
-        try:
-            row["data"] = str(Path(row["data"]).resolve().relative_to(root))
-        except ValueError:
-            pass
+        for key in ("data", "image"):
+            if row[key]:
+                try:
+                    row[key] = str(Path(row[key]).resolve().relative_to(root))
+                except ValueError:
+                    pass
         rows.append(row)
         for name, value in vals.items():
             truth.append(

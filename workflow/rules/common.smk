@@ -1,11 +1,43 @@
 # Helpers shared by the rules (and only helpers: no rules here).
+from pathlib import Path
+
+import pandas as pd
 from snakemake.utils import validate
 
+from rhofit.io.sheet import read_cell_sheet
 
 validate(config, "../schemas/config.schema.yaml")
 
 VERIFICATION_DIR = "results/verification"
 VERIFICATION_TABLES = ("work_precision", "stiff_cases", "stability")
+
+# The cell sheet is the contract of the run: a bad row stops the workflow here, with the
+# file and line in the message; a bad data file fails only its own cell's job.
+CELLS = {c.cell_id: c for c in read_cell_sheet(config["cells"], tuple(config["conditions"]),
+                                               root=Path.cwd())}
+validate(pd.DataFrame([c.as_row(Path.cwd()) for c in CELLS.values()]),
+         "../schemas/cells.schema.yaml")
+KYMOGRAPH_CELLS = [cid for cid, c in CELLS.items() if c.scene == "kymograph"]
+ENERGY_CELLS = [cid for cid, c in CELLS.items() if c.scene == "strain_energy"]
+TRUTH = config.get("truth", "")
+HAS_TRUTH = bool(TRUTH) and Path(TRUTH).is_file()
+
+wildcard_constraints:
+    kcell="|".join(KYMOGRAPH_CELLS) or "__none__",
+    ecell="|".join(ENERGY_CELLS) or "__none__",
+
+
+def cell_data(wildcards):
+    """The input file of a cell (kymograph or strain energy)."""
+    for key in ("cell", "kcell", "ecell"):
+        cid = getattr(wildcards, key, None)
+        if cid is not None:
+            return str(CELLS[cid].data)
+    raise KeyError(f"no cell wildcard in {dict(wildcards)}")
+
+
+def fit_outputs():
+    return [f"results/fits/{cid}.parquet" for cid in CELLS]
 
 
 def verification_outputs():
@@ -13,4 +45,22 @@ def verification_outputs():
     out = [f"{VERIFICATION_DIR}/{name}.parquet" for name in VERIFICATION_TABLES]
     out += [f"{VERIFICATION_DIR}/{name}.png" for name in VERIFICATION_TABLES]
     out.append(f"{VERIFICATION_DIR}/summary.md")
+    return out
+
+
+def figure_outputs():
+    out = ["results/figures/boxplots_parameters.png", "results/figures/boxplots_combinations.png",
+           "results/figures/flow.png"]
+    out += [f"results/figures/kymographs/{cid}.png" for cid in KYMOGRAPH_CELLS]
+    out += [f"results/figures/strain_energy/{cid}.png" for cid in ENERGY_CELLS]
+    if any(CELLS[c].condition == "zyxin_null" for c in KYMOGRAPH_CELLS):
+        out.append("results/figures/zyxin_null_stiffening.png")
+    return out
+
+
+def final_outputs():
+    out = ["results/parameters.parquet", "results/fits.parquet", "results/inputs.txt"]
+    out += figure_outputs() + verification_outputs()
+    if HAS_TRUTH:
+        out += ["results/recovery.parquet", "results/recovery.md"]
     return out

@@ -3,6 +3,7 @@ description: rhofit pipeline configuration (config/config.yaml)
 type: object
 properties:
   cells: {type: string}
+  truth: {type: string}
   conditions:
     type: array
     items: {type: string}

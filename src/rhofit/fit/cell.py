@@ -39,7 +39,6 @@ from rhofit.fit.profiles import (
     gauss_newton_hessian,
     null_directions,
     profile,
-    standard_errors,
 )
 from rhofit.io.cells import read_cell_data
 from rhofit.io.sheet import Cell
@@ -66,6 +65,8 @@ def unit_of(name: str) -> str:
     base = head if tail.isdigit() else name
     if base.endswith("_um2_per_s"):
         return "um^2/s"
+    if base.endswith("_c_eta_per_s"):
+        return "1/s"
     if base.endswith("_sq_over_E_Pa"):
         return "Pa"
     return UNITS.get(base, "")
@@ -137,18 +138,32 @@ def fit_cell(
         return obj.evaluate(th[nl], fixed=fixed).residuals
 
     t_prof = time.perf_counter()
-    profiles, se = {}, np.full(theta.size, np.inf)
+    profiles = {}
     cov = np.full((theta.size, theta.size), np.nan)
     if options.profiles:
         if progress:
             progress("Gauss-Newton Hessian of the coordinates")
         H = gauss_newton_hessian(res_full, np.clip(theta, lo + 1e-3, hi - 1e-3))
-        se = standard_errors(H)
         cov = 2.0 * np.linalg.pinv(0.5 * (H + H.T))
-        for i, name in enumerate(coords.names):
+        # every coordinate and every combination of them that the tables report
+        targets = {name: np.eye(theta.size)[i] for i, name in enumerate(coords.names)}
+        for name in coords.combinations(coords.to_physical(theta)):
+            if name in targets or name in coords.physical_ids:
+                continue
+            grad = _log_gradient(
+                lambda th, name=name: coords.combinations(coords.to_physical(th))[name], theta
+            )
+            if grad is not None:
+                targets[name] = grad
+        for i, (name, a) in enumerate(targets.items()):
             if progress:
-                progress(f"profile {i + 1}/{len(coords.names)}: {name}")
-            profiles[name] = _profile_coordinate(obj, i, theta, ev.f, lo, hi, se[i], cov, options)
+                progress(f"profile {i + 1}/{len(targets)}: {name}")
+            prof = _profile_combination(obj, a, name, theta, ev.f, lo, hi, cov, options)
+            on_bound = (a != 0) & ((theta - lo < 1e-3) | (hi - theta < 1e-3))
+            if np.any(on_bound):
+                # an optimum on a bound is no interior estimate: the interval is open there
+                prof.identifiability = "practically_non_identifiable"
+            profiles[name] = prof
     better = min((p.better for p in profiles.values()), default=0.0)
     if better < -0.05:
         status += f"; a profile found a better optimum (delta f = {better:.3g})"
@@ -176,7 +191,7 @@ def fit_cell(
         for k in range(null.shape[1]):
             v = null[:, k]
             for j in np.flatnonzero(np.abs(v) > 0.1):
-                pts = flat_profile(f_phys, psi, ev.f, j, v, plo - 3, phi + 3, options)
+                pts = flat_profile(f_phys, psi, ev.f, j, v, plo - 3, phi + 3)
                 flat[pids[j]] = pts
                 if pts and max(abs(d) for _, d in pts) < 0.05:
                     structural.add(pids[j])
@@ -225,36 +240,68 @@ def fit_cell(
     )
 
 
-def _profile_coordinate(obj, i, theta, f_best, lo, hi, se, cov, options):
-    nl = list(obj.nl_pos)
+def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options):
+    """Profile of c = a . theta (log10 of a coordinate or of a combination of them).
+
+    Every reported combination is linear in the log coordinates. One coordinate with a
+    non-zero weight (a linear one if there is one, solved for inside the objective; else
+    the non-linear one of largest weight) is eliminated, c is stepped, and the other
+    non-linear coordinates are re-optimised.
+    """
+    nl, lin = list(obj.nl_pos), list(obj.lin_pos)
     names = obj.coords.names
-    if i in nl:
-        k = nl.index(i)
-        others = [j for j in range(len(nl)) if j != k]
-        base_nl = theta[nl]
+    a = np.asarray(a, dtype=float)
+    c0 = float(a @ theta)
+    bounds = (float(np.sum(np.minimum(a * lo, a * hi))), float(np.sum(np.maximum(a * lo, a * hi))))
+    used_lin = [j for j in lin if abs(a[j]) > 1e-9]
+    if used_lin:  # pivot on the linear coordinate: hold it at the value that gives c
+        k = used_lin[0]
+        pivot_name = names[k]
 
-        def res_of(x, o):
-            th = base_nl.copy()
-            th[k] = x
-            th[others] = o
-            return obj.evaluate(th).residuals
+        def res_of(c, o):
+            rest = float(sum(a[j] * o[nl.index(j)] for j in nl if abs(a[j]) > 1e-9))
+            return obj.evaluate(o, fixed={pivot_name: 10.0 ** ((c - rest) / a[k])}).residuals
 
-        o_lo, o_hi = lo[nl][others], hi[nl][others]
-        start = base_nl[others]
-        idx = [nl[j] for j in others]
+        o_idx = nl
+        start = theta[nl]
     else:
-        name = names[i]
+        k = max(nl, key=lambda j: abs(a[j]))
+        others = [j for j in nl if j != k]
 
-        def res_of(x, o):
-            return obj.evaluate(o, fixed={name: 10.0**x}).residuals
+        def res_of(c, o):
+            th = theta.copy()
+            th[others] = o
+            th[k] = (c - float(a[others] @ o)) / a[k]
+            th[k] = float(np.clip(th[k], lo[k], hi[k]))
+            return obj.evaluate(th[nl]).residuals
 
-        o_lo, o_hi, start, idx = lo[nl], hi[nl], theta[nl], nl
-    slope = None
-    if np.isfinite(cov[i, i]) and cov[i, i] > 0:
-        slope = cov[idx, i] / cov[i, i]  # regression of the others on x along the valley
+        o_idx = others
+        start = theta[others]
+    var = float(a @ cov @ a)
+    se = math.sqrt(var) if np.isfinite(var) and var > 0 else np.inf
+    slope = (cov[o_idx] @ a) / var if np.isfinite(se) else None
     return profile(
-        res_of, names[i], theta[i], start, f_best, (lo[i], hi[i]), o_lo, o_hi, se, options, slope
+        res_of, name, c0, start, f_best, bounds, lo[o_idx], hi[o_idx], se, options, slope
     )
+
+
+def _log_gradient(fun, theta: np.ndarray, h: float = 1e-6) -> np.ndarray | None:
+    """d log10 fun / d theta (theta in log10 units); None if fun does not depend on theta."""
+    base = math.log10(fun(theta))
+    grad = np.empty(theta.size)
+    for j in range(theta.size):
+        th = theta.copy()
+        th[j] += h
+        grad[j] = (math.log10(fun(th)) - base) / h
+    return grad if np.any(np.abs(grad) > 1e-6) else None
+
+
+def _wald(value: float, grad: np.ndarray, cov: np.ndarray, z: float) -> tuple[float, float]:
+    var = float(grad @ cov @ grad)
+    if not np.isfinite(var) or var < 0:
+        return -np.inf, np.inf
+    sd = math.sqrt(var)
+    return value * 10.0 ** (-z * sd), value * 10.0 ** (z * sd)
 
 
 def _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, options):
@@ -280,18 +327,10 @@ def _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural
 
     def wald(pid):
         """Interval of a physical parameter from the coordinates' covariance (scale fixed)."""
-        h = 1e-6
-        base = math.log10(phys[pid])
-        grad = np.empty(theta.size)
-        for j in range(theta.size):
-            th = theta.copy()
-            th[j] += h
-            grad[j] = (math.log10(coords.to_physical(th)[pid]) - base) / h
-        var = float(grad @ cov @ grad)
-        if not np.isfinite(var) or var < 0:
-            return -np.inf, np.inf
-        sd = math.sqrt(var)
-        return 10.0 ** (base - z * sd), 10.0 ** (base + z * sd)
+        grad = _log_gradient(lambda th: coords.to_physical(th)[pid], theta)
+        if grad is None:
+            return phys[pid], phys[pid]
+        return _wald(phys[pid], grad, cov, z)
 
     names = coords.names
     # physical parameters, in table order (pulse parameters numbered)

@@ -8,11 +8,17 @@ r"""Fit coordinates: the combinations of the parameters that the data of a scene
     \ (j = act, rel, out), \quad \tau_{act}, \quad \tau_{rel},
 
 because scaling :math:`E, \eta, \gamma` and every stress by one factor changes no path.
-Nelder–Mead runs on the log10 of these coordinates. Physical values follow from one *scale
-choice* (config ``fit.scale``): one of :math:`E, \eta, \gamma, \sigma_{act}, \sigma_{rel},
-\sigma_{out}` is set to a value; since every one of them is :math:`\gamma f_p(\text{coords})`
-(:math:`f_E = \ell^2/(c\tau)`, :math:`f_\eta = \ell^2/c`, :math:`f_\gamma = 1`,
-:math:`f_{\sigma_j} = s_j`), the scale fixes :math:`\gamma` and with it the rest.
+Nelder–Mead runs on the log10 of the non-linear coordinates (τ, ℓ, τ_act, τ_rel); the
+:math:`s_j` (µm²/s) enter the paths linearly and are solved inside the objective. Derived
+combinations, reported and profiled as well: the diffusivity :math:`D = \ell^2/\tau =
+cE/\gamma` (µm²/s), which is what the paths fix when the Maxwell time exceeds the record
+(τ and ℓ then slide together along :math:`\ell^2 \propto \tau`), and
+:math:`r_j = \sigma_j/(c\eta) = s_j/\ell^2` (1/s), fixed by the paths of a fibre shorter than
+its hydrodynamic length (which flows like a free viscous bar). Physical values follow from
+one *scale choice* (config ``fit.scale``): one of :math:`E, \eta, \gamma, \sigma_{act},
+\sigma_{rel}, \sigma_{out}` is set to a value; every one of them is
+:math:`\gamma f_p(\text{coords})` (:math:`f_E = \ell^2/(c\tau)`, :math:`f_\eta = \ell^2/c`,
+:math:`f_\gamma = 1`, :math:`f_{\sigma_j} = s_j`), so the scale fixes γ and with it the rest.
 
 **Strain energy (substrate, l_p fixed).** The energy depends on
 :math:`\tau = \eta/E`, :math:`q_j = \sigma_j^2/E` and the time constants (scaling
@@ -32,10 +38,27 @@ import numpy as np
 from rhofit.fit.parameters import ParameterSpec
 from rhofit.model import BanerjeeMarchetti, lame_factor
 
-__all__ = ["Coordinate", "KymographCoords", "EnergyCoords", "STRESSES"]
+__all__ = [
+    "Coordinate",
+    "KymographCoords",
+    "EnergyCoords",
+    "STRESSES",
+    "rate_name",
+    "friction_name",
+]
 
 STRESSES = ("sigma_act_Pa", "sigma_rel_Pa", "sigma_out_Pa")
 _L10 = math.log10
+
+
+def rate_name(stress: str) -> str:
+    """``sigma_act_Pa`` -> ``sigma_act_over_c_eta_per_s`` (derived r_j = s_j / ell^2)."""
+    return stress.replace("_Pa", "_over_c_eta_per_s")
+
+
+def friction_name(stress: str) -> str:
+    """``sigma_act_Pa`` -> ``sigma_act_over_gamma_um2_per_s`` (the fit coordinate s_j)."""
+    return stress.replace("_Pa", "_over_gamma_um2_per_s")
 
 
 @dataclass(frozen=True)
@@ -94,13 +117,7 @@ class KymographCoords:
         for s in self.free_stresses:
             lo, hi, nom = _spec_log(specs[s])
             coords.append(
-                Coordinate(
-                    s.replace("_Pa", "_over_gamma_um2_per_s"),
-                    "um^2/s",
-                    lo - gam[1],
-                    hi - gam[0],
-                    nom - gam[2],
-                )
+                Coordinate(friction_name(s), "um^2/s", lo - gam[1], hi - gam[0], nom - gam[2])
             )
         for t in ("tau_act_s", "tau_rel_s"):
             if specs[t].estimate:
@@ -124,7 +141,7 @@ class KymographCoords:
             "gamma_Pa_s_per_um2": 1.0,
         }
         for s in self.free_stresses:
-            f[s] = v[s.replace("_Pa", "_over_gamma_um2_per_s")]
+            f[s] = v[friction_name(s)]
         gamma = self.scale_value / f[self.scale_id]
         out = {p: gamma * fp for p, fp in f.items()}
         for s in STRESSES:
@@ -136,13 +153,13 @@ class KymographCoords:
 
     def combinations(self, phys: dict[str, float]) -> dict[str, float]:
         """Every identifiable combination (including those of fixed parameters)."""
-        g = phys["gamma_Pa_s_per_um2"]
-        out = {
-            "tau_s": phys["eta_Pa_s"] / phys["E_Pa"],
-            "ell_um": math.sqrt(self.c * phys["eta_Pa_s"] / g),
-        }
+        g, eta = phys["gamma_Pa_s_per_um2"], phys["eta_Pa_s"]
+        out = {"tau_s": eta / phys["E_Pa"], "ell_um": math.sqrt(self.c * eta / g)}
         for s in STRESSES:
-            out[s.replace("_Pa", "_over_gamma_um2_per_s")] = phys[s] / g
+            out[friction_name(s)] = phys[s] / g
+        out["diffusivity_um2_per_s"] = self.c * phys["E_Pa"] / g
+        for s in STRESSES:
+            out[rate_name(s)] = phys[s] / (self.c * eta)
         out["tau_act_s"], out["tau_rel_s"] = phys["tau_act_s"], phys["tau_rel_s"]
         return out
 

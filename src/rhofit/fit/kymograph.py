@@ -14,8 +14,9 @@ objective takes the non-linear coordinates (log10 of τ, ℓ, τ_act, τ_rel: Ne
 dimensions) and solves, for them, the reference positions :math:`X_p` and the
 :math:`s_j` by Gauss–Newton on the joint least-squares problem (variable projection;
 Jacobian :math:`\partial r/\partial X_p = -(1 + \partial_X u)`,
-:math:`\partial r/\partial s_j = -U_j`), the :math:`s_j` kept within their bounds. Any
-:math:`s_j` can be held fixed instead (for its profile).
+:math:`\partial r/\partial s_j = -U_j`), the :math:`s_j` kept within their bounds,
+warm-started from the previous evaluation. Any :math:`s_j` can be held fixed instead (for
+its profile).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from rhofit.fit.coords import STRESSES, KymographCoords
+from rhofit.fit.coords import STRESSES, KymographCoords, friction_name
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.io.sheet import Cell
 from rhofit.model import MaxwellBar
@@ -35,7 +36,7 @@ from rhofit.solvers.exact import ModalField
 
 __all__ = ["KymographObjective", "LINEAR"]
 
-LINEAR = tuple(s.replace("_Pa", "_over_gamma_um2_per_s") for s in STRESSES)
+LINEAR = tuple(friction_name(s) for s in STRESSES)
 
 
 class KymographObjective:
@@ -64,6 +65,9 @@ class KymographObjective:
         hi = np.array([c.upper for c in coords.coords])
         self.lin_lo, self.lin_hi = 10.0 ** lo[self.lin_pos], 10.0 ** hi[self.lin_pos]
         self.nevals = 0
+        # warm start of the inner Gauss-Newton: the X and s of the previous evaluation (the
+        # sequence of evaluations of a fit is deterministic, and so are its results)
+        self._warm: dict[str, np.ndarray] = {}
 
     # --- the model of unit stresses --------------------------------------------------------
     def _nonlinear_values(self, theta_nl: np.ndarray) -> dict[str, float]:
@@ -73,7 +77,7 @@ class KymographObjective:
         return v
 
     def unit_fields(self, theta_nl: np.ndarray) -> dict[str, ModalField]:
-        """Responses to a unit s_j (gamma = 1) for every stress that moves the paths."""
+        """Responses to a unit s_j (gamma = 1: a unit stress) for every stress."""
         v = self._nonlinear_values(theta_nl)
         c = self.coords.c
         eta = v["ell_um"] ** 2 / c
@@ -86,13 +90,14 @@ class KymographObjective:
             l0_um=self.cell.l0_um,
         )
         ta, tr = v["tau_act_s"], v["tau_rel_s"]
+        pulses = self.cell.pulses
         protocols = {
-            "sigma_out_over_gamma_um2_per_s": StressProtocol(1.0),
-            "sigma_act_over_gamma_um2_per_s": StressProtocol(
-                0.0, tuple(Pulse(a, b, 1.0, ta, tr, 0.0) for a, b in self.cell.pulses)
+            friction_name("sigma_out_Pa"): StressProtocol(1.0),
+            friction_name("sigma_act_Pa"): StressProtocol(
+                0.0, tuple(Pulse(a, b, 1.0, ta, tr, 0.0) for a, b in pulses)
             ),
-            "sigma_rel_over_gamma_um2_per_s": StressProtocol(
-                0.0, tuple(Pulse(a, b, 0.0, ta, tr, 1.0) for a, b in self.cell.pulses)
+            friction_name("sigma_rel_Pa"): StressProtocol(
+                0.0, tuple(Pulse(a, b, 0.0, ta, tr, 1.0) for a, b in pulses)
             ),
         }
         probe = np.clip(np.abs(self.X0), 0.0, self.cell.L_um)
@@ -100,20 +105,16 @@ class KymographObjective:
         return {k: ModalField(bar, p, self.t, probe, opts) for k, p in protocols.items()}
 
     def _fixed_stress_weights(self, theta_nl: np.ndarray) -> tuple[dict, dict]:
-        """Fixed stresses as s_j = w * s_scale (scale is a free stress) or s_j = const."""
+        """Fixed stresses as s_j = w * s_scale (the scale is a free stress) or s_j = const."""
         co = self.coords
         v = self._nonlinear_values(theta_nl)
         prop, const = {}, {}
         for s in STRESSES:
             if s in co.free_stresses:
                 continue
-            name = s.replace("_Pa", "_over_gamma_um2_per_s")
             sigma = co.specs[s].nominal
             if co.scale_id in co.free_stresses:
-                prop[name] = (
-                    co.scale_id.replace("_Pa", "_over_gamma_um2_per_s"),
-                    sigma / co.scale_value,
-                )
+                prop[friction_name(s)] = (friction_name(co.scale_id), sigma / co.scale_value)
             else:  # gamma follows from the non-linear coordinates alone
                 f = {
                     "E_Pa": v["ell_um"] ** 2 / (co.c * v["tau_s"]),
@@ -121,7 +122,7 @@ class KymographObjective:
                     "gamma_Pa_s_per_um2": 1.0,
                 }
                 gamma = co.scale_value / f[co.scale_id]
-                const[name] = sigma / gamma
+                const[friction_name(s)] = sigma / gamma
         return prop, const
 
     # --- the inner problem ------------------------------------------------------------------
@@ -136,9 +137,10 @@ class KymographObjective:
         lo = np.array([self.lin_lo[self.linear.index(n)] for n in free])
         hi = np.array([self.lin_hi[self.linear.index(n)] for n in free])
         L = self.cell.L_um
-        X = np.clip(self.X0.copy(), -L, L)
+        X = np.clip(self._warm.get("X", self.X0).copy(), -L, L)
         p, ti, m, n = self.p_idx, self.t_idx, X.size, self.n
-        s = np.clip(np.full(len(free), 0.1), lo, hi)  # u is linear in s: one step solves it
+        warm_s = self._warm.get("s", {})
+        s = np.clip([warm_s.get(name, 0.1) for name in free], lo, hi) if free else np.empty(0)
         rows = np.arange(n)
         iterations = 0
         for _ in range(30):
@@ -171,6 +173,8 @@ class KymographObjective:
             Ae = np.column_stack(ecols) if ecols else np.zeros((n, 0))
             r = self.x_obs - X[p] - offset - A @ s
             dudx = 1.0 + eoff + Ae @ s
+            if not (np.all(np.isfinite(r)) and np.all(np.isfinite(dudx))):
+                check_finite(math.nan, self.cell, self._nonlinear_values(theta_nl))
             J = np.zeros((n, m + len(free)))
             J[rows, p] = dudx
             J[:, m:] = A
@@ -190,6 +194,7 @@ class KymographObjective:
             name: fld.displacement_and_strain(X, strain=False, trig=trig)[0][ti, p]
             for name, fld in fields.items()
         }
+        self._warm = {"X": X.copy(), "s": dict(zip(free, s.tolist(), strict=True))}
         svals = dict(zip(free, s.tolist(), strict=True)) | fixed
         for name, (base, w) in prop.items():
             svals[name] = w * svals[base]
@@ -265,7 +270,13 @@ class KymographObjective:
         t = np.arange(0.0, self.t.max() + dt / 2, dt)
         bar, prot = self.model(phys)
         sol = simulate(
-            bar, prot, Request(t_s=t, x_um=X, velocity=True), "exact", SolverOptions(tol=1e-7)
+            bar,
+            prot,
+            Request(t_s=t, x_um=X, velocity=True),
+            "exact",
+            # for figures: 1e-6 of the largest value; early velocities after the stress step
+            # at t = 0 converge slowly and are taken at up to 8192 modes as they are
+            SolverOptions(tol=1e-6, max_modes=8192, strict=False),
         )
         frames = []
         for j, pid in enumerate(self.path_ids):

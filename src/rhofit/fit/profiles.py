@@ -27,7 +27,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import chi2
 
-from rhofit.fit.optimize import FitOptions, nelder_mead
+from rhofit.fit.optimize import FitOptions
 
 __all__ = [
     "Profile",
@@ -224,39 +224,20 @@ def flat_profile(
     direction: np.ndarray,
     lo: np.ndarray,
     hi: np.ndarray,
-    options: FitOptions,
     offsets: tuple[float, ...] = (-1.0, 1.0),
 ) -> list[tuple[float, float]]:
-    """Profile of physical parameter ``index`` at the given log10 offsets, the others
-    re-optimised from a start moved along ``direction`` (a null direction of the Hessian).
+    """Bounds on the profile of physical parameter ``index`` at the given log10 offsets.
 
-    Returns [(offset, delta f)]: all near 0 for a structurally non-identifiable parameter.
+    The point is moved along ``direction`` (a null direction of the Hessian) until the
+    parameter is shifted by the offset; f there bounds the profile from above (the profile
+    re-optimises the others, so it can only be lower) and the optimum bounds it from below.
+    Returns [(offset, f - f_best)]: within 0.05 of 0 at +-1 decade means the profile is flat
+    over two decades, i.e. the parameter is structurally non-identifiable.
     """
     out = []
-    others_idx = [j for j in range(x_best.size) if j != index]
+    if abs(direction[index]) < 1e-12:
+        return out
     for off in offsets:
-        if abs(direction[index]) < 1e-12:
-            break
-        start = x_best + direction * (off / direction[index])
-        start = np.clip(start, lo, hi)
-        xi = x_best[index] + off
-
-        def g(o, xi=xi):
-            full = np.empty(x_best.size)
-            full[index] = xi
-            full[others_idx] = o
-            return f_phys(full)
-
-        _, fx, *_ = nelder_mead(
-            g,
-            start[others_idx],
-            lo[others_idx],
-            hi[others_idx],
-            options,
-            step=0.05,
-            maxfev=40 * len(others_idx),
-            xatol=1e-3,
-            fatol=1e-3,
-        )
-        out.append((off, fx - f_best))
+        point = np.clip(x_best + direction * (off / direction[index]), lo, hi)
+        out.append((off, f_phys(point) - f_best))
     return out

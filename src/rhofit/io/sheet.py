@@ -30,7 +30,15 @@ __all__ = [
 DEFAULT_CONDITIONS = ("3T3", "zyxin_null", "rescue")
 SCENES = ("kymograph", "strain_energy")
 REQUIRED = ("cell_id", "condition", "scene", "data", "L_um", "l0_um", "pulses")
-OPTIONAL = ("width_um", "pixel_size_um", "frame_interval_s", "coord_units", "center_x", "notes")
+OPTIONAL = (
+    "width_um",
+    "pixel_size_um",
+    "frame_interval_s",
+    "coord_units",
+    "center_x",
+    "image",
+    "notes",
+)
 COLUMNS = REQUIRED + OPTIONAL
 COORD_UNITS = ("pixel", "calibrated")
 IMAGEJ_SUFFIXES = (".roi", ".zip", ".txt")
@@ -55,6 +63,7 @@ class Cell:
     frame_interval_s: float | None = None
     coord_units: str | None = None
     center_x: float | None = None
+    image: Path | None = None
     notes: str = ""
     extra: dict = field(default_factory=dict)
 
@@ -94,6 +103,15 @@ class Cell:
     def where(self, column: str | None = None) -> str:
         col = f", column {column}" if column else ""
         return f"cell {self.cell_id} (line {self.line}{col})"
+
+
+def _relative(path: Path, root: Path | None) -> Path:
+    if root is None:
+        return path
+    try:
+        return path.resolve().relative_to(Path(root).resolve())
+    except ValueError:
+        return path
 
 
 def parse_pulses(text: str) -> tuple[tuple[float, float], ...]:
@@ -248,6 +266,9 @@ def _parse_row(
     except ValueError as exc:
         raise InputError(path, f"column pulses: {exc}", line) from None
     opt: dict = {}
+    if rec.get("image"):
+        image = Path(rec["image"])
+        opt["image"] = image if image.is_absolute() else root / image
     if scene == "strain_energy":
         if not rec.get("width_um"):
             raise InputError(path, "column width_um: required for strain_energy cells", line)

@@ -16,7 +16,7 @@ import pyarrow.parquet as pq
 
 from rhofit.io.errors import InputError
 
-__all__ = ["write_parquet", "read_metadata", "read_csv_checked"]
+__all__ = ["write_parquet", "write_text", "read_metadata", "read_csv_checked"]
 
 _KEY = b"rhofit"
 
@@ -37,6 +37,21 @@ def write_parquet(df: pd.DataFrame, path: str | Path, metadata: dict | None = No
     os.close(fd)
     try:
         pq.write_table(table, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write text atomically (temporary file, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -1,0 +1,147 @@
+"""Boxplots of the fitted parameters per condition (the seed's Suppl. Fig. 6).
+
+Each cell is a point with its 95 % interval over the box of its condition: filled where the
+cell's data identify the quantity, hollow where they do not (practically or structurally
+non-identifiable; the value of a structurally non-identifiable parameter is set by the scale
+choice, stated in the title). Between conditions: two-sided Mann–Whitney U tests, Holm
+corrected over the pairs of a panel. Where the truth is known (synthetic cohort) it is
+drawn as a grey cross.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pandas as pd
+from scipy.stats import mannwhitneyu
+
+__all__ = ["boxplots", "mann_whitney_holm", "PARAMETERS", "COMBINATIONS", "LABELS"]
+
+PARAMETERS = (
+    "E_Pa",
+    "eta_Pa_s",
+    "gamma_Pa_s_per_um2",
+    "sigma_act_Pa",
+    "sigma_rel_Pa",
+    "tau_act_s",
+    "tau_rel_s",
+)
+COMBINATIONS = (
+    "tau_s",
+    "ell_um",
+    "sigma_act_over_gamma_um2_per_s",
+    "sigma_rel_over_gamma_um2_per_s",
+    "sigma_out_over_gamma_um2_per_s",
+    "tau_act_s",
+    "tau_rel_s",
+)
+LABELS = {
+    "E_Pa": "E (Pa)",
+    "eta_Pa_s": "eta (Pa s)",
+    "gamma_Pa_s_per_um2": "gamma (Pa s/um^2)",
+    "sigma_act_Pa": "sigma_act (Pa)",
+    "sigma_rel_Pa": "sigma_rel (Pa)",
+    "sigma_out_Pa": "sigma_out (Pa)",
+    "tau_act_s": "tau_act (s)",
+    "tau_rel_s": "tau_rel (s)",
+    "tau_s": "tau = eta/E (s)",
+    "ell_um": "ell = sqrt(c eta/gamma) (um)",
+    "sigma_act_over_gamma_um2_per_s": "sigma_act/gamma (um^2/s)",
+    "sigma_rel_over_gamma_um2_per_s": "sigma_rel/gamma (um^2/s)",
+    "sigma_out_over_gamma_um2_per_s": "sigma_out/gamma (um^2/s)",
+    "sigma_act_over_c_eta_per_s": "sigma_act/(c eta) (1/s)",
+    "sigma_rel_over_c_eta_per_s": "sigma_rel/(c eta) (1/s)",
+    "sigma_out_over_c_eta_per_s": "sigma_out/(c eta) (1/s)",
+}
+
+
+def mann_whitney_holm(groups: dict[str, np.ndarray]) -> list[tuple[str, str, float]]:
+    """Pairwise two-sided Mann–Whitney U p-values, Holm corrected: [(a, b, p_holm)]."""
+    pairs = [
+        (a, b)
+        for a, b in itertools.combinations(groups, 2)
+        if len(groups[a]) >= 2 and len(groups[b]) >= 2
+    ]
+    raw = []
+    for a, b in pairs:
+        x, y = groups[a], groups[b]
+        if np.ptp(np.concatenate([x, y])) == 0:
+            raw.append(1.0)
+        else:
+            raw.append(float(mannwhitneyu(x, y, alternative="two-sided").pvalue))
+    order = np.argsort(raw)
+    m = len(raw)
+    adj = np.empty(m)
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * raw[i]))
+        adj[i] = running
+    return [(a, b, float(p)) for (a, b), p in zip(pairs, adj, strict=True)]
+
+
+def boxplots(
+    params: pd.DataFrame,
+    names: tuple[str, ...],
+    conditions: list[str],
+    title: str,
+    scene: str = "kymograph",
+):
+    import matplotlib.pyplot as plt
+    import seaborn as sns
+
+    df = params[(params.scene == scene) & params.parameter.isin(names)].copy()
+    ncol = 4
+    nrow = int(np.ceil(len(names) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.8 * nrow), squeeze=False)
+    palette = dict(zip(conditions, sns.color_palette("deep", len(conditions)), strict=False))
+    for ax, name in zip(axes.flat, names, strict=False):
+        d = df[df.parameter == name]
+        d = d[d.condition.isin(conditions)]
+        if not len(d):
+            ax.set_visible(False)
+            continue
+        sns.boxplot(
+            data=d,
+            x="condition",
+            y="value",
+            order=conditions,
+            ax=ax,
+            whis=(0, 100),
+            color="0.92",
+            fliersize=0,
+            linewidth=1,
+            log_scale=True,
+        )
+        for k, cond in enumerate(conditions):
+            g = d[d.condition == cond].reset_index(drop=True)
+            xs = k + np.linspace(-0.25, 0.25, max(len(g), 1))[: len(g)]
+            for x, (_, r) in zip(xs, g.iterrows(), strict=True):
+                lo = r.ci_low if np.isfinite(r.ci_low) and r.ci_low > 0 else r.value / 1e3
+                hi = r.ci_high if np.isfinite(r.ci_high) else r.value * 1e3
+                ax.plot([x, x], [max(lo, 1e-30), hi], color=palette[cond], lw=0.8, alpha=0.7)
+                ident = r.identifiability == "identifiable"
+                ax.plot(
+                    x,
+                    r.value,
+                    "o",
+                    ms=5,
+                    mec=palette[cond],
+                    mfc=palette[cond] if ident else "white",
+                    mew=1.2,
+                    zorder=3,
+                )
+                if "truth" in r and np.isfinite(r.get("truth", np.nan)):
+                    ax.plot(x, r.truth, "x", color="0.35", ms=4, zorder=4)
+        vals = {c: d[d.condition == c].value.to_numpy() for c in conditions}
+        tests = mann_whitney_holm(vals)
+        text = "\n".join(f"{a} vs {b}: p = {p:.2g}" for a, b, p in tests)
+        ax.text(0.02, 0.98, text, transform=ax.transAxes, va="top", fontsize=6.5)
+        lo_v, hi_v = d.value.min(), d.value.max()
+        ax.set_ylim(lo_v / 4, hi_v * 8)
+        ax.set(title=LABELS.get(name, name), xlabel="", ylabel="")
+    for ax in list(axes.flat)[len(names) :]:
+        ax.set_visible(False)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,126 @@
+"""Per-cell figures: a kymograph with the marked and fitted paths (seed Suppl. Note Fig. 3),
+a strain-energy trace with its fit (seed Fig. 2f), and the zyxin-null comparison of the
+seed's Suppl. Note Fig. 4."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+__all__ = ["kymograph_figure", "strain_energy_figure", "stiffening_figure"]
+
+
+def _activation(ax, l0: float, pulses) -> None:
+    from matplotlib.patches import Rectangle
+
+    for t_on, t_off in pulses:
+        ax.add_patch(
+            Rectangle(
+                (-l0, t_on),
+                2 * l0,
+                t_off - t_on,
+                fill=False,
+                ec="tab:blue",
+                lw=1.2,
+                ls="--",
+                zorder=5,
+            )
+        )
+
+
+def kymograph_figure(
+    image: Path | None,
+    pixel_size_um: float | None,
+    frame_interval_s: float | None,
+    center_x: float | None,
+    marks: pd.DataFrame,
+    curves: pd.DataFrame,
+    l0: float,
+    pulses,
+    title: str,
+):
+    """Kymograph (x: position along the fibre, y: time downwards) with paths overlaid."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    if image is not None and Path(image).is_file() and pixel_size_um and frame_interval_s:
+        import tifffile
+
+        img = tifffile.imread(image)
+        w = img.shape[1]
+        x0 = -(center_x or w / 2) * pixel_size_um
+        extent = (x0, x0 + w * pixel_size_um, img.shape[0] * frame_interval_s, 0)
+        ax.imshow(img, cmap="gray", extent=extent, aspect="auto", interpolation="nearest")
+    else:
+        ax.invert_yaxis()
+    for _, g in curves.groupby("path_id"):
+        ax.plot(g.x_um, g.t_s, color="gold", lw=1.0)
+    ax.plot(marks.x_um, marks.t_s, "o", ms=2.5, mfc="none", mec="tab:red", mew=0.8)
+    _activation(ax, l0, pulses)
+    ax.set(xlabel="position along the fibre (um)", ylabel="time (s)", title=title)
+    ax.plot([], [], color="gold", label="fitted paths")
+    ax.plot([], [], "o", mfc="none", mec="tab:red", label="marked points")
+    ax.plot([], [], ls="--", color="tab:blue", label="activation region and window")
+    ax.legend(fontsize=7, loc="lower right")
+    return fig
+
+
+def strain_energy_figure(trace: pd.DataFrame, curve: pd.DataFrame, pulses, title: str):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 3.5))
+    for t_on, t_off in pulses:
+        ax.axvspan(t_on, t_off, color="tab:blue", alpha=0.15, lw=0)
+    ax.plot(trace.t_s, trace.strain_energy_pJ, ".", ms=2.5, color="0.3", label="measured")
+    ax.plot(curve.t_s, curve.strain_energy_pJ, color="tab:red", lw=1.3, label="fit")
+    ax.set(xlabel="time (s)", ylabel="strain energy (pJ)", title=title)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def stiffening_figure(
+    marks: pd.DataFrame,
+    own: pd.DataFrame,
+    stiff: pd.DataFrame,
+    wild: pd.DataFrame,
+    rms: dict[str, float],
+    l0: float,
+    pulses,
+    title: str,
+):
+    """Marked paths of a zyxin-null cell with its own fit and with wild-type parameters,
+    E -> infinity (seed Suppl. Note Fig. 4)."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 5.5))
+    styles = [
+        ("own fit", own, "gold", "-"),
+        ("wild type", wild, "tab:green", ":"),
+        ("wild type, E -> inf", stiff, "tab:purple", "--"),
+    ]
+    for label, cur, color, ls in styles:
+        for i, (_, g) in enumerate(cur.groupby("path_id")):
+            ax.plot(
+                g.x_um,
+                g.t_s,
+                color=color,
+                ls=ls,
+                lw=1.1,
+                label=f"{label} (rms {rms[label]:.2f} um)" if i == 0 else None,
+            )
+    ax.plot(
+        marks.x_um,
+        marks.t_s,
+        "o",
+        ms=2.5,
+        mfc="none",
+        mec="tab:red",
+        mew=0.8,
+        label="marked points",
+    )
+    _activation(ax, l0, pulses)
+    ax.invert_yaxis()
+    ax.set(xlabel="position along the fibre (um)", ylabel="time (s)", title=title)
+    ax.legend(fontsize=7, loc="lower right")
+    return fig

@@ -1,0 +1,166 @@
+"""Pooling per-cell fits, the truth under the scale choice, and the recovery benchmark.
+
+``results/parameters.parquet`` (:func:`pool_parameters`): one row per cell and quantity,
+``cell_id, condition, scene, parameter, kind, value, ci_low, ci_high, identifiability,
+unit`` and, where the truth is known, ``truth`` (the value the fit should find *under the
+scale choice*: a physical parameter the data cannot identify is scaled like the fit's, e.g.
+with sigma_act fixed at 5 kPa a cell whose true sigma_act is 4 kPa should report
+E_true x 5/4) and ``truth_unscaled``.
+
+``results/fits.parquet`` (:func:`pool_meta`): one row per cell with the fit's status,
+objective, noise, evaluations, seed and run times.
+
+``results/recovery.parquet`` (:func:`recovery`): per condition, scene and quantity the
+median relative error, the coverage of the intervals and the count of cells, over the
+cells whose fit classified the quantity identifiable.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from rhofit.io.tables import read_metadata
+
+__all__ = ["pool_parameters", "pool_meta", "recovery", "scaled_truth", "overall_coverage"]
+
+#: how each physical parameter follows the scale: p -> p * k**power
+_SCALING = {
+    "kymograph": {
+        "E_Pa": 1.0,
+        "eta_Pa_s": 1.0,
+        "gamma_Pa_s_per_um2": 1.0,
+        "sigma_act_Pa": 1.0,
+        "sigma_rel_Pa": 1.0,
+        "sigma_out_Pa": 1.0,
+    },
+    "strain_energy": {"E_Pa": 1.0, "eta_Pa_s": 1.0, "sigma_out_Pa": 0.5, "sigma_act_Pa": 0.5},
+}
+
+
+def _base(name: str) -> str:
+    head, _, tail = name.rpartition("_")
+    return head if tail.isdigit() and head else name
+
+
+def scaled_truth(truth: pd.DataFrame, scale: dict[str, tuple[str, float]]) -> pd.DataFrame:
+    """Truth table with a column ``scaled``: the values the fit should find under ``scale``.
+
+    ``scale``: ``{scene: (parameter, value)}`` as in config ``fit.scale``.
+    """
+    out = []
+    for (_, scene), grp in truth.groupby(["cell_id", "scene"], sort=False):
+        g = grp.copy()
+        g["scaled"] = g["value"]
+        if scene in scale:
+            pid, value = scale[scene]
+            true_scale = g.loc[g.parameter == pid, "value"]
+            if len(true_scale):
+                rule = _SCALING[scene]
+                k = (value / float(true_scale.iloc[0])) ** (1.0 / rule.get(_base(pid), 1.0))
+                powers = np.array([rule.get(_base(n), 0.0) for n in g.parameter])
+                g["scaled"] = g["value"] * k**powers
+        out.append(g)
+    return pd.concat(out, ignore_index=True) if out else truth.assign(scaled=[])
+
+
+def pool_parameters(
+    paths: Iterable[str | Path],
+    truth: pd.DataFrame | None = None,
+    scale: dict | None = None,
+    conditions: Iterable[str] | None = None,
+) -> pd.DataFrame:
+    """Concatenate the per-cell parameter tables, with the truth where known."""
+    frames = [pd.read_parquet(p) for p in paths]
+    df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    if truth is not None and len(df):
+        t = scaled_truth(truth, scale or {})
+        t = t.rename(columns={"scaled": "truth", "value": "truth_unscaled"})
+        df = df.merge(
+            t[["cell_id", "parameter", "truth", "truth_unscaled"]],
+            on=["cell_id", "parameter"],
+            how="left",
+        )
+    if conditions is not None and len(df):
+        order = {c: i for i, c in enumerate(conditions)}
+        df = (
+            df.assign(_o=df.condition.map(order))
+            .sort_values(["_o", "cell_id"], kind="stable")
+            .drop(columns="_o")
+        )
+    return df.reset_index(drop=True)
+
+
+def pool_meta(paths: Iterable[str | Path]) -> pd.DataFrame:
+    """One row per cell: the fit's metadata (status, objective, noise, nfev, seed, times)."""
+    rows = []
+    for p in paths:
+        m = read_metadata(p)
+        rows.append(
+            {
+                "cell_id": m["cell_id"],
+                "condition": m["condition"],
+                "scene": m["scene"],
+                "status": m["status"],
+                "f": m["f"],
+                "rss": m["rss"],
+                "n_points": m["n_points"],
+                "n_parameters": m["n_parameters"],
+                "noise_sd": m["noise_sd"],
+                "nfev": m["nfev"],
+                "seed_entropy": m["seed"]["entropy"],
+                "seed_spawn_key": m["seed"]["spawn_key"][0],
+                "time_fit_s": m["time_fit_s"],
+                "time_profiles_s": m["time_profiles_s"],
+                "time_total_s": m["time_total_s"],
+                "scale": f"{m['scale'].get('parameter', '')} = {m['scale'].get('value', '')}",
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def recovery(parameters: pd.DataFrame) -> pd.DataFrame:
+    """Relative error and interval coverage per condition, scene and quantity.
+
+    Only (cell, quantity) pairs the fit classified ``identifiable`` and with a known truth
+    count; ``n_cells`` is how many of a condition's cells that is, ``n_total`` how many
+    were fitted.
+    """
+    df = parameters.dropna(subset=["truth"]).copy()
+    if not len(df):
+        return pd.DataFrame()
+    df["rel_error"] = (df["value"] - df["truth"]).abs() / df["truth"].abs()
+    df["covered"] = (df["ci_low"] <= df["truth"]) & (df["truth"] <= df["ci_high"])
+    rows = []
+    for (cond, scene, par), g in df.groupby(["condition", "scene", "parameter"], sort=False):
+        ok = g[g.identifiability == "identifiable"]
+        rows.append(
+            {
+                "condition": cond,
+                "scene": scene,
+                "parameter": par,
+                "kind": g.kind.iloc[0],
+                "n_total": len(g),
+                "n_cells": len(ok),
+                "median_rel_error": float(ok.rel_error.median()) if len(ok) else math.nan,
+                "coverage": float(ok.covered.mean()) if len(ok) else math.nan,
+                "median_rel_error_all": float(g.rel_error.median()),
+                "classes": ", ".join(
+                    f"{k}: {v}" for k, v in g.identifiability.value_counts().sort_index().items()
+                ),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def overall_coverage(parameters: pd.DataFrame) -> float:
+    """Fraction of identifiable (cell, quantity) pairs whose interval covers the truth."""
+    df = parameters.dropna(subset=["truth"])
+    df = df[df.identifiability == "identifiable"]
+    if not len(df):
+        return math.nan
+    return float(((df.ci_low <= df.truth) & (df.truth <= df.ci_high)).mean())

@@ -1,0 +1,34 @@
+# Pool the per-cell fits into the tables a person opens with pandas; recovery of the truth.
+
+
+rule pool:
+    input:
+        fits=fit_outputs(),
+    output:
+        parameters="results/parameters.parquet",
+        fits="results/fits.parquet",
+    params:
+        truth=TRUTH if HAS_TRUTH else "",
+        scale=config["fit"]["scale"],
+        conditions=config["conditions"],
+    log:
+        "logs/pool.log",
+    conda:
+        "../envs/rhofit.yaml"
+    script:
+        "../scripts/pool.py"
+
+
+rule recovery:
+    input:
+        parameters="results/parameters.parquet",
+    output:
+        table="results/recovery.parquet",
+        text=report("results/recovery.md", caption="../report/recovery.rst",
+                    category="Fits"),
+    log:
+        "logs/recovery.log",
+    conda:
+        "../envs/rhofit.yaml"
+    script:
+        "../scripts/recovery.py"

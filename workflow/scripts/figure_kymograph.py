@@ -1,0 +1,37 @@
+"""Kymograph of one cell with its marked and fitted paths (thin)."""
+
+from pathlib import Path
+
+import pandas as pd
+
+from rhofit.io.cells import read_cell_data
+from rhofit.io.sheet import read_cell_sheet
+from rhofit.plots import save
+from rhofit.plots.cells import kymograph_figure
+from rhofit.scripting import logged
+
+snakemake = globals()["snakemake"]  # injected by Snakemake
+
+with logged(snakemake.log[0]):
+    cid = snakemake.wildcards.kcell
+    cells = {
+        c.cell_id: c
+        for c in read_cell_sheet(
+            snakemake.input.sheet, tuple(snakemake.params.conditions), root=Path.cwd()
+        )
+    }
+    cell = cells[cid]
+    marks = read_cell_data(cell).table
+    curves = pd.read_parquet(snakemake.input.curves)
+    fig = kymograph_figure(
+        cell.image,
+        cell.pixel_size_um,
+        cell.frame_interval_s,
+        cell.center_x if cell.coord_units == "pixel" else None,
+        marks,
+        curves,
+        cell.l0_um,
+        cell.pulses,
+        f"{cid} ({cell.condition})",
+    )
+    save(fig, snakemake.output.png)

@@ -1,0 +1,24 @@
+"""Pool the per-cell fits (thin: logging, then rhofit)."""
+
+import pandas as pd
+
+from rhofit.io.tables import write_parquet
+from rhofit.pool import pool_meta, pool_parameters
+from rhofit.scripting import logged
+
+snakemake = globals()["snakemake"]  # injected by Snakemake
+
+with logged(snakemake.log[0]):
+    truth = pd.read_parquet(snakemake.params.truth) if snakemake.params.truth else None
+    scale = {
+        scene: (v["parameter"], float(v["value"])) for scene, v in snakemake.params.scale.items()
+    }
+    params = pool_parameters(snakemake.input.fits, truth, scale, snakemake.params.conditions)
+    meta = pool_meta(snakemake.input.fits)
+    note = {
+        "scale": {k: list(v) for k, v in scale.items()},
+        "truth": snakemake.params.truth or None,
+    }
+    write_parquet(params, snakemake.output.parameters, note)
+    write_parquet(meta, snakemake.output.fits, note)
+    print(f"pooled {meta.shape[0]} cells, {params.shape[0]} rows")
