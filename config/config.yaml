@@ -31,6 +31,10 @@ fit:
   level: 0.95
   # steps of a profile walk on each side, at most
   profile_max_steps: 12
+  # identifiable: the 95 % profile interval closes on both sides (not by another coordinate's
+  # bound) and spans at most this factor; wider, the data bound the quantity but do not
+  # measure it (practically non-identifiable, interval kept)
+  identifiable_max_ratio: 2.0
   # The data fix only combinations of the parameters (docs/model.md): kymographs see
   # tau = eta/E, ell = sqrt(c eta/gamma), sigma/gamma and the time constants; strain
   # energy (lp fixed) sees tau and sigma^2/E. One parameter per scene sets the absolute

@@ -165,3 +165,22 @@ def test_check_inputs_fails_naming_file_and_line(tmp_path, capsys):
     assert f"{sheet}:5: column condition: unknown condition '3T4'" in out
     assert f"{broken}:6: column strain_energy_pJ: 'oops' is not a number" in out
     assert "28 of 30 cells passed" in out
+
+
+def test_marks_where_the_paths_bend_crowd_after_light_on_and_off(tmp_path):
+    from rhofit.synth import CohortSpec, _mark_frames
+
+    frames = np.arange(0.0, 2700.0 + 5.0, 10.0)
+    spec = CohortSpec(marking="bends")
+    t = frames[np.round(_mark_frames(spec, frames)).astype(int)]
+    uniform = frames[np.round(_mark_frames(CohortSpec(), frames)).astype(int)]
+    assert t.size == uniform.size == 13
+    near = (t >= 600) & (t < 900) | (t >= 1500) & (t < 1900)  # 300 s after on, 400 s after off
+    assert (
+        near.sum()
+        >= 6
+        > (((uniform >= 600) & (uniform < 900)) | (uniform >= 1500) & (uniform < 1900)).sum()
+    )
+    assert t.min() < 600 and t.max() > 1900  # the record is still covered
+    with pytest.raises(ValueError, match="marking must be 'uniform' or 'bends', got 'random'"):
+        make_cohort(tmp_path / "d", tmp_path / "c.tsv", CohortSpec(marking="random"))

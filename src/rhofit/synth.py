@@ -16,9 +16,9 @@ known. Per condition, each parameter is drawn log-normally around a median
 Kymograph cells (glass scene): a fibre of half length L in [20, 30] um, activation region
 5 um wide, light on from 600 s to 1500 s (900 s, as the seed), 10 s frames to 2700 s. A
 person marks 10 bright features (5 on each side, at stratified distances) at 13 frames
-spread over the record, with about a pixel (0.2 um) of marking noise. Written as a
-calibrated ImageJ TIFF (bright features along the true paths of 30 material points), the
-marked paths as an ImageJ ROI zip, and the same paths as a tidy CSV.
+spread over the record, with about a pixel (0.1 um, a 60x objective) of marking noise.
+Written as a calibrated ImageJ TIFF (bright features along the true paths of 30 material
+points), the marked paths as an ImageJ ROI zip, and the same paths as a tidy CSV.
 
 Strain-energy cells (substrate scene, 3T3 only): cell half length L in [20, 30] um, width
 in [20, 40] um, activated area 8-15 % of the cell (l0 = L sqrt(A_act/A_cell), seed eq. 1.18
@@ -103,7 +103,10 @@ class CohortSpec:
     strain_energy_cells: int = 6
     n_paths: int = 10
     n_points: int = 13
-    pixel_size_um: float = 0.2
+    # where the marks go along a path: "uniform" over the record, or "bends", denser where
+    # the path bends (after light on and light off), as a person clicking a segmented line
+    marking: str = "uniform"
+    pixel_size_um: float = 0.1
     frame_interval_s: float = 10.0
     record_s: float = 2700.0
     pulse_s: tuple[float, float] = (600.0, 1500.0)
@@ -120,11 +123,35 @@ class CohortSpec:
     area_fraction: tuple[float, float] = (0.08, 0.15)
 
 
+def _mark_frames(spec: CohortSpec, frames: np.ndarray) -> np.ndarray:
+    """Frame indices (fractional) of the marks of a path, before jitter.
+
+    ``uniform``: evenly over the record. ``bends``: the (k + 1/2)/n quantiles of a density
+    that is 40 % uniform and 30 % each an exponential of 150 s after light on and 200 s
+    after light off, where a fibre's path bends.
+    """
+    n = frames.size
+    if spec.marking == "uniform":
+        return np.linspace(0, n - 1, spec.n_points)
+    if spec.marking != "bends":
+        raise ValueError(f"marking must be 'uniform' or 'bends', got {spec.marking!r}")
+    t_on, t_off = spec.pulse_s
+    t = frames
+    dens = 0.4 / (t[-1] - t[0]) + sum(
+        w * np.where(t >= t0, np.exp(-(t - t0) / scale) / scale, 0.0)
+        for w, t0, scale in ((0.3, t_on, 150.0), (0.3, t_off, 200.0))
+    )
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (dens[1:] + dens[:-1]) * np.diff(t))])
+    q = (np.arange(spec.n_points) + 0.5) / spec.n_points * cdf[-1]
+    return np.interp(q, cdf, np.arange(n, dtype=float))
+
+
 def combinations(p: dict, c: float) -> dict:
     """Identifiable combinations of the glass kinematics, named as in the fit tables."""
     out = {
         "tau_s": p["eta_Pa_s"] / p["E_Pa"],
         "ell_um": math.sqrt(c * p["eta_Pa_s"] / p["gamma_Pa_s_per_um2"]),
+        "diffusivity_um2_per_s": c * p["E_Pa"] / p["gamma_Pa_s_per_um2"],
     }
     for key in ("sigma_act_Pa", "sigma_rel_Pa", "sigma_out_Pa"):
         out[key.replace("_Pa", "_over_gamma_um2_per_s")] = p[key] / p["gamma_Pa_s_per_um2"]
@@ -219,8 +246,8 @@ def _kymograph_cell(
     px = spec.pixel_size_um
     width_px = int(math.ceil(2 * L / px)) + 20
     center_px = width_px / 2.0
+    base = _mark_frames(spec, frames)
     for j in range(spec.n_paths):
-        base = np.linspace(0, n_frames - 1, spec.n_points)
         idx = np.clip(np.round(base + rng.uniform(-3, 3, base.size)), 0, n_frames - 1)
         idx = np.unique(idx.astype(int))
         x_mark = paths[idx, j] + rng.normal(0.0, spec.marking_noise_px * px, idx.size)

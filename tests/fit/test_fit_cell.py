@@ -17,23 +17,54 @@ from rhofit.solvers import Request, SolverOptions, simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE = read_parameter_table(ROOT / "config" / "parameters.tsv")
-TRUTH = dict(E_Pa=2300.0, eta_Pa_s=6.8e6, gamma_Pa_s_per_um2=3e4, sigma_act_Pa=5000.0,
-             sigma_rel_Pa=500.0, sigma_out_Pa=500.0, tau_act_s=60.0, tau_rel_s=120.0)
+TRUTH = dict(
+    E_Pa=2300.0,
+    eta_Pa_s=6.8e6,
+    gamma_Pa_s_per_um2=3e4,
+    sigma_act_Pa=5000.0,
+    sigma_rel_Pa=500.0,
+    sigma_out_Pa=500.0,
+    tau_act_s=60.0,
+    tau_rel_s=120.0,
+)
 SHEET_HEADER = "cell_id\tcondition\tscene\tdata\tL_um\tl0_um\tpulses\twidth_um\n"
 
 
 def _kymograph_cell(tmp_path, rng, noise=0.05, n_paths=6, n_points=10, truth=TRUTH):
-    bar = MaxwellBar("glass", E_Pa=truth["E_Pa"], eta_Pa_s=truth["eta_Pa_s"],
-                     gamma_Pa_s_per_um2=truth["gamma_Pa_s_per_um2"], L_um=25.0, l0_um=2.5)
-    prot = StressProtocol(truth["sigma_out_Pa"], (Pulse(600.0, 1500.0, truth["sigma_act_Pa"],
-                                                       truth["tau_act_s"], truth["tau_rel_s"],
-                                                       truth["sigma_rel_Pa"]),))
+    bar = MaxwellBar(
+        "glass",
+        E_Pa=truth["E_Pa"],
+        eta_Pa_s=truth["eta_Pa_s"],
+        gamma_Pa_s_per_um2=truth["gamma_Pa_s_per_um2"],
+        L_um=25.0,
+        l0_um=2.5,
+    )
+    prot = StressProtocol(
+        truth["sigma_out_Pa"],
+        (
+            Pulse(
+                600.0,
+                1500.0,
+                truth["sigma_act_Pa"],
+                truth["tau_act_s"],
+                truth["tau_rel_s"],
+                truth["sigma_rel_Pa"],
+            ),
+        ),
+    )
     X = np.array([-18.0, -9.0, -4.0, 4.5, 10.0, 17.0])[:n_paths]
     t = np.linspace(0.0, 2700.0, n_points)
     u = simulate(bar, prot, Request(t_s=t, x_um=X), "exact", SolverOptions(tol=1e-9))
-    rows = [pd.DataFrame({"path_id": f"p{j}", "t_s": t,
-                          "x_um": X[j] + u.displacement_um[:, j] + rng.normal(0, noise, t.size)})
-            for j in range(X.size)]
+    rows = [
+        pd.DataFrame(
+            {
+                "path_id": f"p{j}",
+                "t_s": t,
+                "x_um": X[j] + u.displacement_um[:, j] + rng.normal(0, noise, t.size),
+            }
+        )
+        for j in range(X.size)
+    ]
     pd.concat(rows).to_csv(tmp_path / "paths.csv", index=False)
     sheet = tmp_path / "cells.tsv"
     sheet.write_text(SHEET_HEADER + "k1\t3T3\tkymograph\tpaths.csv\t25\t2.5\t600:1500\t\n")
@@ -42,14 +73,22 @@ def _kymograph_cell(tmp_path, rng, noise=0.05, n_paths=6, n_points=10, truth=TRU
 
 
 def _energy_cell(tmp_path, rng, noise=0.005):
-    bar = MaxwellBar("substrate", E_Pa=2300.0, eta_Pa_s=2300.0 * 5454.0, lp_um=13.6,
-                     width_um=30.0, L_um=25.0, l0_um=8.0)
+    bar = MaxwellBar(
+        "substrate",
+        E_Pa=2300.0,
+        eta_Pa_s=2300.0 * 5454.0,
+        lp_um=13.6,
+        width_um=30.0,
+        L_um=25.0,
+        l0_um=8.0,
+    )
     pulses = (Pulse(300.0, 600.0, 6000.0, 60.0, 150.0), Pulse(1500.0, 1800.0, 5000.0, 80.0, 200.0))
     prot = StressProtocol(3000.0, pulses)
     t = np.arange(10.0, 2700.0, 10.0)
     w = simulate(bar, prot, Request(t_s=t, strain_energy=True), "exact").strain_energy_pJ
     pd.DataFrame({"t_s": t, "strain_energy_pJ": w + rng.normal(0, noise, t.size)}).to_csv(
-        tmp_path / "w.csv", index=False)
+        tmp_path / "w.csv", index=False
+    )
     sheet = tmp_path / "cells.tsv"
     sheet.write_text(SHEET_HEADER + "s1\t3T3\tstrain_energy\tw.csv\t25\t8\t300:600;1500:1800\t30\n")
     (cell,) = read_cell_sheet(sheet, root=tmp_path)
@@ -70,9 +109,11 @@ def _value(fit, name):
 
 def test_kymograph_recovers_the_identifiable_combinations(kymo_fit):
     g = TRUTH["gamma_Pa_s_per_um2"]
-    truth = {"ell_um": np.sqrt(5.5 * TRUTH["eta_Pa_s"] / g),
-             "sigma_act_over_gamma_um2_per_s": TRUTH["sigma_act_Pa"] / g,
-             "sigma_out_over_gamma_um2_per_s": TRUTH["sigma_out_Pa"] / g}
+    truth = {
+        "ell_um": np.sqrt(5.5 * TRUTH["eta_Pa_s"] / g),
+        "sigma_act_over_gamma_um2_per_s": TRUTH["sigma_act_Pa"] / g,
+        "sigma_out_over_gamma_um2_per_s": TRUTH["sigma_out_Pa"] / g,
+    }
     for name, true in truth.items():
         value, lo, hi, ident = _value(kymo_fit, name)
         assert ident == "identifiable", name
@@ -86,8 +127,8 @@ def test_the_scale_direction_is_found_flat_from_the_data(kymo_fit):
     (vec,) = meta["null_directions"]["vectors"]
     pids = meta["null_directions"]["parameters"]
     vec = np.asarray(vec) * np.sign(vec[0])
-    expected = np.array([1.0 if p in ("E_Pa", "eta_Pa_s", "gamma_Pa_s_per_um2", "sigma_act_Pa",
-                                      "sigma_rel_Pa", "sigma_out_Pa") else 0.0 for p in pids])
+    scale = ("E_Pa", "eta_Pa_s", "gamma_Pa_s_per_um2", "sigma_act_Pa", "sigma_rel_Pa")
+    expected = np.array([1.0 if p in (*scale, "sigma_out_Pa") else 0.0 for p in pids])
     np.testing.assert_allclose(vec, expected / np.linalg.norm(expected), atol=1e-3)
     for pid in ("E_Pa", "eta_Pa_s", "gamma_Pa_s_per_um2", "sigma_act_Pa"):
         assert _value(kymo_fit, pid)[3] == "structurally_non_identifiable"
@@ -116,8 +157,10 @@ def test_same_seed_same_numbers(tmp_path):
     pd.testing.assert_frame_equal(a.parameters, b.parameters)
     pd.testing.assert_frame_equal(a.starts, b.starts)
     c = fit_cell(cell, TABLE, FitOptions(n_starts=2, profiles=False, seed=12))
-    assert not np.allclose(c.starts.f.to_numpy(), a.starts.f.to_numpy(), rtol=0, atol=1e-12) or \
-        c.meta["seed"] != a.meta["seed"]
+    assert (
+        not np.allclose(c.starts.f.to_numpy(), a.starts.f.to_numpy(), rtol=0, atol=1e-12)
+        or c.meta["seed"] != a.meta["seed"]
+    )
 
 
 def test_iteration_limit_is_a_status_not_a_crash(tmp_path):
@@ -148,8 +191,11 @@ def test_non_finite_objective_names_cell_and_parameters(tmp_path, monkeypatch):
         return np.full((n, len(x_um)), np.nan), np.full((n, len(x_um)), np.nan)
 
     monkeypatch.setattr(kym.ModalField, "displacement_and_strain", broken)
-    with pytest.raises(NonFiniteObjectiveError, match=r"cell k1: the objective is not finite "
-                       r"at tau_s = .*ell_um = "):
+    with pytest.raises(
+        NonFiniteObjectiveError,
+        match=r"cell k1: the objective is not finite "
+        r"at tau_s = .*ell_um = ",
+    ):
         fit_cell(cell, TABLE, FitOptions(n_starts=1, profiles=False))
 
 

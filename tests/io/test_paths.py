@@ -151,10 +151,16 @@ def test_roi_round_trip(tmp_path_factory, x, px, dt, center):
 def test_shipped_roi_zip_matches_its_csv():
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[2] / "data" / "synthetic" / "3T3_k01"
+    repo = Path(__file__).resolve().parents[2]
+    sheet = pd.read_csv(repo / "config" / "cells.tsv", sep="\t", comment="#")
+    row = sheet.set_index("cell_id").loc["3T3_k01"]  # the calibration the sheet states
     roi = read_paths(
-        root / "RoiSet.zip", units="pixel", center_x=117.5, pixel_size_um=0.2, frame_interval_s=10
+        repo / row.data,
+        units=row.coord_units,
+        center_x=float(row.center_x),
+        pixel_size_um=float(row.pixel_size_um),
+        frame_interval_s=float(row.frame_interval_s),
     )
-    csv = pd.read_csv(root / "paths.csv")
+    csv = pd.read_csv(repo / "data" / "synthetic" / "3T3_k01" / "paths.csv")
     np.testing.assert_allclose(roi.t_s, csv.t_s)
     np.testing.assert_allclose(roi.x_um, csv.x_um, atol=1e-4)

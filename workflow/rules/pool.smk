@@ -32,3 +32,23 @@ rule recovery:
         "../envs/rhofit.yaml"
     script:
         "../scripts/recovery.py"
+
+
+rule design:
+    # Design advice on a synthetic cell (not in the default target):
+    #   snakemake --cores 1 results/design.md
+    input:
+        params=config["fit"]["parameters"],
+    output:
+        table="results/design.parquet",
+        text=report("results/design.md", caption="../report/design.rst", category="Fits"),
+    params:
+        fit=config["fit"],
+    log:
+        "logs/design.log",
+    benchmark:
+        "benchmarks/design.tsv"
+    conda:
+        "../envs/rhofit.yaml"
+    script:
+        "../scripts/design.py"

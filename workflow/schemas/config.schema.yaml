@@ -23,6 +23,7 @@ properties:
       profiles: {type: boolean}
       level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       profile_max_steps: {type: integer, minimum: 1}
+      identifiable_max_ratio: {type: number, exclusiveMinimum: 1}
       scale:
         type: object
         properties:

@@ -129,7 +129,14 @@ class KymographObjective:
     def evaluate(self, theta_nl: np.ndarray, fixed: dict[str, float] | None = None) -> Evaluation:
         """f at the non-linear coordinates, X and the free s_j solved; ``fixed``: s_j held."""
         self.nevals += 1
-        fixed = fixed or {}
+        fixed = {  # held values stay within the coordinate's bounds
+            name: float(
+                np.clip(
+                    val, self.lin_lo[self.linear.index(name)], self.lin_hi[self.linear.index(name)]
+                )
+            )
+            for name, val in (fixed or {}).items()
+        }
         fields = self.unit_fields(theta_nl)
         widest = max(fields.values(), key=lambda fld: fld.modes)
         prop, const = self._fixed_stress_weights(theta_nl)

@@ -37,6 +37,8 @@ class FitOptions:
     profiles: bool = True
     level: float = 0.95
     profile_max_steps: int = 12
+    # identifiable: the profile interval closes on both sides and spans at most this factor
+    identifiable_max_ratio: float = 2.0
     scale: dict = field(
         default_factory=lambda: {
             "kymograph": ("sigma_act_Pa", 5000.0),

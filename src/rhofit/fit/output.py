@@ -55,6 +55,7 @@ def fit_options(cfg: dict | None) -> FitOptions:
         "level": "level",
         "lp": "lp",
         "profile_max_steps": "profile_max_steps",
+        "identifiable_max_ratio": "identifiable_max_ratio",
     }
     for key, attr in simple.items():
         if key in cfg:

@@ -11,8 +11,11 @@ half the Wald standard error (from a finite-difference Hessian), lengthens them 
 profile is flat, and stops past the threshold or at the parameter's bound.
 
 Classification (see :func:`classify`): ``identifiable`` (the profile crosses the threshold
-on both sides), ``practically_non_identifiable`` (it does not, on at least one side, within
-the bounds: the interval is one-sided or open), ``structurally_non_identifiable`` (a
+on both sides and the interval spans at most a factor ``identifiable_max_ratio``, default
+2), ``practically_non_identifiable`` (it does not, on at least one side, within the bounds:
+the interval is one-sided or open; or it is so wide that the data bound the quantity rather
+than measure it, which is also how an interval closed only far out, where other
+coordinates run into their bounds, is caught), ``structurally_non_identifiable`` (a
 direction of the physical parameters along which the data do not change f at all, found
 numerically from the Hessian of f in the physical parameters and confirmed by a profile
 that stays flat over decades).
@@ -158,16 +161,18 @@ def profile(
 ) -> Profile:
     """Walk both sides of ``x_best``; ``res_of(x, others)`` gives the residuals.
 
-    ``slope``: d(others)/dx along the valley (from the Hessian), for the warm starts.
+    ``slope``: d(others)/dx along the valley (from the Hessian), for the warm starts. A side
+    whose profile stays flat over several of the longest steps is stopped early (open).
     """
     thr = chi2.ppf(options.level, 1)
     prof = Profile(name, [x_best], [0.0])
     lo_b, hi_b = bounds
     slope = np.zeros(others_best.size) if slope is None else np.nan_to_num(slope)
     base = float(np.clip(0.8 * se, 0.02, 0.5)) if np.isfinite(se) else 0.3
+    max_step = 0.6
     for direction in (-1.0, 1.0):
         x, others, step = x_best, others_best.copy(), base
-        last = 0.0
+        last, flat_steps = 0.0, 0
         for _ in range(options.profile_max_steps):
             x_new = float(np.clip(x + direction * step, lo_b, hi_b))
             if x_new == x:
@@ -181,18 +186,22 @@ def profile(
             prof.better = min(prof.better, d)
             if d > thr + 0.5:
                 break
+            flat_steps = flat_steps + 1 if step >= max_step and d - last < 0.1 else 0
+            if flat_steps >= 3:
+                break
             if d - last < 0.7:
-                step = min(1.6 * step, 0.6)
+                step = min(1.6 * step, max_step)
             last = d
     order = np.argsort(prof.values)
     prof.values = list(np.asarray(prof.values)[order])
     prof.delta = list(np.asarray(prof.delta)[order])
     prof.ci, prof.closed = _interval(np.asarray(prof.values), np.asarray(prof.delta), x_best, thr)
-    prof.identifiability = classify(prof)
+    prof.identifiability = classify(prof, options.identifiable_max_ratio)
     return prof
 
 
 def _interval(x: np.ndarray, d: np.ndarray, x0: float, thr: float):
+    """Threshold crossings either side of x0 (linear interpolation); open (+-inf) if none."""
     i0 = int(np.argmin(np.abs(x - x0)))
     lo, hi = -np.inf, np.inf
     closed_lo = closed_hi = False
@@ -209,9 +218,14 @@ def _interval(x: np.ndarray, d: np.ndarray, x0: float, thr: float):
     return (lo, hi), (closed_lo, closed_hi)
 
 
-def classify(prof: Profile) -> str:
-    """identifiable if the interval closes on both sides, else practically non-identifiable."""
-    if all(prof.closed):
+def classify(prof: Profile, max_ratio: float = np.inf) -> str:
+    """``identifiable`` if the interval closes on both sides within a factor ``max_ratio``.
+
+    A profile that closes only far from the estimate (the 95 % interval spans more than
+    ``max_ratio``, config ``fit.identifiable_max_ratio``) bounds the quantity but does not
+    measure it: practically non-identifiable, interval kept.
+    """
+    if all(prof.closed) and prof.ci[1] - prof.ci[0] <= np.log10(max_ratio):
         return "identifiable"
     return "practically_non_identifiable"
 

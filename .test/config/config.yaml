@@ -1,0 +1,64 @@
+# Tiny configuration for CI (.test/): fewer starts, the quick verification sweep.
+# rhofit pipeline configuration. Every key is validated against
+# workflow/schemas/config.schema.yaml.
+
+# the cell sheet (one row per cell, columns in config/README.md)
+cells: config/cells.tsv  # .test/config/cells.tsv
+# conditions the sheet may use, in the order of the figures
+conditions: [3T3, zyxin_null, rescue]
+# known truth of the cells (the synthetic cohort); "" for experimental data
+truth: ../data/synthetic/truth.parquet
+
+fit:
+  # parameter table (PEtab-like): what is fitted, scale, bounds, nominal values
+  parameters: ../config/parameters.tsv
+  # Nelder-Mead starts per cell: the nominal point, then random points
+  n_starts: 2
+  # seed of the multistart; every cell gets its own SeedSequence child (spawn_key from its id)
+  seed: 20170619
+  # random starts are drawn uniformly within this many decades of the nominal point
+  start_spread_decades: 1.0
+  # Nelder-Mead: initial simplex edge (decades), tolerances in decades and in chi-square
+  # units of f = n log(RSS/n), evaluations per dimension
+  simplex_step_decades: 0.3
+  xatol_decades: 1.0e-3
+  fatol: 1.0e-3
+  maxfev_per_dim: 400
+  # relative accuracy of the exact solver inside the objective
+  solver_tol: 1.0e-5
+  # profile likelihoods (intervals, identifiability); false for a quick look
+  profiles: true
+  # confidence level of the intervals
+  level: 0.95
+  # steps of a profile walk on each side, at most
+  profile_max_steps: 12
+  # identifiable: the 95 % profile interval closes on both sides (not by another coordinate's
+  # bound) and spans at most this factor; wider, the data bound the quantity but do not
+  # measure it (practically non-identifiable, interval kept)
+  identifiable_max_ratio: 2.0
+  # The data fix only combinations of the parameters (docs/model.md): kymographs see
+  # tau = eta/E, ell = sqrt(c eta/gamma), sigma/gamma and the time constants; strain
+  # energy (lp fixed) sees tau and sigma^2/E. One parameter per scene sets the absolute
+  # scale of the rest. Default: the activation stress of kymograph cells is the same in
+  # every condition (the seed argues zyxin does not change myosin activity), and the
+  # strain-energy cells have the seed's E.
+  scale:
+    kymograph: {parameter: sigma_act_Pa, value: 5000}
+    strain_energy: {parameter: E_Pa, value: 2300}
+  # penetration length of the strain-energy scene: fixed (lp_um of the parameter table) or
+  # banerjee_marchetti (from E with seed eq. 1.26-1.27; then E is no longer a scale choice)
+  lp: fixed
+
+verification:
+  # true: a coarse sweep of resolutions (seconds); false: the full sweep of the report (~1 min)
+  quick: true
+  # timing repeats per resolution; the report keeps the minimum (the machine is shared)
+  repeats: 1
+
+synthetic:
+  # seed of the synthetic cohort (rule synthetic_cohort, `rhofit synth`); the shipped data
+  # were made with this seed
+  seed: 20170619
+  # marked paths per kymograph and points per path (the seed marked 10 x 13)
+  paths_per_kymograph: 10
+  points_per_path: 13

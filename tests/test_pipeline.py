@@ -1,0 +1,154 @@
+"""The pipeline end to end on the tiny .test configuration, plus a dry run and the lint of the
+full configuration. Checks the produced tables, not only that files exist."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+
+
+def _tiny(tmp_path: Path) -> Path:
+    """A copy of .test/ with its paths made absolute (the run happens in tmp_path)."""
+    (tmp_path / "config").mkdir()
+    cfg = (ROOT / ".test/config/config.yaml").read_text().replace("../", f"{ROOT}/")
+    (tmp_path / "config/config.yaml").write_text(cfg)
+    sheet = (ROOT / ".test/config/cells.tsv").read_text().replace("../", f"{ROOT}/")
+    (tmp_path / "config/cells.tsv").write_text(sheet)
+    return tmp_path
+
+
+def _run(workdir: Path, *args: str) -> subprocess.CompletedProcess:
+    cmd = SNAKEMAKE + ["-s", str(ROOT / "Snakefile"), "--directory", str(workdir), *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
+
+
+def test_the_tiny_sheet_is_a_subset_of_the_shipped_one():
+    """.test/config/cells.tsv copies rows of config/cells.tsv (paths relative to .test/)."""
+
+    def rows(path, prefix=""):
+        lines = [ln for ln in path.read_text().splitlines() if not ln.startswith("#")]
+        return {ln.split("\t")[0]: ln.replace(prefix, "") for ln in lines[1:]}
+
+    full = rows(ROOT / "config/cells.tsv")
+    tiny = rows(ROOT / ".test/config/cells.tsv", prefix="../")
+    assert len(tiny) == 7
+    for cell_id, line in tiny.items():
+        assert line == full[cell_id], cell_id
+
+
+def test_lint_and_dry_run_of_the_full_configuration():
+    lint = subprocess.run(SNAKEMAKE + ["--lint"], cwd=ROOT, capture_output=True, text=True)
+    assert lint.returncode == 0, lint.stdout + lint.stderr
+    dry = subprocess.run(SNAKEMAKE + ["-n", "--forceall"], cwd=ROOT, capture_output=True, text=True)
+    assert dry.returncode == 0, dry.stdout + dry.stderr
+    for rule in ("fit_kymograph", "fit_strain_energy", "pool", "figure_boxplots", "recovery"):
+        assert rule in dry.stdout
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    work = _tiny(tmp_path_factory.mktemp("pipeline"))
+    proc = _run(work, "--cores", "2")
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
+    return work
+
+
+def test_parameters_table(tiny_run):
+    df = pd.read_parquet(tiny_run / "results/parameters.parquet")
+    cols = [
+        "cell_id",
+        "condition",
+        "scene",
+        "parameter",
+        "value",
+        "ci_low",
+        "ci_high",
+        "identifiability",
+        "unit",
+        "truth",
+    ]
+    assert set(cols) <= set(df.columns)
+    assert df.cell_id.nunique() == 7
+    assert set(df.condition) == {"3T3", "zyxin_null", "rescue"}
+    kym = df[df.scene == "kymograph"]
+    e = kym[kym.parameter == "E_Pa"]
+    assert (e.identifiability == "structurally_non_identifiable").all()
+    s = kym[kym.parameter == "sigma_act_Pa"]
+    np.testing.assert_allclose(s.value, 5000.0)  # the scale choice of the config
+    assert df.value.notna().all()
+    assert ((df.value > 0) | (df.identifiability == "fixed")).all()  # sigma_rel = 0, fixed
+    ident = df[df.identifiability == "identifiable"]
+    assert len(ident) > 20
+    assert ((ident.ci_low <= ident.value) & (ident.value <= ident.ci_high)).all()
+    energy = df[(df.scene == "strain_energy") & (df.parameter == "tau_s")].iloc[0]
+    assert energy.ci_low <= energy.truth <= energy.ci_high
+
+
+def test_fits_recovery_and_figures(tiny_run):
+    fits = pd.read_parquet(tiny_run / "results/fits.parquet")
+    assert len(fits) == 7 and fits.status.str.len().gt(0).all()
+    # the marking noise of the cohort is one pixel, 0.1 um
+    assert (fits.noise_sd.between(0.07, 0.14) | (fits.scene == "strain_energy")).all()
+    rec = pd.read_parquet(tiny_run / "results/recovery.parquet")
+    assert {"median_rel_error", "coverage", "n_cells"} <= set(rec.columns)
+    for name in (
+        "boxplots_parameters",
+        "boxplots_combinations",
+        "flow",
+        "zyxin_null_stiffening",
+        "kymographs/3T3_k01",
+        "strain_energy/3T3_s01",
+    ):
+        png = tiny_run / "results/figures" / f"{name}.png"
+        assert png.stat().st_size > 20_000, name
+        assert png.with_suffix(".svg").is_file()
+    flow = pd.read_parquet(tiny_run / "results/flow.parquet")
+    after = flow[(flow.window == "after") & (flow.source == "fit")]
+    wt = after[after.condition != "zyxin_null"].inflow_nm_per_s
+    mut = after[after.condition == "zyxin_null"].inflow_nm_per_s
+    assert wt.mean() < 0 < mut.mean()  # reversal in wild type, none in zyxin-null
+    assert (tiny_run / "results/verification/summary.md").is_file()
+
+
+def test_rerun_gives_identical_values(tiny_run, tmp_path):
+    shutil.copytree(tiny_run / "config", tmp_path / "config")
+    proc = _run(tmp_path, "--cores", "1", "results/parameters.parquet")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    a = pd.read_parquet(tiny_run / "results/parameters.parquet")
+    b = pd.read_parquet(tmp_path / "results/parameters.parquet")
+    pd.testing.assert_frame_equal(a, b)
+
+
+def test_a_bad_cell_fails_alone_and_names_its_file(tiny_run, tmp_path):
+    work = tmp_path
+    shutil.copytree(tiny_run / "config", work / "config")
+    bad = work / "broken.csv"
+    bad.write_text("path_id,t_s,x_um\na,0,1\na,10,nan\na,20,1\n")
+    sheet = (work / "config/cells.tsv").read_text().splitlines()
+    cols = sheet[3].split("\t")
+    row = sheet[4].split("\t")
+    row[cols.index("cell_id")] = "bad_k01"
+    row[cols.index("data")] = str(bad)
+    for key in ("coord_units", "center_x", "pixel_size_um", "frame_interval_s", "image"):
+        row[cols.index(key)] = ""
+    (work / "config/cells.tsv").write_text("\n".join(sheet + ["\t".join(row)]) + "\n")
+    proc = _run(
+        work,
+        "--cores",
+        "2",
+        "--keep-going",
+        "results/checked/bad_k01.txt",
+        "results/checked/3T3_k01.txt",
+    )
+    assert proc.returncode != 0
+    log = (work / "logs/check/bad_k01.log").read_text()
+    assert f"{bad}:3: column x_um: missing value (nan)" in log
+    assert (work / "results/checked/3T3_k01.txt").is_file()
+    assert not (work / "results/checked/bad_k01.txt").exists()

@@ -1,0 +1,16 @@
+"""Design advice: interval widths for more points, more paths, less noise (thin)."""
+
+from rhofit.design import design_markdown, design_study
+from rhofit.fit.output import fit_options
+from rhofit.fit.parameters import read_parameter_table
+from rhofit.io.tables import write_parquet, write_text
+from rhofit.scripting import logged
+
+snakemake = globals()["snakemake"]  # injected by Snakemake
+
+with logged(snakemake.log[0]):
+    table = read_parameter_table(snakemake.input.params)
+    df = design_study(table, fit_options(snakemake.params.fit))
+    write_parquet(df, snakemake.output.table, {})
+    write_text(snakemake.output.text, design_markdown(df))
+    print(design_markdown(df))
