@@ -33,5 +33,6 @@ with logged(snakemake.log[0]):
         cell.l0_um,
         cell.pulses,
         f"{cid} ({cell.condition})",
+        fit=pd.read_parquet(snakemake.input.fit),
     )
     save(fig, snakemake.output.png)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-__all__ = ["kymograph_figure", "strain_energy_figure", "stiffening_figure"]
+__all__ = ["kymograph_figure", "identification_text", "strain_energy_figure", "stiffening_figure"]
 
 
 def _activation(ax, l0: float, pulses) -> None:
@@ -39,11 +39,32 @@ def kymograph_figure(
     l0: float,
     pulses,
     title: str,
+    fit: pd.DataFrame | None = None,
 ):
-    """Kymograph (x: position along the fibre, y: time downwards) with paths overlaid."""
+    """Kymograph (x: position along the fibre, y: time downwards) with paths overlaid.
+
+    ``fit``: the cell's parameter table; a panel on the right then lists what this cell's
+    marking identifies (value and 95 % interval) and what it only bounds.
+    """
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    if fit is None:
+        fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    else:
+        fig, (ax, side) = plt.subplots(
+            1, 2, figsize=(9.5, 5.5), gridspec_kw={"width_ratios": [5.5, 4.0]}
+        )
+        side.axis("off")
+        side.text(
+            0.0,
+            1.0,
+            identification_text(fit),
+            va="top",
+            ha="left",
+            family="monospace",
+            fontsize=6.5,
+            transform=side.transAxes,
+        )
     if image is not None and Path(image).is_file() and pixel_size_um and frame_interval_s:
         import tifffile
 
@@ -63,7 +84,33 @@ def kymograph_figure(
     ax.plot([], [], "o", mfc="none", mec="tab:red", label="marked points")
     ax.plot([], [], ls="--", color="tab:blue", label="activation region and window")
     ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
     return fig
+
+
+_SHORT = {"identifiable": "measured", "practically_non_identifiable": "bounded"}
+
+
+def identification_text(fit: pd.DataFrame) -> str:
+    """What a cell's data identify: the profiled quantities, value, 95 % interval, class."""
+    rows = fit[(fit.kind == "combination") | fit.parameter.isin(["tau_act_s", "tau_rel_s"])]
+    rows = rows[rows.identifiability != "fixed"]
+    lines = ["what this marking identifies (95 %)", ""]
+    for ident in ("identifiable", "practically_non_identifiable"):
+        sel = rows[rows.identifiability == ident]
+        if sel.empty:
+            continue
+        lines.append(f"{_SHORT[ident]}:")
+        for r in sel.itertuples():
+            lo = "0" if r.ci_low <= 0 else f"{r.ci_low:.3g}"
+            hi = (
+                "inf"
+                if not pd.notna(r.ci_high) or r.ci_high == float("inf")
+                else f"{r.ci_high:.3g}"
+            )
+            lines.append(f" {r.parameter[:30]:<30} {r.value:9.3g} [{lo}, {hi}]")
+        lines.append("")
+    return "\n".join(lines)
 
 
 def strain_energy_figure(trace: pd.DataFrame, curve: pd.DataFrame, pulses, title: str):
@@ -123,4 +170,5 @@ def stiffening_figure(
     ax.invert_yaxis()
     ax.set(xlabel="position along the fibre (um)", ylabel="time (s)", title=title)
     ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
     return fig

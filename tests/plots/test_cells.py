@@ -1,0 +1,36 @@
+"""Per-cell figures: the identification panel says what the cell's marking measures."""
+
+import numpy as np
+import pandas as pd
+
+from rhofit.plots.cells import identification_text, kymograph_figure
+
+
+def _fit():
+    rows = [
+        ("E_Pa", "parameter", 2300.0, 2000.0, 2600.0, "structurally_non_identifiable"),
+        ("tau_act_s", "parameter", 60.0, 0.0, 200.0, "practically_non_identifiable"),
+        ("ell_um", "combination", 36.6, 30.4, 57.7, "identifiable"),
+        ("tau_s", "combination", 3466.0, 2269.0, np.inf, "practically_non_identifiable"),
+    ]
+    cols = ["parameter", "kind", "value", "ci_low", "ci_high", "identifiability"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def test_identification_text_lists_measured_and_bounded():
+    text = identification_text(_fit())
+    measured, bounded = text.split("bounded:")
+    assert "ell_um" in measured and "[30.4, 57.7]" in measured
+    assert "tau_s" in bounded and "[2.27e+03, inf]" in bounded
+    assert "tau_act_s" in bounded and "[0, 200]" in bounded
+    assert "E_Pa" not in text  # physical parameters are not what the marking measures
+
+
+def test_kymograph_figure_with_the_panel():
+    t = np.linspace(0, 2700, 5)
+    marks = pd.DataFrame({"path_id": "a", "t_s": t, "x_um": 5.0 + 0.001 * t})
+    curves = marks.assign(X_um=5.0)
+    fig = kymograph_figure(None, None, None, None, marks, curves, 2.5, [(600, 1500)], "k", _fit())
+    assert len(fig.axes) == 2
+    texts = [t.get_text() for t in fig.axes[1].texts]
+    assert any("ell_um" in t for t in texts)
