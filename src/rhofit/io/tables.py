@@ -16,9 +16,31 @@ import pyarrow.parquet as pq
 
 from rhofit.io.errors import InputError
 
-__all__ = ["write_parquet", "write_text", "read_metadata", "read_csv_checked"]
+__all__ = ["write_atomic", "write_parquet", "write_text", "read_metadata", "read_csv_checked"]
 
 _KEY = b"rhofit"
+
+
+def write_atomic(path: str | Path, write) -> Path:
+    """Call ``write(tmp)`` on a temporary file next to ``path``, then rename it into place.
+
+    The file gets the permissions a plain ``open()`` would give it (0666 less the umask;
+    ``mkstemp`` alone would leave 0600), and nothing is left behind on failure.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
 
 
 def write_parquet(df: pd.DataFrame, path: str | Path, metadata: dict | None = None) -> Path:
@@ -27,36 +49,16 @@ def write_parquet(df: pd.DataFrame, path: str | Path, metadata: dict | None = No
     ``metadata`` (JSON-serialisable) is stored under the key ``rhofit`` of the schema, next
     to pandas' own; read it back with :func:`read_metadata`.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     table = pa.Table.from_pandas(df, preserve_index=False)
     meta = dict(table.schema.metadata or {})
     meta[_KEY] = json.dumps(metadata or {}, sort_keys=True, default=str).encode()
     table = table.replace_schema_metadata(meta)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_atomic(path, lambda tmp: pq.write_table(table, tmp))
 
 
 def write_text(path: str | Path, text: str) -> Path:
     """Write text atomically (temporary file, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_atomic(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
 def read_metadata(path: str | Path) -> dict:

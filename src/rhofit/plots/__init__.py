@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from rhofit.io.tables import write_atomic
+
 __all__ = ["save"]
 
 
@@ -16,7 +18,9 @@ def save(fig, path: str | Path, formats: tuple[str, ...] = ("png", "svg")) -> li
     out = []
     for ext in formats:
         p = path.with_suffix(f".{ext}")
-        fig.savefig(p, dpi=150, bbox_inches="tight")
+        write_atomic(
+            p, lambda tmp, ext=ext: fig.savefig(tmp, format=ext, dpi=150, bbox_inches="tight")
+        )
         out.append(p)
     plt.close(fig)
     return out
