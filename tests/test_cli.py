@@ -198,3 +198,17 @@ def test_missing_file_and_bad_lists(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["simulate", "glass", "--params", "x", "--x-um", "3,a", "--t-s", "1", "--out", "o"])
     assert "--x-um: expected comma-separated numbers" in capsys.readouterr().err
+
+
+def test_fit_of_a_bad_cell_names_file_and_line_and_writes_nothing(tmp_path, capsys):
+    (tmp_path / "paths.csv").write_text("path_id,t_s,x_um\na,0,3\na,10,x\na,20,3.1\n")
+    sheet = tmp_path / "cells.tsv"
+    sheet.write_text(
+        "cell_id\tcondition\tscene\tdata\tL_um\tl0_um\tpulses\n"
+        f"k1\t3T3\tkymograph\t{tmp_path / 'paths.csv'}\t25\t2.5\t600:1500\n"
+    )
+    out = tmp_path / "res" / "k1.parquet"
+    assert main(["fit", "--sheet", str(sheet), "--cell", "k1", "--out", str(out)]) != 0
+    err = capsys.readouterr().err
+    assert f"{tmp_path / 'paths.csv'}:3: column x_um: 'x' is not a number" in err
+    assert not out.parent.exists() or not any(out.parent.iterdir())  # no partial output

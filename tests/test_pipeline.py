@@ -117,6 +117,18 @@ def test_fits_recovery_and_figures(tiny_run):
     assert (tiny_run / "results/verification/summary.md").is_file()
 
 
+def test_versions_and_seeds_are_recorded_next_to_the_results(tiny_run):
+    import json
+
+    record = json.loads((tiny_run / "results/provenance.json").read_text())
+    assert record["environment"]["packages"]["numpy"] == np.__version__
+    assert record["environment"]["packages"]["rhofit"]
+    assert len(record["cells"]) == 7 and record["fit"]["n_starts"] == 2
+    fits = pd.read_parquet(tiny_run / "results/fits.parquet").set_index("cell_id")
+    for cell_id, c in record["cells"].items():
+        assert c["seed_spawn_key"] == fits.loc[cell_id, "seed_spawn_key"]
+
+
 def test_rerun_gives_identical_values(tiny_run, tmp_path):
     shutil.copytree(tiny_run / "config", tmp_path / "config")
     proc = _run(tmp_path, "--cores", "1", "results/parameters.parquet")
@@ -124,6 +136,8 @@ def test_rerun_gives_identical_values(tiny_run, tmp_path):
     a = pd.read_parquet(tiny_run / "results/parameters.parquet")
     b = pd.read_parquet(tmp_path / "results/parameters.parquet")
     pd.testing.assert_frame_equal(a, b)
+    prov = "results/provenance.json"
+    assert (tiny_run / prov).read_bytes() == (tmp_path / prov).read_bytes()
 
 
 def test_a_bad_cell_fails_alone_and_names_its_file(tiny_run, tmp_path):
@@ -152,3 +166,33 @@ def test_a_bad_cell_fails_alone_and_names_its_file(tiny_run, tmp_path):
     assert f"{bad}:3: column x_um: missing value (nan)" in log
     assert (work / "results/checked/3T3_k01.txt").is_file()
     assert not (work / "results/checked/bad_k01.txt").exists()
+
+
+def test_a_run_killed_in_a_fit_resumes_to_the_same_results(tiny_run, tmp_path):
+    import os
+    import signal
+    import time
+
+    shutil.copytree(tiny_run / "config", tmp_path / "config")
+    cmd = SNAKEMAKE + ["-s", str(ROOT / "Snakefile"), "--directory", str(tmp_path)]
+    target = ["--cores", "2", "results/parameters.parquet"]
+    proc = subprocess.Popen(
+        cmd + target, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    fit_logs = tmp_path / "logs" / "fit"
+    deadline = time.monotonic() + 300
+    while not (fit_logs.is_dir() and any(fit_logs.iterdir())):  # a fit has started
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.2)
+    time.sleep(1.0)
+    os.killpg(proc.pid, signal.SIGKILL)  # snakemake and its jobs, mid-fit
+    proc.wait()
+    assert not (tmp_path / "results/parameters.parquet").exists()
+    unlock = subprocess.run(cmd + ["--unlock"], capture_output=True, text=True)  # killed: locked
+    assert unlock.returncode == 0, unlock.stderr[-3000:]
+    done = subprocess.run(cmd + ["--rerun-incomplete", *target], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    a = pd.read_parquet(tiny_run / "results/parameters.parquet")
+    b = pd.read_parquet(tmp_path / "results/parameters.parquet")
+    pd.testing.assert_frame_equal(a, b)
+    assert not list((tmp_path / "results").rglob("*.tmp"))  # nothing partial left behind

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from rhofit.io.errors import InputError
+from rhofit.io.tables import OutputError
 
 __all__ = ["main", "parse_numbers"]
 
@@ -241,7 +242,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except InputError as exc:
+    except (InputError, OutputError) as exc:
         print(f"rhofit {args.command}: {exc}", file=sys.stderr)
         return 1
     except ValueError as exc:

@@ -62,7 +62,7 @@ def test_missing_file_and_bad_encoding(tmp_path):
         read_paths(tmp_path / "nope.csv")
     p = tmp_path / "latin.csv"
     p.write_bytes("path_id,t_s,x_um\n\xe9,0,1\n".encode("latin-1"))
-    with pytest.raises(InputError, match="latin.csv: not UTF-8 text"):
+    with pytest.raises(InputError, match=r"latin.csv:2: not UTF-8 text"):
         read_paths(p)
 
 

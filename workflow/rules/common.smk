@@ -59,7 +59,8 @@ def figure_outputs():
 
 
 def final_outputs():
-    out = ["results/parameters.parquet", "results/fits.parquet", "results/inputs.txt"]
+    out = ["results/parameters.parquet", "results/fits.parquet", "results/provenance.json"]
+    out += ["results/inputs.txt"]
     out += figure_outputs() + verification_outputs()
     if HAS_TRUTH:
         out += ["results/recovery.parquet", "results/recovery.md"]

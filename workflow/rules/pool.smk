@@ -7,7 +7,9 @@ rule pool:
     output:
         parameters="results/parameters.parquet",
         fits="results/fits.parquet",
+        provenance="results/provenance.json",
     params:
+        fit=config["fit"],
         truth=TRUTH if HAS_TRUTH else "",
         scale=config["fit"]["scale"],
         conditions=config["conditions"],

@@ -7,12 +7,12 @@ strain-energy pulse parameters apply to every pulse.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 from rhofit.io.errors import InputError
+from rhofit.io.tables import csv_rows, read_text_checked
 
 __all__ = ["ParameterSpec", "read_parameter_table", "KYMOGRAPH_IDS", "ENERGY_IDS", "PULSE_IDS"]
 
@@ -66,15 +66,7 @@ class ParameterSpec:
 def read_parameter_table(path: str | Path) -> dict[str, dict[str, ParameterSpec]]:
     """``{scene: {parameter_id: spec}}``; every bad entry names the file and the line."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(path, "file not found") from None
-    rows = [
-        (n, r)
-        for n, r in enumerate(csv.reader(text.splitlines(), delimiter="\t"), 1)
-        if r and not r[0].startswith("#")
-    ]
+    rows = csv_rows(path, read_text_checked(path), delimiter="\t")
     if not rows:
         raise InputError(path, "empty parameter table")
     header_line, header = rows[0]

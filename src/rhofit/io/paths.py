@@ -13,14 +13,13 @@ from (CSV and text: the line; ROIs: the entry). Units are converted here, once:
 from __future__ import annotations
 
 import math
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from rhofit.io.errors import InputError
-from rhofit.io.tables import read_csv_checked
+from rhofit.io.tables import check_size, read_csv_checked, read_text_checked
 
 __all__ = ["read_paths", "read_roi_paths", "read_xy_text", "check_paths", "PATH_COLUMNS"]
 
@@ -82,12 +81,11 @@ def read_roi_paths(
     """Segmented-line ROIs from an ImageJ ``.roi`` or ``RoiSet.zip``."""
     import roifile
 
+    check_size(path)
     try:
         rois = roifile.roiread(path)
-    except FileNotFoundError:
-        raise InputError(path, "file not found") from None
-    except (ValueError, zipfile.BadZipFile, OSError, IndexError) as exc:
-        raise InputError(path, f"not an ImageJ ROI file: {exc}") from None
+    except Exception as exc:  # an undocumented binary format: any parser failure is bad input
+        raise InputError(path, f"not an ImageJ ROI file ({type(exc).__name__}: {exc})") from None
     if not isinstance(rois, list):
         rois = [rois]
     if not rois:
@@ -100,7 +98,14 @@ def read_roi_paths(
             raise InputError(
                 path, f"ROI {name!r} (entry {i}) is a {kind}; mark each path as a segmented line"
             )
-        xy = roi.coordinates()
+        try:
+            xy = np.asarray(roi.coordinates(), dtype=float).reshape(-1, 2)
+        except Exception as exc:  # noqa: BLE001 - as above: a damaged entry
+            raise InputError(
+                path, f"ROI {name!r} (entry {i}): unreadable coordinates ({exc})"
+            ) from None
+        if not np.all(np.isfinite(xy)):
+            raise InputError(path, f"ROI {name!r} (entry {i}): coordinates are not finite")
         xu, ts = _convert(xy[:, 0], xy[:, 1], units, center_x, pixel_size_um, frame_interval_s)
         if len(ts) >= 2 and np.all(np.diff(ts) < 0):
             xu, ts = xu[::-1], ts[::-1]  # drawn bottom to top: the drawing direction is free
@@ -120,12 +125,7 @@ def read_xy_text(
     frame_interval_s: float | None = None,
 ) -> pd.DataFrame:
     """ImageJ "XY Coordinates" text: two numeric columns; blank lines separate paths."""
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except FileNotFoundError:
-        raise InputError(path, "file not found") from None
-    except UnicodeDecodeError as exc:
-        raise InputError(path, f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    lines = read_text_checked(path).splitlines()
     blocks: list[list[tuple[int, float, float]]] = [[]]
     for n, raw in enumerate(lines, start=1):
         text = raw.strip()

@@ -7,7 +7,6 @@ coord_units, center_x`` for ImageJ inputs (``.roi``, ``.zip``, ``.txt``); ``note
 
 from __future__ import annotations
 
-import csv
 import difflib
 import math
 import re
@@ -15,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from rhofit.io.errors import InputError
+from rhofit.io.tables import csv_rows, read_text_checked
 
 __all__ = [
     "Cell",
@@ -187,15 +187,8 @@ def read_cell_sheet(
             raise err
         errors.append(err)
 
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(path, "file not found") from None
-    except UnicodeDecodeError as exc:
-        raise InputError(path, f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    rows = list(csv.reader(text.splitlines(), delimiter="\t"))
-    # skip comment lines and blank lines, keeping line numbers
-    numbered = [(i + 1, r) for i, r in enumerate(rows) if r and not r[0].startswith("#")]
+    # comment lines and blank lines skipped, line numbers kept
+    numbered = csv_rows(path, read_text_checked(path), delimiter="\t")
     if not numbered:
         raise InputError(path, "empty cell sheet: expected a header line and one row per cell")
     header_line, header = numbered[0]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import difflib
 import json
@@ -16,31 +17,123 @@ import pyarrow.parquet as pq
 
 from rhofit.io.errors import InputError
 
-__all__ = ["write_atomic", "write_parquet", "write_text", "read_metadata", "read_csv_checked"]
+__all__ = [
+    "MAX_INPUT_BYTES",
+    "check_size",
+    "read_text_checked",
+    "csv_rows",
+    "OutputError",
+    "write_atomic",
+    "write_parquet",
+    "write_text",
+    "read_metadata",
+    "read_csv_checked",
+]
 
 _KEY = b"rhofit"
+
+#: inputs larger than this are refused before they are read: no hand-marked path, trace,
+#: sheet or parameter file comes near it, and reading a wrong 10 GB file would only hang
+MAX_INPUT_BYTES = 64 * 2**20
+
+
+def check_size(path: Path) -> None:
+    """InputError if ``path`` is missing, a directory or larger than MAX_INPUT_BYTES."""
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        raise InputError(path, "file not found") from None
+    except OSError as exc:
+        raise InputError(path, f"cannot be read: {exc.strerror}") from None
+    if path.is_dir():
+        raise InputError(path, "is a directory, not a file")
+    if size > MAX_INPUT_BYTES:
+        raise InputError(
+            path,
+            f"the file is {size / 2**20:.0f} MB, larger than the {MAX_INPUT_BYTES // 2**20} MB "
+            "an input of rhofit can be (the wrong file?)",
+        )
+
+
+def read_text_checked(path: str | Path) -> str:
+    """The text of a UTF-8 input file (a BOM is dropped); every failure an InputError."""
+    path = Path(path)
+    check_size(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(path, f"cannot be read: {exc.strerror}") from None
+    if b"\x00" in raw:
+        line = raw[: raw.index(b"\x00")].count(b"\n") + 1
+        raise InputError(path, "contains NUL bytes: a binary file, or text not in UTF-8", line)
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise InputError(path, f"not UTF-8 text ({exc.reason} at byte {exc.start})", line) from None
+    return text
+
+
+def csv_rows(path: Path, text: str, delimiter: str = ",") -> list[tuple[int, list[str]]]:
+    """Numbered rows of a CSV/TSV text; blank lines and lines starting with # skipped."""
+    rows = []
+    kind = "TSV" if delimiter == "\t" else "CSV"
+    reader = csv.reader(text.splitlines(), delimiter=delimiter)
+    while True:
+        try:
+            r = next(reader)
+        except StopIteration:
+            break
+        except csv.Error as exc:
+            raise InputError(path, f"malformed {kind}: {exc}", reader.line_num) from None
+        n = reader.line_num
+        if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#"):
+            rows.append((n, r))
+    return rows
+
+
+class OutputError(OSError):
+    """An output could not be written (unwritable directory, full disk, ...); names the file."""
 
 
 def write_atomic(path: str | Path, write) -> Path:
     """Call ``write(tmp)`` on a temporary file next to ``path``, then rename it into place.
 
     The file gets the permissions a plain ``open()`` would give it (0666 less the umask;
-    ``mkstemp`` alone would leave 0600), and nothing is left behind on failure.
+    ``mkstemp`` alone would leave 0600), and nothing is left behind on failure; temporary
+    files of an earlier, killed write of the same file are removed first. A failure
+    of the file system (permission denied, no space left, ...) raises :class:`OutputError`
+    naming the file and the reason.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
+    tmp = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        for stale in path.parent.glob(f".{path.name}.*.tmp"):  # left by a killed run
+            _remove(str(stale))
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
         write(tmp)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
+    except OSError as exc:
+        _remove(tmp)
+        if isinstance(exc, OutputError):
+            raise
+        reason = exc.strerror or str(exc)
+        raise OutputError(exc.errno, f"cannot write {path}: {reason}") from None
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        _remove(tmp)
         raise
     return path
+
+
+def _remove(tmp: str | None) -> None:
+    if tmp is not None:
+        with contextlib.suppress(OSError):
+            Path(tmp).unlink(missing_ok=True)
 
 
 def write_parquet(df: pd.DataFrame, path: str | Path, metadata: dict | None = None) -> Path:
@@ -75,19 +168,7 @@ def read_csv_checked(path: str | Path, columns: dict[str, type]) -> pd.DataFrame
     the line of each row in the file.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputError(path, "file not found") from None
-    except IsADirectoryError:
-        raise InputError(path, "is a directory, not a file") from None
-    except UnicodeDecodeError as exc:
-        raise InputError(path, f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    rows = [
-        (n, r)
-        for n, r in enumerate(csv.reader(text.splitlines()), start=1)
-        if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#")
-    ]
+    rows = csv_rows(path, read_text_checked(path))
     if not rows:
         raise InputError(path, f"empty file: expected a header with {', '.join(columns)}")
     header_line, header = rows[0]

@@ -8,42 +8,48 @@ from typing import Any
 import yaml
 
 from rhofit.io.errors import InputError
+from rhofit.io.tables import read_text_checked
 
 __all__ = ["load_yaml"]
 
 
-def _convert(node: yaml.Node, lines: dict[tuple, int], prefix: tuple) -> Any:
+def _lines(node: yaml.Node, keys: yaml.SafeLoader, lines: dict[tuple, int], prefix: tuple):
+    """Record the 1-based line of every key and list item below ``node``."""
     if isinstance(node, yaml.MappingNode):
-        out = {}
         for key_node, value_node in node.value:
-            key = yaml.safe_load(yaml.serialize(key_node))
+            key = keys.construct_object(key_node, deep=True)
             lines[prefix + (key,)] = key_node.start_mark.line + 1
-            out[key] = _convert(value_node, lines, prefix + (key,))
-        return out
-    if isinstance(node, yaml.SequenceNode):
-        out = []
+            _lines(value_node, keys, lines, prefix + (key,))
+    elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
             lines[prefix + (i,)] = item.start_mark.line + 1
-            out.append(_convert(item, lines, prefix + (i,)))
-        return out
-    return yaml.safe_load(yaml.serialize(node))
+            _lines(item, keys, lines, prefix + (i,))
 
 
 def load_yaml(path: str | Path) -> tuple[Any, dict[tuple, int]]:
     """Parse ``path``; return the data and a map from key paths to 1-based line numbers."""
     path = Path(path)
+    text = read_text_checked(path)
+    lines: dict[tuple, int] = {}
+    loader = None
+    keys = yaml.SafeLoader("")
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(path, "file not found") from None
-    except UnicodeDecodeError as exc:
-        raise InputError(path, f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        loader = yaml.SafeLoader(text)
+        node = loader.get_single_node()
+        if node is None:
+            return None, lines
+        _lines(node, keys, lines, ())
+        data = loader.construct_document(node)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else None
-        raise InputError(path, f"invalid YAML: {getattr(exc, 'problem', exc)}", line) from None
-    lines: dict[tuple, int] = {}
-    data = _convert(node, lines, ()) if node is not None else None
+        raise InputError(
+            path, f"invalid YAML: {getattr(exc, 'problem', None) or exc}", line
+        ) from None
+    except TypeError as exc:  # e.g. a list used as a key
+        raise InputError(path, f"invalid YAML: {exc}") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
+        keys.dispose()
     return data, lines
