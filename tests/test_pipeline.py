@@ -196,3 +196,38 @@ def test_a_run_killed_in_a_fit_resumes_to_the_same_results(tiny_run, tmp_path):
     b = pd.read_parquet(tmp_path / "results/parameters.parquet")
     pd.testing.assert_frame_equal(a, b)
     assert not list((tmp_path / "results").rglob("*.tmp"))  # nothing partial left behind
+
+
+def _slurm_cluster() -> str | None:
+    """Why no SLURM cluster can take jobs here, or None if one can."""
+    if shutil.which("sinfo") is None:
+        return "sinfo not found"
+    info = subprocess.run(["sinfo", "-h", "-o", "%T"], capture_output=True, text=True)
+    if info.returncode != 0 or not {"idle", "mixed"} & set(info.stdout.split()):
+        return f"no idle SLURM node ({(info.stderr or info.stdout).strip()[:200]})"
+    return None
+
+
+def test_slurm_run_equals_the_local_run(tiny_run, tmp_path):
+    """The tiny configuration through --profile profiles/slurm on a localhost cluster.
+
+    .ci/run starts the cluster (profiles/slurm/cluster.sh) and sets RHOFIT_REQUIRE_SLURM=1,
+    so there a missing cluster fails; elsewhere the test is skipped with the reason.
+    """
+    import os
+
+    why = _slurm_cluster()
+    if why is not None:
+        if os.environ.get("RHOFIT_REQUIRE_SLURM") == "1":
+            pytest.fail(f"RHOFIT_REQUIRE_SLURM=1 but {why}")
+        pytest.skip(f"{why}: start one with profiles/slurm/cluster.sh start (root)")
+    shutil.copytree(tiny_run / "config", tmp_path / "config")
+    profile = ["--profile", str(ROOT / "profiles/slurm"), "--slurm-no-account"]
+    proc = _run(tmp_path, *profile, "--slurm-init-seconds-before-status-checks", "2")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "has been submitted with SLURM jobid" in proc.stdout + proc.stderr
+    for name in ("parameters.parquet", "fits.parquet", "flow.parquet", "recovery.parquet"):
+        a = pd.read_parquet(tiny_run / "results" / name)
+        b = pd.read_parquet(tmp_path / "results" / name)
+        cols = [c for c in a.columns if not c.startswith("time_")]  # run times differ
+        pd.testing.assert_frame_equal(a[cols], b[cols], obj=name)
