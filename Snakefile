@@ -17,6 +17,7 @@ include: "workflow/rules/fit.smk"
 include: "workflow/rules/pool.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/verification.smk"
+include: "workflow/rules/twod.smk"
 include: "workflow/rules/synth.smk"
 
 

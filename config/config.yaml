@@ -54,6 +54,25 @@ verification:
   # timing repeats per resolution; the report keeps the minimum (the machine is shared)
   repeats: 5
 
+# The seed's 2D half cell (Suppl. Note Fig. 5-6; rule twod_flow): a rectangle 0 < x < Lx,
+# |y| < Ly, Newtonian inside the activation region x < l0, Maxwell outside, fixed at
+# x = Lx and y = +-Ly, open at x = 0. Parameters: the seed's 3T3 fit.
+twod:
+  E_Pa: 2300
+  eta_Pa_s: 6.8e+6
+  gamma_Pa_s_per_um2: 3.0e+4
+  Lx_um: 30
+  Ly_um: 15
+  l0_um: 5
+  # one activation (the protocol of the seed's network runs: exponential ramps of 70 s)
+  pulse: {t_on_s: 300, t_off_s: 1200, sigma_act_Pa: 5000, tau_act_s: 70, tau_rel_s: 70}
+  record_s: 2400
+  # element size (um) and time step (s) of the finite elements
+  h_um: 1.0
+  dt_s: 4.0
+  # width of the flow box next to the activation region (um)
+  box_width_um: 3.0
+
 synthetic:
   # seed of the synthetic cohort (rule synthetic_cohort, `rhofit synth`); the shipped data
   # were made with this seed

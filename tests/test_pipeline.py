@@ -117,6 +117,19 @@ def test_fits_recovery_and_figures(tiny_run):
     assert (tiny_run / "results/verification/summary.md").is_file()
 
 
+def test_the_2d_half_cell_outputs(tiny_run):
+    flow = pd.read_parquet(tiny_run / "results/twod/flow.parquet")
+    piv = flow.pivot(index="t_s", columns="source", values="flow_nm_per_s")
+    scale = piv["1d"].abs().max()
+    assert scale > 1.0  # nm/s
+    assert (piv["2d strip"] - piv["1d"]).abs().max() < 0.02 * scale  # the same problem
+    during = piv.loc[(piv.index > 400) & (piv.index < 1200), "2d"]
+    assert (during < 0).all()  # towards the activation region
+    wp = pd.read_parquet(tiny_run / "results/verification/twod_work_precision.parquet")
+    assert set(wp.order) == {1, 2} and (wp.error < 5e-3).all()
+    assert (tiny_run / "results/figures/twod_flow.png").stat().st_size > 20_000
+
+
 def test_versions_and_seeds_are_recorded_next_to_the_results(tiny_run):
     import json
 

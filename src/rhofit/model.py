@@ -50,6 +50,7 @@ from rhofit._checks import require_choice, require_positive
 __all__ = [
     "SCENES",
     "MaxwellBar",
+    "MaxwellMaterial",
     "BanerjeeMarchetti",
     "lame_factor",
     "PJ_PER_PA_UM3",
@@ -131,8 +132,27 @@ class BanerjeeMarchetti:
         return math.sqrt(a + b)
 
 
+class MaxwellMaterial:
+    """Derived quantities of a material with E_Pa, eta_Pa_s, nu and mu (1D bar, 2D cell)."""
+
+    @property
+    def c(self) -> float:
+        """Dimensionless Lamé factor :math:`\\lambda + 2\\mu`."""
+        return lame_factor(self.nu, self.mu)
+
+    @property
+    def lam(self) -> float:
+        """Dimensionless :math:`\\lambda = \\nu/(1 - 2\\nu)`."""
+        return self.nu / (1.0 - 2.0 * self.nu)
+
+    @property
+    def tau_s(self) -> float:
+        """Maxwell time :math:`\\tau = \\eta/E` in s."""
+        return self.eta_Pa_s / self.E_Pa
+
+
 @dataclass(frozen=True)
-class MaxwellBar:
+class MaxwellBar(MaxwellMaterial):
     """Material and geometry of the half bar in one scene.
 
     ``gamma_Pa_s_per_um2`` is required by ``glass`` and ``full`` and forbidden in ``substrate``;
@@ -195,15 +215,6 @@ class MaxwellBar:
                 object.__setattr__(self, "height_um", 1.0)
 
     # --- derived quantities -------------------------------------------------------------
-    @property
-    def c(self) -> float:
-        """Dimensionless Lamé factor :math:`\\lambda + 2\\mu`."""
-        return lame_factor(self.nu, self.mu)
-
-    @property
-    def tau_s(self) -> float:
-        """Maxwell time :math:`\\tau = \\eta/E` in s."""
-        return self.eta_Pa_s / self.E_Pa
 
     @property
     def has_friction(self) -> bool:

@@ -48,6 +48,13 @@ def verification_outputs():
     return out
 
 
+def twod_outputs():
+    """The 2D half cell: flow next to the activation region, and its verification."""
+    return ["results/twod/flow.parquet", "results/figures/twod_flow.png",
+            f"{VERIFICATION_DIR}/twod_work_precision.parquet",
+            f"{VERIFICATION_DIR}/twod_work_precision.png"]
+
+
 def figure_outputs():
     out = ["results/figures/boxplots_parameters.png", "results/figures/boxplots_combinations.png",
            "results/figures/flow.png"]
@@ -61,7 +68,7 @@ def figure_outputs():
 def final_outputs():
     out = ["results/parameters.parquet", "results/fits.parquet", "results/provenance.json"]
     out += ["results/inputs.txt"]
-    out += figure_outputs() + verification_outputs()
+    out += figure_outputs() + verification_outputs() + twod_outputs()
     if HAS_TRUTH:
         out += ["results/recovery.parquet", "results/recovery.md"]
     return out

@@ -61,4 +61,21 @@ properties:
       points_per_path: {type: integer, minimum: 3}
     required: [seed, paths_per_kymograph, points_per_path]
     additionalProperties: false
-required: [cells, conditions, fit, verification, synthetic]
+  twod:
+    type: object
+    properties:
+      E_Pa: {type: number, exclusiveMinimum: 0}
+      eta_Pa_s: {type: number, exclusiveMinimum: 0}
+      gamma_Pa_s_per_um2: {type: number, exclusiveMinimum: 0}
+      Lx_um: {type: number, exclusiveMinimum: 0}
+      Ly_um: {type: number, exclusiveMinimum: 0}
+      l0_um: {type: number, exclusiveMinimum: 0}
+      pulse: {type: object}
+      record_s: {type: number, exclusiveMinimum: 0}
+      h_um: {type: number, exclusiveMinimum: 0}
+      dt_s: {type: number, exclusiveMinimum: 0}
+      box_width_um: {type: number, exclusiveMinimum: 0}
+    required: [E_Pa, eta_Pa_s, gamma_Pa_s_per_um2, Lx_um, Ly_um, l0_um, pulse, record_s,
+               h_um, dt_s, box_width_um]
+    additionalProperties: false
+required: [cells, conditions, fit, verification, synthetic, twod]

@@ -1,0 +1,25 @@
+"""The 2D half cell's flow next to the activation region, with the 1D bar (thin)."""
+
+from rhofit import Pulse, StressProtocol
+from rhofit.io.tables import write_parquet
+from rhofit.plots import save
+from rhofit.plots.twod import flow_figure
+from rhofit.scripting import logged
+from rhofit.twod import HalfCell2D, Options2D
+from rhofit.twod.flow import flow_comparison
+
+snakemake = globals()["snakemake"]  # injected by Snakemake
+
+with logged(snakemake.log[0]):
+    cfg = dict(snakemake.params.twod)
+    cell = HalfCell2D(**{k: cfg[k] for k in (
+        "E_Pa", "eta_Pa_s", "gamma_Pa_s_per_um2", "Lx_um", "Ly_um", "l0_um")})  # fmt: skip
+    pulse = Pulse(**cfg["pulse"])
+    protocol = StressProtocol(0.0, (pulse,))
+    options = Options2D(h_um=cfg["h_um"], dt_s=cfg["dt_s"])
+    df = flow_comparison(cell, protocol, cfg["record_s"], options, cfg["box_width_um"])
+    write_parquet(df, snakemake.output.table, {"twod": cfg})
+    title = (f"flow next to the activation region (box {cfg['box_width_um']:g} um wide, "
+             f"cell {cell.Lx_um:g} x {2 * cell.Ly_um:g} um)")  # fmt: skip
+    save(flow_figure(df, (pulse.t_on_s, pulse.t_off_s), title), snakemake.output.png)
+    print(df.groupby("source").flow_nm_per_s.agg(["min", "max"]))
