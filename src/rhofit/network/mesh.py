@@ -1,0 +1,275 @@
+"""A triangle mesh whose edit operations are local and whose validity can be checked.
+
+Vertices have integer ids into a growing position array (removed ones are marked dead);
+triangles have integer ids and are stored counter-clockwise; two maps, vertex -> triangles
+and edge -> triangles, are updated by every edit, so an operation touches only the star of
+the vertices it changes. :meth:`TriMesh.check` verifies what the network's remeshing must
+preserve (seed, "Mesh Alterations"): no inverted or degenerate triangle, every edge in one
+(boundary) or two (interior) triangles traversed in opposite directions, the maps
+consistent with the triangles, every boundary vertex on exactly two boundary edges, no
+vertex lying on a boundary edge it is not an end of (no hanging node), and boundary loops
+that do not cross.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+__all__ = ["TriMesh", "MeshError", "edge_key", "triangular_lattice"]
+
+
+class MeshError(RuntimeError):
+    """The mesh is not a valid triangulation (names the triangle, edge or vertex)."""
+
+
+def edge_key(a: int, b: int) -> tuple[int, int]:
+    return (a, b) if a < b else (b, a)
+
+
+def _cross(o, p, q) -> float:
+    return (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0])
+
+
+class TriMesh:
+    """Counter-clockwise triangles over vertex positions (µm)."""
+
+    def __init__(self, points: np.ndarray, triangles: np.ndarray) -> None:
+        points = np.asarray(points, dtype=float)
+        self._pos = points.copy()
+        self.alive = np.ones(len(points), dtype=bool)
+        self.tris: dict[int, tuple[int, int, int]] = {}
+        self.vt: dict[int, set[int]] = defaultdict(set)
+        self.et: dict[tuple[int, int], set[int]] = defaultdict(set)
+        self._next = 0
+        self._tri_cache: np.ndarray | None = None
+        for tri in np.asarray(triangles, dtype=int):
+            a, b, c = (int(v) for v in tri)
+            if _cross(points[a], points[b], points[c]) < 0:
+                b, c = c, b
+            self.add_triangle(a, b, c)
+
+    # --- geometry -----------------------------------------------------------------------
+    @property
+    def pos(self) -> np.ndarray:
+        return self._pos
+
+    def add_vertex(self, p) -> int:
+        self._pos = np.vstack([self._pos, np.asarray(p, dtype=float)[None, :]])
+        self.alive = np.append(self.alive, True)
+        return len(self._pos) - 1
+
+    def move(self, displacement: np.ndarray) -> None:
+        self._pos += displacement
+
+    def set_position(self, v: int, p) -> None:
+        self._pos[v] = p
+
+    def tri_array(self) -> np.ndarray:
+        """The triangles as an (n, 3) array (cached until the next edit)."""
+        if self._tri_cache is None:
+            self._tri_cache = np.array(list(self.tris.values()), dtype=int).reshape(-1, 3)
+        return self._tri_cache
+
+    def area(self, t: int) -> float:
+        a, b, c = self.tris[t]
+        p = self._pos
+        return 0.5 * _cross(p[a], p[b], p[c])
+
+    def vertex_area(self, v: int) -> float:
+        """One third of the area of the adjacent triangles (seed: A_i)."""
+        return sum(self.area(t) for t in self.vt[v]) / 3.0
+
+    def vertex_areas(self) -> np.ndarray:
+        """A_i of every vertex (0 for removed ones), vectorised over the triangles."""
+        T = self.tri_array()
+        p = self._pos
+        a, b, c = p[T[:, 0]], p[T[:, 1]], p[T[:, 2]]
+        third = (
+            (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        ) / 6.0
+        return np.bincount(T.ravel(), np.repeat(third, 3), len(p))
+
+    def length(self, e: tuple[int, int]) -> float:
+        return float(np.linalg.norm(self._pos[e[1]] - self._pos[e[0]]))
+
+    # --- topology -----------------------------------------------------------------------
+    def add_triangle(self, a: int, b: int, c: int) -> int:
+        t = self._next
+        self._next += 1
+        self._tri_cache = None
+        self.tris[t] = (a, b, c)
+        for v in (a, b, c):
+            self.vt[v].add(t)
+        for e in ((a, b), (b, c), (c, a)):
+            self.et[edge_key(*e)].add(t)
+        return t
+
+    def remove_triangle(self, t: int) -> tuple[int, int, int]:
+        a, b, c = self.tris.pop(t)
+        self._tri_cache = None
+        for v in (a, b, c):
+            self.vt[v].discard(t)
+            if not self.vt[v]:
+                del self.vt[v]
+        for e in ((a, b), (b, c), (c, a)):
+            k = edge_key(*e)
+            self.et[k].discard(t)
+            if not self.et[k]:
+                del self.et[k]
+        return a, b, c
+
+    def kill_vertex(self, v: int) -> None:
+        if v in self.vt:
+            msg = f"vertex {v} still belongs to triangles {sorted(self.vt[v])}"
+            raise MeshError(msg)
+        self.alive[v] = False
+
+    def edges(self) -> list[tuple[int, int]]:
+        return list(self.et)
+
+    def is_boundary_edge(self, e: tuple[int, int]) -> bool:
+        return len(self.et[edge_key(*e)]) == 1
+
+    def boundary_edges(self) -> list[tuple[int, int]]:
+        return [e for e, ts in self.et.items() if len(ts) == 1]
+
+    def boundary_vertices(self) -> set[int]:
+        return {v for e in self.boundary_edges() for v in e}
+
+    def neighbours(self, v: int) -> set[int]:
+        out = set()
+        for t in self.vt.get(v, ()):
+            out.update(self.tris[t])
+        out.discard(v)
+        return out
+
+    def opposite(self, e: tuple[int, int], t: int) -> int:
+        (c,) = set(self.tris[t]) - set(e)
+        return c
+
+    def vertices(self) -> np.ndarray:
+        return np.flatnonzero(self.alive)
+
+    # --- validity -----------------------------------------------------------------------
+    def check(self, min_area: float = 1e-12) -> None:
+        """Raise MeshError naming the first defect (see the module docstring)."""
+        p = self._pos
+        for t, (a, b, c) in self.tris.items():
+            if not (self.alive[a] and self.alive[b] and self.alive[c]):
+                msg = f"triangle {t} uses a removed vertex: {(a, b, c)}"
+                raise MeshError(msg)
+            if _cross(p[a], p[b], p[c]) <= 2 * min_area:
+                msg = (
+                    f"triangle {t} {(a, b, c)} is inverted or degenerate (area {self.area(t):.3g})"
+                )
+                raise MeshError(msg)
+        directed: dict[tuple[int, int], int] = {}
+        for t, (a, b, c) in self.tris.items():
+            for e in ((a, b), (b, c), (c, a)):
+                if e in directed:
+                    msg = f"edge {e} twice in one direction (triangles {directed[e]}, {t})"
+                    raise MeshError(msg)
+                directed[e] = t
+        rebuilt: dict[tuple[int, int], set[int]] = defaultdict(set)
+        rebuilt_v: dict[int, set[int]] = defaultdict(set)
+        for t, tri in self.tris.items():
+            for v in tri:
+                rebuilt_v[v].add(t)
+            a, b, c = tri
+            for e in ((a, b), (b, c), (c, a)):
+                rebuilt[edge_key(*e)].add(t)
+        if dict(rebuilt) != dict(self.et) or dict(rebuilt_v) != dict(self.vt):
+            msg = "adjacency maps are inconsistent with the triangles"
+            raise MeshError(msg)
+        for e, ts in self.et.items():
+            if len(ts) > 2:
+                msg = f"edge {e} belongs to {len(ts)} triangles"
+                raise MeshError(msg)
+        isolated = [int(v) for v in self.vertices() if v not in self.vt]
+        if isolated:
+            msg = f"vertices {isolated[:5]} belong to no triangle"
+            raise MeshError(msg)
+        bnd = self.boundary_edges()
+        count: dict[int, int] = defaultdict(int)
+        for a, b in bnd:
+            count[a] += 1
+            count[b] += 1
+        bad = [v for v, n in count.items() if n != 2]
+        if bad:
+            msg = f"boundary vertices {bad[:5]} are not on exactly two boundary edges"
+            raise MeshError(msg)
+        verts = self.vertices()
+        P = p[verts]
+        for a, b in bnd:
+            d = p[b] - p[a]
+            L2 = float(d @ d)
+            s = ((P - p[a]) @ d) / L2
+            dist = np.abs((P[:, 0] - p[a, 0]) * d[1] - (P[:, 1] - p[a, 1]) * d[0]) / np.sqrt(L2)
+            on = (s > 1e-6) & (s < 1 - 1e-6) & (dist < 1e-6 * np.sqrt(L2))
+            hit = [int(v) for v in verts[on] if v not in (a, b)]
+            if hit:
+                msg = f"vertex {hit[0]} lies on boundary edge {(a, b)}: a hanging node"
+                raise MeshError(msg)
+        self._check_boundary_crossings(bnd)
+
+    def _check_boundary_crossings(self, bnd) -> None:
+        if len(bnd) > 2000:
+            return
+        p = self._pos
+        segs = np.array([[p[a], p[b]] for a, b in bnd])
+        for i, (a, b) in enumerate(bnd):
+            p0, p1 = segs[i]
+            q0, q1 = segs[:, 0], segs[:, 1]
+            d1 = np.sign(_cross_v(p0, p1, q0)) * np.sign(_cross_v(p0, p1, q1))
+            d2 = np.sign(_cross_v(q0, q1, p0)) * np.sign(_cross_v(q0, q1, p1))
+            shares = np.array([len({a, b} & set(e)) > 0 for e in bnd])
+            crossing = (d1 < 0) & (d2 < 0) & ~shares
+            if np.any(crossing):
+                j = int(np.argmax(crossing))
+                msg = f"boundary edges {(a, b)} and {bnd[j]} cross"
+                raise MeshError(msg)
+
+
+def _cross_v(o, p, q):
+    """cross(p - o, q - o) for one o, p and many q (or many o, p and one q)."""
+    o, p, q = np.asarray(o), np.asarray(p), np.asarray(q)
+    return (p[..., 0] - o[..., 0]) * (q[..., 1] - o[..., 1]) - (p[..., 1] - o[..., 1]) * (
+        q[..., 0] - o[..., 0]
+    )
+
+
+def triangular_lattice(Lx: float, Ly: float, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """A triangulated rectangle [-Lx, Lx] x [-Ly, Ly] of nearly equilateral triangles.
+
+    Rows every spacing*sqrt(3)/2 in y (a row at y = 0, for a stress fibre), points every
+    ``spacing`` in x, odd rows shifted by half a spacing, with the ends of every row on the
+    side boundaries x = +-Lx (so the boundary is straight).
+    """
+    dy = spacing * np.sqrt(3) / 2
+    ny = max(1, int(round(Ly / dy)))
+    ys = np.linspace(-Ly, Ly, 2 * ny + 1)
+    nx = max(1, int(round(2 * Lx / spacing)))
+    rows = []
+    pts = []
+    for j, y in enumerate(ys):
+        if (j - ny) % 2 == 0:
+            xs = np.linspace(-Lx, Lx, nx + 1)
+        else:
+            xs = np.concatenate([[-Lx], np.linspace(-Lx, Lx, nx + 1)[:-1] + spacing / 2, [Lx]])
+            xs = np.clip(xs, -Lx, Lx)
+        idx = list(range(len(pts), len(pts) + len(xs)))
+        pts.extend((x, y) for x in xs)
+        rows.append((xs, idx))
+    tris = []
+    for (xa, ia), (xb, ib) in zip(rows, rows[1:], strict=False):
+        i = j = 0
+        while i < len(ia) - 1 or j < len(ib) - 1:  # zip two rows with a sweep
+            if j == len(ib) - 1 or (i < len(ia) - 1 and xa[i + 1] <= xb[j + 1]):
+                tris.append((ia[i], ia[i + 1], ib[j]))
+                i += 1
+            else:
+                tris.append((ia[i], ib[j + 1], ib[j]))
+                j += 1
+    return np.array(pts), np.array(tris)

@@ -1,0 +1,363 @@
+r"""The seed's discrete cable-Maxwell network (Suppl. Note, "Discrete Model", eq. 2.1–2.8).
+
+Links are cables (springs in extension, slack in compression) in series with dashpots; the
+vertices feel a Stokes drag from the cytoplasm. Per link ν of rest length :math:`l_{0,ν}`,
+length :math:`l_ν`, spring constant :math:`k_ν` (force per extension) and dashpot
+coefficient :math:`H_ν` (force × time; the seed's "viscosity defined per length", so that
+halving a link keeps it, "Triangle refinement"):
+
+.. math::
+
+    F^e_ν = k_ν \max(l_ν - l_{0,ν}, 0), \qquad F_ν = F^e_ν + w_ν F^a(t),
+
+    \dot l_{0,ν} = l_{0,ν} F^e_ν / H_ν \quad \text{(eq. 2.5, 2.7, 2.8; never decreases)},
+
+and per vertex i with area :math:`A_i` (a third of its triangles) and drag per area
+:math:`\gamma_n` (seed step 3 with :math:`\alpha_i = \tilde l / A_i`, so
+:math:`\gamma_n = \eta^*/\tilde l`):
+
+.. math::
+
+    \vec F_i = \sum_ν F_ν \vec e_ν \ \text{(step 2)}, \qquad
+    \Delta \vec x_i = \Delta t\, \vec F_i / (\gamma_n A_i) \ \text{(step 3)}.
+
+Parameters from the continuum ones (seed, "Parameter Choice", after Caillerie et al.), with
+h = 1 µm: :math:`k_{SF} = (\sqrt3/2) h\, c E_c` and :math:`H_{SF} = (\sqrt3/2) h\, c\eta_c
+l_0`, so every fibre link has the continuum Maxwell time :math:`H/(k l_0) = \eta_c/E_c`.
+Two readings are ours and said so in the issue note:
+
+* the factor :math:`c = \lambda + 2\mu` of the 1D bar (``c=1`` is the seed's literal
+  mapping): the bar's paths depend on :math:`cE_c` and :math:`c\eta_c`, the longitudinal
+  modulus and viscosity of the fibre, so a fibre built from a 1D fit gets those;
+* the drag :math:`\gamma_n = h \gamma_c` (friction per volume times the vertex's volume
+  :math:`h A_i`). With it a straight fibre of the lattice, of cross-section
+  :math:`A_f = k l_0 / (cE_c) = (\sqrt3/2) h \bar l_0`, has exactly the continuum
+  hydrodynamic length :math:`\ell^2 = c\eta_c/\gamma_c` (the seed's :math:`\eta_{SF}/\gamma
+  = \eta_c/\gamma_c`); with the seed's :math:`(\sqrt3/2) h\gamma_c` it would be 15 % longer.
+
+Units: µm, s, Pa; forces in pN (1 Pa·µm² = 1 pN).
+
+The background network is softer and remodels faster than the fibres (``background_E``,
+``background_eta``, fractions of the fibre values: the seed chose its background
+"differently" without giving numbers; ours).
+
+Active contraction (seed, "Active contraction"): force dipoles on the stress fibre links in
+the activation region only (the seed's conclusion; ``active_background`` adds the background
+links there, the seed's Fig. 3e,f), ramped with the exponential profile of
+:class:`rhofit.protocol.Pulse`. A dipole stands for the activation stress over the fibre's
+cross-section, :math:`F^a = \sigma_0(t) A_f`; the uniform motor stress :math:`\sigma_{out}`
+of the protocol acts on every fibre link. :math:`w_ν` counts the dipoles a link carries
+(merged parallel links add theirs, seed "Cable properties during triangle removal").
+
+Time stepping (seed steps 1–5): explicit Euler with the step chosen from the stability bound
+of the linearised system (:meth:`CableNetwork.stable_dt`).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rhofit._checks import require_choice, require_positive
+from rhofit.network.mesh import TriMesh, edge_key
+from rhofit.protocol import StressProtocol
+
+__all__ = ["NetworkParameters", "CableNetwork", "NetworkError", "SQRT3_2"]
+
+SQRT3_2 = math.sqrt(3.0) / 2.0
+
+
+class NetworkError(FloatingPointError):
+    """The network blew up (non-finite position or an inverted triangle); names step and time."""
+
+
+@dataclass(frozen=True)
+class NetworkParameters:
+    """Continuum values, the mapping's factors, and how the background differs.
+
+    ``E_c_Pa``, ``eta_c_Pa_s``, ``gamma_c_Pa_s_per_um2``: the continuum values (seed Fig. 4h:
+    2.3 kPa, 6.8 MPa·s, 3e4 Pa·s/µm²); ``c``: the 1D bar's Lamé factor (1: the seed's
+    literal mapping, see the module docstring); ``h_um``: the system height.
+    ``fibre_dashpot=False`` makes fibre links pure cables whose rest lengths are not
+    adjusted (the seed's step 4, last sentence). ``links="spring"`` lets links resist
+    compression too (linear Maxwell links, whose rest lengths also shrink): not the seed's
+    network but its linear twin, the discrete version of the continuum it is compared with.
+    """
+
+    E_c_Pa: float = 2300.0
+    eta_c_Pa_s: float = 6.8e6
+    gamma_c_Pa_s_per_um2: float = 3e4
+    c: float = 1.0
+    h_um: float = 1.0
+    background_E: float = 0.2
+    background_eta: float = 0.02
+    fibre_dashpot: bool = True
+    links: str = "cable"
+
+    def __post_init__(self) -> None:
+        require_choice("links", self.links, ("cable", "spring"))
+        for name in (
+            "E_c_Pa", "eta_c_Pa_s", "gamma_c_Pa_s_per_um2", "c", "h_um",
+            "background_E", "background_eta",
+        ):  # fmt: skip
+            require_positive(name, getattr(self, name))
+
+    @classmethod
+    def from_bar(cls, bar, **kw) -> NetworkParameters:
+        """The parameters of a 1D glass bar (its E, η, γ and c)."""
+        return cls(bar.E_Pa, bar.eta_Pa_s, bar.gamma_Pa_s_per_um2, c=bar.c, **kw)
+
+    def k(self, fibre: bool) -> float:
+        """Spring constant (pN/µm) of a lattice link: (√3/2) h c E (any length)."""
+        return SQRT3_2 * self.h_um * self.c * self.E_c_Pa * (1.0 if fibre else self.background_E)
+
+    def H(self, fibre: bool, l0: float) -> float:
+        """Dashpot coefficient (pN·s) of a link of rest length l0 (inf: pure cable)."""
+        if fibre and not self.fibre_dashpot:
+            return math.inf
+        eta = self.eta_c_Pa_s * (1.0 if fibre else self.background_eta)
+        return SQRT3_2 * self.h_um * self.c * eta * l0
+
+    @property
+    def drag_per_area(self) -> float:
+        """γ_n (pN·s/µm³): vertex drag = γ_n A_i."""
+        return self.h_um * self.gamma_c_Pa_s_per_um2
+
+    def fibre_area(self, l0_mean: float) -> float:
+        """Effective cross-section (µm²) of a fibre: k l̄0 / (c E_c)."""
+        return SQRT3_2 * self.h_um * l0_mean
+
+
+@dataclass(frozen=True)
+class Activation:
+    """The activated rectangle |x| < halfwidth_x, |y| < halfwidth_y (µm) and who contracts."""
+
+    halfwidth_x_um: float = 2.5
+    halfwidth_y_um: float = math.inf
+    background: bool = False
+
+    def __post_init__(self) -> None:
+        require_positive("halfwidth_x_um", self.halfwidth_x_um, "µm")
+        if not self.halfwidth_y_um > 0:  # inf: the whole width
+            msg = f"halfwidth_y_um must be > 0 µm (inf: the whole width), got {self.halfwidth_y_um}"
+            raise ValueError(msg)
+
+
+class CableNetwork:
+    """A triangulated network with stress fibres, fixed vertices and an activation region.
+
+    Link data live in arrays indexed by a slot per edge (``slot[edge]``); removed links
+    keep their slot, marked dead. ``fibre[s]`` is the fibre id of a link (-1: background),
+    ``fibre_vertex[v]`` the fibre of a vertex (-1: none).
+    """
+
+    def __init__(
+        self,
+        mesh: TriMesh,
+        params: NetworkParameters,
+        fibres: list[list[int]] | None = None,
+        fixed: np.ndarray | None = None,
+        protocol: StressProtocol | None = None,
+        activation: Activation | None = None,
+        scale_factor: float = 2.0,
+    ) -> None:
+        self.mesh = mesh
+        self.params = params
+        self.protocol = protocol or StressProtocol(0.0, ())
+        self.activation = activation or Activation()
+        n = len(mesh.pos)
+        self.fixed = np.zeros(n, dtype=bool) if fixed is None else np.asarray(fixed, bool).copy()
+        self.fibre_vertex = np.full(n, -1, dtype=int)
+        fibre_edges: dict[tuple[int, int], int] = {}
+        for fid, chain in enumerate(fibres or []):
+            for a, b in zip(chain, chain[1:], strict=False):
+                e = edge_key(a, b)
+                if e not in mesh.et:
+                    msg = f"fibre {fid}: vertices {a} and {b} are not joined by an edge"
+                    raise ValueError(msg)
+                fibre_edges[e] = fid
+            self.fibre_vertex[chain] = fid
+        self.slot: dict[tuple[int, int], int] = {}
+        cap = 2 * len(mesh.et) + 16
+        self.a = np.zeros(cap, dtype=int)
+        self.b = np.zeros(cap, dtype=int)
+        self.k = np.zeros(cap)
+        self.H = np.zeros(cap)
+        self.l0 = np.zeros(cap)
+        self.w = np.zeros(cap)
+        self.fibre = np.full(cap, -1, dtype=int)
+        self.live = np.zeros(cap, dtype=bool)
+        self._n = 0
+        for e in sorted(mesh.edges()):
+            fid = fibre_edges.get(e, -1)
+            l0 = mesh.length(e)
+            self.add_link(e, params.k(fid >= 0), params.H(fid >= 0, l0), l0, fid, float(fid >= 0))
+        #: l̄0: the mean initial rest length; S: the seed's scale factor of the thresholds
+        self.l0_mean = float(self.l0[: self._n].mean())
+        self.S = float(scale_factor)
+        self.stats = {"split": 0, "collapse": 0, "height_collapse": 0, "flip": 0, "refused": 0}
+        #: why operations were refused (the seed's checks), by name
+        self.refusals: dict[str, int] = {}
+
+    # --- links ----------------------------------------------------------------------------
+    def add_link(self, e, k: float, H: float, l0: float, fibre: int = -1, w: float = 0.0) -> int:
+        e = edge_key(*e)
+        if e in self.slot:
+            msg = f"link {e} exists already"
+            raise ValueError(msg)
+        if self._n == self.a.size:
+            for name in ("a", "b", "k", "H", "l0", "w", "fibre", "live"):
+                arr = getattr(self, name)
+                fill = -1 if name == "fibre" else 0
+                setattr(self, name, np.concatenate([arr, np.full(arr.size, fill, arr.dtype)]))
+        s = self._n
+        self._n += 1
+        self.a[s], self.b[s] = e
+        self.k[s], self.H[s], self.l0[s], self.fibre[s], self.w[s] = k, H, l0, fibre, w
+        self.live[s] = True
+        self.slot[e] = s
+        return s
+
+    def remove_link(self, e) -> int:
+        s = self.slot.pop(edge_key(*e))
+        self.live[s] = False
+        return s
+
+    def live_slots(self) -> np.ndarray:
+        return np.flatnonzero(self.live[: self._n])
+
+    def grow_vertices(self) -> None:
+        """Extend the per-vertex arrays after the mesh gained vertices."""
+        n = len(self.mesh.pos)
+        if self.fixed.size < n:
+            self.fixed = np.concatenate([self.fixed, np.zeros(n - self.fixed.size, bool)])
+            self.fibre_vertex = np.concatenate(
+                [self.fibre_vertex, np.full(n - self.fibre_vertex.size, -1)]
+            )
+
+    def snapshot(self):
+        """A copy of the whole state, for :meth:`restore` (composite remeshing operations)."""
+        keep = ("a", "b", "k", "H", "l0", "w", "fibre", "live", "fixed", "fibre_vertex")
+        arrays = {name: getattr(self, name).copy() for name in keep}
+        return copy.deepcopy(self.mesh), arrays, dict(self.slot), self._n
+
+    def restore(self, snap) -> None:
+        self.mesh, arrays, self.slot, self._n = snap
+        for name, arr in arrays.items():
+            setattr(self, name, arr)
+
+    def elastic(self, k, length, l0):
+        """F^e = k max(l - l0, 0) for cables, k (l - l0) for springs (pN)."""
+        if self.params.links == "cable":
+            return k * np.maximum(length - l0, 0.0)
+        return k * (length - l0)
+
+    # --- mechanics ------------------------------------------------------------------------
+    def active_force(self, t: float, s: np.ndarray | None = None) -> np.ndarray:
+        """Dipole force (pN) on the links in slots s (default: all live) at time t."""
+        s = self.live_slots() if s is None else s
+        p = self.mesh.pos
+        mid = 0.5 * (p[self.a[s]] + p[self.b[s]])
+        act = self.activation
+        inside = (np.abs(mid[:, 0]) < act.halfwidth_x_um) & (np.abs(mid[:, 1]) < act.halfwidth_y_um)
+        fib = self.fibre[s] >= 0
+        who = inside if act.background else inside & fib
+        tt = np.array([t])
+        sigma0 = float(self.protocol.sigma_0(tt)[0])
+        sigma_out = self.protocol.sigma_out_Pa if t >= 0 else 0.0
+        A_f = self.params.fibre_area(self.l0_mean)
+        weight = np.where(fib, self.w[s], 1.0)
+        return A_f * weight * (np.where(who, sigma0, 0.0) + np.where(fib, sigma_out, 0.0))
+
+    def link_forces(self, t: float):
+        """(slots, unit vectors a->b, lengths, elastic forces, total forces)."""
+        s = self.live_slots()
+        p = self.mesh.pos
+        d = p[self.b[s]] - p[self.a[s]]
+        length = np.hypot(d[:, 0], d[:, 1])
+        e = d / length[:, None]
+        Fe = self.elastic(self.k[s], length, self.l0[s])
+        F = Fe + self.active_force(t, s)
+        return s, e, length, Fe, F
+
+    def vertex_forces(self, t: float) -> np.ndarray:
+        """Net force (pN) on every vertex: sum of link tensions along the links (step 2)."""
+        s, e, _, _, F = self.link_forces(t)
+        return self._gather(s, F[:, None] * e)
+
+    def _gather(self, s, fe) -> np.ndarray:
+        n = len(self.mesh.pos)
+        out = np.empty((n, 2))
+        for j in range(2):
+            out[:, j] = np.bincount(self.a[s], fe[:, j], n) - np.bincount(self.b[s], fe[:, j], n)
+        return out
+
+    def stable_dt(self, t: float = 0.0, safety: float = 0.5) -> float:
+        r"""Largest explicit Euler step that the linearised dynamics allow, times ``safety``.
+
+        Vertices: :math:`\dot x = -C^{-1}Kx` with :math:`C = \mathrm{diag}(\gamma_n A_i)`
+        and :math:`K` the stiffness of the links (a link adds :math:`k` along itself and its
+        tension over its length, :math:`F/l`, across). :math:`C^{-1}K` is similar to a
+        symmetric positive semi-definite matrix, so its eigenvalues are real and
+        non-negative; by Gershgorin, with each link adding at most :math:`k + F/l` to the
+        diagonal and as much off it, :math:`\lambda_{max} \le \max_i 2\sum_{ν \ni i}
+        (k_ν + F_ν/l_ν)/(\gamma_n A_i)`, and Euler is stable for :math:`\Delta t <
+        2/\lambda_{max}`, i.e. for :math:`\Delta t < \min_i \gamma_n A_i / \sum_{ν\ni i}
+        (k_ν + F_ν/l_ν)`. Dashpots: :math:`\dot l_0 = k l_0 (l - l_0)/H` relaxes at the
+        rate :math:`k l_0/H = 1/\tau_ν`: stable for :math:`\Delta t < 2\tau_ν`.
+        """
+        s, _, length, _, F = self.link_forces(t)
+        stiff = self.k[s] + np.abs(F) / length
+        n = len(self.mesh.pos)
+        row = np.bincount(self.a[s], stiff, n) + np.bincount(self.b[s], stiff, n)
+        area = self.mesh.vertex_areas()
+        moving = (~self.fixed[:n]) & self.mesh.alive & (row > 0)
+        drag = self.params.drag_per_area * area[moving]
+        dt_vertices = float(np.min(drag / row[moving])) if np.any(moving) else math.inf
+        with np.errstate(divide="ignore"):
+            tau = self.H[s] / (self.k[s] * self.l0[s])
+        finite = np.isfinite(tau)
+        dt_dashpots = 2.0 * float(np.min(tau[finite])) if np.any(finite) else math.inf
+        return safety * min(dt_vertices, dt_dashpots)
+
+    def step(self, t: float, dt: float, n: int = 0) -> np.ndarray:
+        """One Euler step (seed steps 1–4): move the vertices, let the dashpots flow.
+
+        Returns the vertex velocities (µm/s) of the step.
+        """
+        s, e, _, Fe, F = self.link_forces(t)
+        Fv = self._gather(s, F[:, None] * e)
+        area = self.mesh.vertex_areas()
+        mov = (~self.fixed[: len(area)]) & self.mesh.alive
+        v = np.zeros_like(Fv)
+        v[mov] = Fv[mov] / (self.params.drag_per_area * area[mov, None])
+        self.mesh.move(dt * v)
+        H = self.H[s]
+        finite = np.isfinite(H)
+        ss = s[finite]
+        self.l0[ss] += dt * self.l0[ss] * Fe[finite] / H[finite]  # cables: Fe >= 0, never decreases
+        self._check_state(t + dt, n)
+        return v
+
+    def _check_state(self, t: float, n: int) -> None:
+        p = self.mesh.pos[self.mesh.alive]
+        if not np.all(np.isfinite(p)):
+            msg = f"network: non-finite vertex position at t = {t:g} s (step {n})"
+            raise NetworkError(msg)
+        tris = self.mesh.tri_array()
+        q = self.mesh.pos
+        a, b, c = q[tris[:, 0]], q[tris[:, 1]], q[tris[:, 2]]
+        cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (
+            c[:, 0] - a[:, 0]
+        )
+        if np.any(cross <= 0):
+            i = int(np.argmin(cross))
+            msg = (
+                f"network: triangle {tuple(int(v) for v in tris[i])} inverted at t = {t:g} s "
+                f"(step {n}): the step was too large for the stiffest link, or the mesh "
+                "was not adapted in time"
+            )
+            raise NetworkError(msg)

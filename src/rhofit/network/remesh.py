@@ -1,0 +1,342 @@
+r"""Adaptive remeshing of the cable network (seed, "Mesh Alterations", Suppl. Note Fig. 7–8).
+
+Thresholds from the mean initial rest length :math:`\bar l_0` and the scale factor S: an
+edge longer than :math:`\bar l_0 S` is split, one shorter than :math:`\bar l_0 / S`
+collapsed, a triangle with a height below :math:`\bar l_0/(2S)` removed by a height
+collapse, and an edge whose two opposite angles both exceed 110° flipped. Lengths are the
+current ones (the seed writes "resting lengths" once and "length" in each operation; a
+mesh's quality is its geometry).
+
+Transfers (seed, "Triangle refinement" and "Cable properties during triangle removal"):
+
+* **split** of e0 into f1, f2 at fraction s: :math:`k_{f_1} = k_{e_0}/s`, :math:`k_{f_2} =
+  k_{e_0}/(1-s)` (two springs in series; s = 1/2 gives the seed's :math:`2k_{e_0}`),
+  rest lengths :math:`s\,l_0` and :math:`(1-s)\,l_0`, dashpot coefficient and dipoles
+  kept: every vertex force is unchanged. The new edges to the opposite vertices get the
+  background stiffness and viscosity at zero strain.
+* **collapse** of edge (p, q) to a point m: the links that move keep k and H and get the
+  rest length that keeps their elastic force (:math:`F(e_i) = F(f_i)`; a slack link keeps
+  its slack :math:`l - l_0`); the two pairs of links to the opposite vertices merge, with
+  k and H summed over the links in extension (over both if neither is), the rest length
+  that carries the summed force (or, with no force, the mean slack) and the dipoles summed.
+* **height collapse**: the long edge is split at the foot of the height and the short
+  edge from the apex to the foot collapsed: one triangle is removed and one split, the
+  seed's operation built from the two above.
+* **flip**: the new edge gets the background stiffness at zero strain; fibre and boundary
+  edges are never flipped.
+
+Refusals (the seed's checks): a collapse is refused if a surviving triangle would invert
+(the dashed lines crossing an outer edge, check 1), if p and q share a neighbour other
+than the two opposite vertices (an internal structure, check 2; this is the link
+condition that keeps the mesh a manifold), if a new edge would exceed the split threshold
+(a refinement loop, check 3), and if it would join two boundaries, two fibres, or two fixed
+vertices. A height collapse is refused if the collapse is, or if a triangle around the new
+vertex would again meet the height criterion (the seed's check 2). Structures keep their
+place in the seed's order: fixed vertices, then boundary vertices (corners before straight
+boundary), then fibre vertices; a collapse between two vertices of one rank on one straight
+boundary or one fibre goes to the midpoint, which stays on the line. ``net.refusals``
+counts the refusals by reason.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rhofit.network.mesh import edge_key
+from rhofit.network.model import CableNetwork
+
+__all__ = ["split_edge", "collapse_edge", "height_collapse", "flip_edge", "remesh"]
+
+FLIP_ANGLE_DEG = 110.0
+
+
+def _refuse(net: CableNetwork, why: str) -> None:
+    net.stats["refused"] += 1
+    net.refusals[why] = net.refusals.get(why, 0) + 1
+
+
+def _oriented(tri: tuple[int, int, int], p: int, q: int) -> tuple[int, int, int]:
+    """The triangle rotated to (x, y, r) with {x, y} = {p, q} in its own direction."""
+    a, b, c = tri
+    for x, y, r in ((a, b, c), (b, c, a), (c, a, b)):
+        if {x, y} == {p, q}:
+            return x, y, r
+    msg = f"edge {(p, q)} not in triangle {tri}"
+    raise ValueError(msg)
+
+
+def _area2(p, q, r) -> float:
+    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+
+def _is_boundary_vertex(net: CableNetwork, v: int) -> bool:
+    et = net.mesh.et
+    return any(len(et[edge_key(v, x)]) == 1 for x in net.mesh.neighbours(v))
+
+
+def _is_corner(net: CableNetwork, v: int) -> bool:
+    m = net.mesh
+    nb = [x for x in m.neighbours(v) if len(m.et[edge_key(v, x)]) == 1]
+    if len(nb) != 2:
+        return True
+    u, w = m.pos[nb[0]] - m.pos[v], m.pos[nb[1]] - m.pos[v]
+    return abs(u[0] * w[1] - u[1] * w[0]) > 1e-6 * np.linalg.norm(u) * np.linalg.norm(w)
+
+
+def _rank(net: CableNetwork, v: int) -> tuple[int, int]:
+    """Whose place is kept in a collapse: (fixed 3 / corner 2 / boundary 1 / inside 0, fibre)."""
+    fibre = int(net.fibre_vertex[v] >= 0)
+    if net.fixed[v]:
+        return 3, fibre
+    if _is_boundary_vertex(net, v):
+        return (2 if _is_corner(net, v) else 1), fibre
+    return 0, fibre
+
+
+def _new_background_link(net: CableNetwork, e) -> None:
+    length = net.mesh.length(e)
+    net.add_link(e, net.params.k(False), net.params.H(False, length), length)
+
+
+# --- split ------------------------------------------------------------------------------------
+def split_edge(net: CableNetwork, e, frac: float = 0.5) -> int | None:
+    """Split edge e at ``frac`` of the way from its first vertex; the new vertex, or None.
+
+    A new edge shorter than the collapse threshold (the long edge of a sliver) is collapsed
+    in the same pass: the two steps make the seed's height collapse.
+    """
+    m = net.mesh
+    p, q = e
+    key = edge_key(p, q)
+    if key not in net.slot:
+        return None
+    point = m.pos[p] + frac * (m.pos[q] - m.pos[p])
+    s = net.remove_link(key)
+    k, H, l0, fib, w = net.k[s], net.H[s], net.l0[s], int(net.fibre[s]), net.w[s]
+    new = m.add_vertex(point)
+    net.grow_vertices()
+    net.fibre_vertex[new] = fib
+    net.add_link((p, new), k / frac, H, l0 * frac, fib, w)
+    net.add_link((new, q), k / (1.0 - frac), H, l0 * (1.0 - frac), fib, w)
+    for t in list(m.et[key]):
+        x, y, r = _oriented(m.tris[t], p, q)
+        m.remove_triangle(t)
+        m.add_triangle(x, new, r)
+        m.add_triangle(new, y, r)
+        _new_background_link(net, (new, r))
+    net.stats["split"] += 1
+    return new
+
+
+# --- collapse ---------------------------------------------------------------------------------
+def _collapse_plan(net: CableNetwork, p: int, q: int):
+    """(keep, gone, target) or None when the seed's priorities forbid the collapse."""
+    m = net.mesh
+    rp, rq = _rank(net, p), _rank(net, q)
+    key = edge_key(p, q)
+    if rp[0] >= 1 and rq[0] >= 1 and len(m.et[key]) != 1:
+        return None  # would pinch two boundaries (or fixed vertices) together
+    if rp == rq:
+        if rp[0] >= 2:
+            return None  # two corners or two fixed vertices
+        if rp[1] and net.fibre[net.slot[key]] < 0:
+            return None  # two fibre vertices not joined along a fibre
+        return p, q, 0.5 * (m.pos[p] + m.pos[q])
+    keep, gone = (p, q) if rp > rq else (q, p)
+    return keep, gone, m.pos[keep].copy()
+
+
+def collapse_edge(net: CableNetwork, e) -> bool:
+    """Collapse edge e (seed Fig. 8A) if the seed's checks allow it; True when done."""
+    m = net.mesh
+    key = edge_key(*e)
+    if key not in net.slot:
+        return False
+    p, q = key
+    plan = _collapse_plan(net, p, q)
+    if plan is None:
+        _refuse(net, "structure")
+        return False
+    keep, gone, target = plan
+    doomed = set(m.et[key])
+    opp = {m.opposite(key, t) for t in doomed}
+    if (m.neighbours(p) & m.neighbours(q)) != opp:
+        _refuse(net, "link_condition")
+        return False  # check 2: internal structure / link condition
+    pos = m.pos
+    high = net.l0_mean * net.S
+    for t in (m.vt[p] | m.vt[q]) - doomed:
+        pts = [target if v in (p, q) else pos[v] for v in m.tris[t]]
+        if _area2(*pts) <= 1e-9 * high * high:
+            _refuse(net, "inversion")
+            return False  # check 1: a surviving triangle would invert
+    others = (m.neighbours(p) | m.neighbours(q)) - {p, q}
+    if any(np.linalg.norm(target - pos[x]) > high for x in others):
+        _refuse(net, "refinement_loop")
+        return False  # check 3: a refinement loop
+    # forces of the links that move, before anything changes
+    old = {}
+    for v in (p, q):
+        for x in m.neighbours(v) - {p, q}:
+            s = net.slot[edge_key(v, x)]
+            length = m.length((v, x))
+            fe = float(net.elastic(net.k[s], length, net.l0[s]))
+            old[(v, x)] = (s, length, fe)
+    for t in doomed:
+        m.remove_triangle(t)
+    net.remove_link(key)
+    for t in list(m.vt.get(gone, ())):
+        tri = tuple(keep if v == gone else v for v in m.tris[t])
+        m.remove_triangle(t)
+        m.add_triangle(*tri)
+    m.set_position(keep, target)
+    cable = net.params.links == "cable"
+    for x in {x for (_, x) in old}:
+        parts = [old[(v, x)] for v in (p, q) if (v, x) in old]
+        for v in (p, q):
+            if (v, x) in old:
+                net.remove_link((v, x))
+        length = m.length((keep, x))
+        slots = [s for s, _, _ in parts]
+        if len(parts) == 1:
+            s, l_old, fe = parts[0]
+            k, H = net.k[s], net.H[s]
+            l0 = length - fe / k if fe > 0 or not cable else net.l0[s] + (length - l_old)
+            fib, w = int(net.fibre[s]), net.w[s]
+        else:
+            ext = [s for s, _, fe in parts if fe > 0 or not cable] or slots
+            k = float(np.sum(net.k[ext]))
+            H = float(np.sum(net.H[ext]))
+            force = sum(fe for _, _, fe in parts)
+            if force > 0 or not cable:
+                l0 = length - force / k
+            else:
+                l0 = length - float(np.mean([lo - net.l0[s] for s, lo, _ in parts]))
+            fib = int(max(net.fibre[slots]))
+            w = float(np.sum(net.w[slots]))
+        net.add_link((keep, x), k, H, max(l0, 1e-3 * length), fib, w)
+    net.fibre_vertex[keep] = max(net.fibre_vertex[p], net.fibre_vertex[q])
+    net.fixed[keep] = net.fixed[p] or net.fixed[q]
+    net.fixed[gone] = False
+    net.fibre_vertex[gone] = -1
+    m.kill_vertex(gone)
+    net.stats["collapse"] += 1
+    return True
+
+
+# --- height collapse --------------------------------------------------------------------------
+def _heights(pos, T) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest height of every triangle and the index (0..2) of its longest edge."""
+    a, b, c = pos[T[:, 0]], pos[T[:, 1]], pos[T[:, 2]]
+    area2 = np.abs(
+        (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    )
+    L = np.linalg.norm(np.stack([b - a, c - b, a - c], axis=1), axis=2)
+    longest = np.argmax(L, axis=1)
+    return area2 / L[np.arange(len(T)), longest], longest
+
+
+def height_collapse(net: CableNetwork, t: int) -> bool:
+    """Remove triangle t whose height is small (seed Fig. 8B); True when done."""
+    m = net.mesh
+    if t not in m.tris:
+        return False
+    tri = m.tris[t]
+    h, longest = _heights(m.pos, np.array([tri]))
+    i = int(longest[0])
+    x, y, z = tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]
+    d = m.pos[y] - m.pos[x]
+    frac = float(np.clip((m.pos[z] - m.pos[x]) @ d / (d @ d), 0.1, 0.9))
+    snap = net.snapshot()
+    stats = dict(net.stats)
+    new = split_edge(net, (x, y), frac)
+    ok = new is not None and collapse_edge(net, (z, new))
+    if ok:
+        keep = new if net.mesh.alive[new] else z
+        T = np.array([net.mesh.tris[s] for s in net.mesh.vt[keep]])
+        hk, _ = _heights(net.mesh.pos, T)
+        ok = bool(np.all(hk >= net.l0_mean / (2 * net.S)))
+    if not ok:
+        net.restore(snap)
+        net.stats = stats
+        _refuse(net, "height_chain")
+        return False
+    net.stats = stats
+    net.stats["height_collapse"] += 1
+    return True
+
+
+# --- flip -------------------------------------------------------------------------------------
+def _angle(at, p, q) -> float:
+    u, v = p - at, q - at
+    c = float(u @ v) / (np.linalg.norm(u) * np.linalg.norm(v))
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def flip_edge(net: CableNetwork, e, threshold_deg: float = FLIP_ANGLE_DEG) -> bool:
+    """Flip interior background edge e if both opposite angles exceed the threshold."""
+    m = net.mesh
+    key = edge_key(*e)
+    if key not in net.slot or len(m.et[key]) != 2 or net.fibre[net.slot[key]] >= 0:
+        return False
+    t1, t2 = m.et[key]
+    x, y, r = _oriented(m.tris[t1], *key)
+    _, _, s = _oriented(m.tris[t2], *key)
+    P = m.pos
+    if min(_angle(P[r], P[x], P[y]), _angle(P[s], P[x], P[y])) <= threshold_deg:
+        return False
+    if edge_key(r, s) in m.et:
+        return False
+    if _area2(P[x], P[s], P[r]) <= 0 or _area2(P[s], P[y], P[r]) <= 0:
+        _refuse(net, "flip_inversion")
+        return False
+    m.remove_triangle(t1)
+    m.remove_triangle(t2)
+    m.add_triangle(x, s, r)
+    m.add_triangle(s, y, r)
+    net.remove_link(key)
+    _new_background_link(net, (r, s))
+    net.stats["flip"] += 1
+    return True
+
+
+# --- one pass ---------------------------------------------------------------------------------
+def remesh(net: CableNetwork) -> int:
+    """One pass of splits, collapses, height collapses and flips; the number done."""
+    before = sum(v for k, v in net.stats.items() if k != "refused")
+    m = net.mesh
+    s = net.live_slots()
+    length = np.linalg.norm(m.pos[net.b[s]] - m.pos[net.a[s]], axis=1)
+    high, low = net.l0_mean * net.S, net.l0_mean / net.S
+    for j in np.argsort(-length)[: int(np.sum(length > high))]:
+        e = (int(net.a[s[j]]), int(net.b[s[j]]))
+        if e in net.slot and m.length(e) > high:
+            split_edge(net, e)
+    for j in np.argsort(length)[: int(np.sum(length < low))]:
+        e = (int(net.a[s[j]]), int(net.b[s[j]]))
+        if e in net.slot and net.mesh.length(e) < low:
+            collapse_edge(net, e)
+    m = net.mesh
+    ids = np.array(list(m.tris.keys()))
+    if ids.size:
+        h, _ = _heights(m.pos, m.tri_array())
+        for j in np.flatnonzero(h < net.l0_mean / (2 * net.S)):
+            height_collapse(net, int(ids[j]))
+    m = net.mesh
+    T = m.tri_array()
+    if T.size:
+        P = m.pos
+        big = []
+        for i in range(3):
+            at, u, v = P[T[:, i]], P[T[:, (i + 1) % 3]], P[T[:, (i + 2) % 3]]
+            du, dv = u - at, v - at
+            cosang = np.einsum("ij,ij->i", du, dv) / (
+                np.linalg.norm(du, axis=1) * np.linalg.norm(dv, axis=1)
+            )
+            for j in np.flatnonzero(cosang < math.cos(math.radians(FLIP_ANGLE_DEG))):
+                big.append((int(T[j, (i + 1) % 3]), int(T[j, (i + 2) % 3])))
+        for e in big:
+            flip_edge(net, e)
+    return sum(v for k, v in net.stats.items() if k != "refused") - before
