@@ -73,6 +73,41 @@ twod:
   # width of the flow box next to the activation region (um)
   box_width_um: 3.0
 
+# The seed's discrete cable-Maxwell network (rules network_kymograph, network_background,
+# verification_network). Links: the seed's cables (slack in compression) and their linear
+# twin (springs); parameters from the continuum by the seed's mapping (README).
+network:
+  # kymograph cell whose fit drives the fibre kymograph (Fig. 4h); auto: the first 3T3 cell
+  cell: auto
+  # the cell is 2 L long (L of the cell sheet) and this wide (um); lattice spacing (um)
+  width_um: 20
+  spacing_um: 1.0
+  # background network relative to the fibres (stiffness, viscosity): the seed gives no
+  # numbers; 1 % keeps the fibre the load-bearing bar the 1D model describes
+  background_E: 0.01
+  background_eta: 0.001
+  record_every_s: 10
+  # fibres in a passive versus a contractile background (Fig. 3e,f): seed parameters,
+  # fibres at y, ends held; activated rectangle |x| < region[0], |y| < region[1]; the
+  # background's dipoles are scaled by background_E (the fibres' active strain). At
+  # 5 kPa (active strain sigma/E > 1) the activated background implodes and drags the
+  # outer fibres onto the middle one (10 um) in a run of minutes; 1 kPa shows the pinching.
+  background:
+    links: cable
+    E_Pa: 2300
+    eta_Pa_s: 6.8e+6
+    gamma_Pa_s_per_um2: 3.0e+4
+    background_E: 0.2
+    background_eta: 0.02
+    Lx_um: 25
+    Ly_um: 10
+    fibres_y_um: [-5, 0, 5]
+    region_um: [5, 7.5]
+    spacing_um: 1.0
+    pulse: {t_on_s: 60, t_off_s: 660, sigma_act_Pa: 1000, tau_act_s: 70, tau_rel_s: 70}
+    record_s: 900
+    record_every_s: 30
+
 synthetic:
   # seed of the synthetic cohort (rule synthetic_cohort, `rhofit synth`); the shipped data
   # were made with this seed

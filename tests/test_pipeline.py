@@ -130,6 +130,26 @@ def test_the_2d_half_cell_outputs(tiny_run):
     assert (tiny_run / "results/figures/twod_flow.png").stat().st_size > 20_000
 
 
+def test_the_network_outputs(tiny_run):
+    res = tiny_run / "results"
+    kym = pd.read_parquet(res / "network/kymograph_summary.parquet").set_index("source")
+    assert set(kym.index) == {"network (cable)", "network (spring)"}
+    # the linear twin follows the continuum; the seed's cables collapse the activated stretch
+    assert kym.loc["network (spring)", "rms_relative"] < 0.3
+    assert kym.loc["network (cable)", "rms_um"] > kym.loc["network (spring)", "rms_um"]
+    paths = pd.read_parquet(res / "network/kymograph.parquet")
+    assert set(paths.source) == {"continuum", "network (cable)", "network (spring)"}
+    bg = pd.read_parquet(res / "network/background_summary.parquet").set_index("case")
+    only, both = bg.loc["fibres only"], bg.loc["fibres and background"]
+    assert both.pinch_um > 3 * only.pinch_um  # pinched when the background contracts too
+    assert only.background_over_fibre_speed < 0.5 < both.background_over_fibre_speed
+    wp = pd.read_parquet(res / "verification/network_work_precision.parquet")
+    assert set(wp.links) == {"cable", "spring"} and set(wp.sweep) == {"spacing", "dt"}
+    assert np.isfinite(wp.kymograph_error_um).all()
+    for name in ("network_kymograph", "network_background"):
+        assert (res / f"figures/{name}.png").stat().st_size > 20_000
+
+
 def test_versions_and_seeds_are_recorded_next_to_the_results(tiny_run):
     import json
 

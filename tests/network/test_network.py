@@ -16,7 +16,14 @@ from rhofit.network import (
     triangular_lattice,
 )
 from rhofit.network.mesh import edge_key
-from rhofit.network.remesh import collapse_edge, flip_edge, height_collapse, remesh, split_edge
+from rhofit.network.remesh import (
+    COOLDOWN_PASSES,
+    collapse_edge,
+    flip_edge,
+    height_collapse,
+    remesh,
+    split_edge,
+)
 from rhofit.network.run import build_cell, run_network
 from rhofit.protocol import Pulse, StressProtocol
 
@@ -175,7 +182,10 @@ def test_collapse_that_would_invert_a_triangle_is_refused():
     tris = dict(mesh.tris)
     assert not collapse_edge(net, (p, q))
     assert mesh.tris == tris and net.stats["refused"] == 1
-    net.mesh.pos[a] = (-0.5, 0.6)  # now the collapse is fine
+    net.mesh.pos[a] = (-0.5, 0.6)  # now the collapse is fine,
+    assert not collapse_edge(net, (p, q))  # but a refused one waits some passes
+    assert net.stats["refused"] == 1
+    net.passes += COOLDOWN_PASSES + 1
     assert collapse_edge(net, (p, q))
     net.mesh.check()
     assert not net.mesh.alive[p] and np.array_equal(net.mesh.pos[q], (1.0, 0.0))
@@ -314,7 +324,7 @@ def test_a_step_beyond_the_bound_raises_a_clear_error():
     net = _cell(links="spring", E_c_Pa=2.3e6)
     dt = net.stable_dt(safety=1.0)
     with pytest.raises(NetworkError, match="inverted|non-finite"):
-        run_network(net, 300 * 30 * dt, 30 * dt, dt_s=30 * dt, record_vertices=False)
+        run_network(net, 9000 * dt, 30 * dt, dt_s=30 * dt, record_vertices=False, max_travel=None)
     with pytest.raises(NetworkError, match="max_steps"):
         run_network(_cell(gamma_c_Pa_s_per_um2=1e-6), 1000.0, max_steps=1000)
 

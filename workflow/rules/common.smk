@@ -65,10 +65,36 @@ def figure_outputs():
     return out
 
 
+def _network_cell():
+    """The kymograph cell whose fit drives the network's Fig. 4h (config network.cell)."""
+    want = config["network"]["cell"]
+    if want != "auto":
+        if want not in KYMOGRAPH_CELLS:
+            raise ValueError(f"config network.cell: {want!r} is not a kymograph cell of "
+                             f"{config['cells']}")
+        return want
+    for cid in KYMOGRAPH_CELLS:
+        if CELLS[cid].condition == "3T3":
+            return cid
+    return KYMOGRAPH_CELLS[0] if KYMOGRAPH_CELLS else None
+
+
+NETWORK_CELL = _network_cell()
+
+
+def network_outputs():
+    out = ["results/network/background_summary.parquet", "results/figures/network_background.png",
+           f"{VERIFICATION_DIR}/network_work_precision.png"]
+    if NETWORK_CELL is not None:
+        out += ["results/network/kymograph_summary.parquet",
+                "results/figures/network_kymograph.png"]
+    return out
+
+
 def final_outputs():
     out = ["results/parameters.parquet", "results/fits.parquet", "results/provenance.json"]
     out += ["results/inputs.txt"]
-    out += figure_outputs() + verification_outputs() + twod_outputs()
+    out += figure_outputs() + verification_outputs() + twod_outputs() + network_outputs()
     if HAS_TRUTH:
         out += ["results/recovery.parquet", "results/recovery.md"]
     return out

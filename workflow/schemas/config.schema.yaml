@@ -78,4 +78,37 @@ properties:
     required: [E_Pa, eta_Pa_s, gamma_Pa_s_per_um2, Lx_um, Ly_um, l0_um, pulse, record_s,
                h_um, dt_s, box_width_um]
     additionalProperties: false
-required: [cells, conditions, fit, verification, synthetic, twod]
+  network:
+    type: object
+    properties:
+      cell: {type: string, minLength: 1}
+      width_um: {type: number, exclusiveMinimum: 0}
+      spacing_um: {type: number, exclusiveMinimum: 0}
+      background_E: {type: number, exclusiveMinimum: 0}
+      background_eta: {type: number, exclusiveMinimum: 0}
+      record_every_s: {type: number, exclusiveMinimum: 0}
+      background:
+        type: object
+        properties:
+          links: {type: string, enum: [cable, spring]}
+          E_Pa: {type: number, exclusiveMinimum: 0}
+          eta_Pa_s: {type: number, exclusiveMinimum: 0}
+          gamma_Pa_s_per_um2: {type: number, exclusiveMinimum: 0}
+          background_E: {type: number, exclusiveMinimum: 0}
+          background_eta: {type: number, exclusiveMinimum: 0}
+          Lx_um: {type: number, exclusiveMinimum: 0}
+          Ly_um: {type: number, exclusiveMinimum: 0}
+          fibres_y_um: {type: array, items: {type: number}, minItems: 1}
+          region_um: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2,
+                      maxItems: 2}
+          spacing_um: {type: number, exclusiveMinimum: 0}
+          pulse: {type: object}
+          record_s: {type: number, exclusiveMinimum: 0}
+          record_every_s: {type: number, exclusiveMinimum: 0}
+        required: [links, E_Pa, eta_Pa_s, gamma_Pa_s_per_um2, background_E, background_eta, Lx_um,
+                   Ly_um, fibres_y_um, region_um, spacing_um, pulse, record_s, record_every_s]
+        additionalProperties: false
+    required: [cell, width_um, spacing_um, background_E, background_eta, record_every_s,
+               background]
+    additionalProperties: false
+required: [cells, conditions, fit, verification, synthetic, twod, network]

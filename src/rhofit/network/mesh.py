@@ -7,8 +7,8 @@ the vertices it changes. :meth:`TriMesh.check` verifies what the network's remes
 preserve (seed, "Mesh Alterations"): no inverted or degenerate triangle, every edge in one
 (boundary) or two (interior) triangles traversed in opposite directions, the maps
 consistent with the triangles, every boundary vertex on exactly two boundary edges, no
-vertex lying on a boundary edge it is not an end of (no hanging node), and boundary loops
-that do not cross.
+vertex lying on a boundary edge it is not an end of (no hanging node), boundary loops
+that do not cross, and as many loops as the mesh was built with (no hole opened).
 """
 
 from __future__ import annotations
@@ -49,6 +49,21 @@ class TriMesh:
             if _cross(points[a], points[b], points[c]) < 0:
                 b, c = c, b
             self.add_triangle(a, b, c)
+        #: boundary loops of the mesh as built; no edit may open a hole or close one
+        self.n_loops = self.boundary_loops()
+
+    def copy(self) -> TriMesh:
+        """An independent copy (for undoing a composite edit)."""
+        new = TriMesh.__new__(TriMesh)
+        new._pos = self._pos.copy()
+        new.alive = self.alive.copy()
+        new.tris = dict(self.tris)
+        new.vt = defaultdict(set, {v: set(ts) for v, ts in self.vt.items()})
+        new.et = defaultdict(set, {e: set(ts) for e, ts in self.et.items()})
+        new._next = self._next
+        new._tri_cache = self._tri_cache
+        new.n_loops = self.n_loops
+        return new
 
     # --- geometry -----------------------------------------------------------------------
     @property
@@ -90,6 +105,19 @@ class TriMesh:
             (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
         ) / 6.0
         return np.bincount(T.ravel(), np.repeat(third, 3), len(p))
+
+    def vertex_min_heights(self) -> np.ndarray:
+        """Smallest height of the triangles around every vertex (inf for removed ones)."""
+        T = self.tri_array()
+        p = self._pos
+        a, b, c = p[T[:, 0]], p[T[:, 1]], p[T[:, 2]]
+        area2 = np.abs(
+            (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        )
+        longest = np.linalg.norm(np.stack([b - a, c - b, a - c], axis=1), axis=2).max(axis=1)
+        out = np.full(len(p), np.inf)
+        np.minimum.at(out, T.ravel(), np.repeat(area2 / longest, 3))
+        return out
 
     def length(self, e: tuple[int, int]) -> float:
         return float(np.linalg.norm(self._pos[e[1]] - self._pos[e[0]]))
@@ -137,6 +165,26 @@ class TriMesh:
 
     def boundary_vertices(self) -> set[int]:
         return {v for e in self.boundary_edges() for v in e}
+
+    def boundary_loops(self) -> int:
+        """Number of closed loops the boundary edges form (1 for a simply connected mesh)."""
+        nxt: dict[int, list[int]] = defaultdict(list)
+        for a, b in self.boundary_edges():
+            nxt[a].append(b)
+            nxt[b].append(a)
+        seen: set[int] = set()
+        loops = 0
+        for v in nxt:
+            if v in seen:
+                continue
+            loops += 1
+            stack = [v]
+            while stack:
+                u = stack.pop()
+                if u not in seen:
+                    seen.add(u)
+                    stack.extend(nxt[u])
+        return loops
 
     def neighbours(self, v: int) -> set[int]:
         out = set()
@@ -213,6 +261,10 @@ class TriMesh:
                 msg = f"vertex {hit[0]} lies on boundary edge {(a, b)}: a hanging node"
                 raise MeshError(msg)
         self._check_boundary_crossings(bnd)
+        loops = self.boundary_loops()
+        if loops != self.n_loops:
+            msg = f"the boundary forms {loops} loops, the mesh was built with {self.n_loops}"
+            raise MeshError(msg)
 
     def _check_boundary_crossings(self, bnd) -> None:
         if len(bnd) > 2000:

@@ -41,13 +41,20 @@ The background network is softer and remodels faster than the fibres (``backgrou
 ``background_eta``, fractions of the fibre values: the seed chose its background
 "differently" without giving numbers; ours).
 
-Active contraction (seed, "Active contraction"): force dipoles on the stress fibre links in
-the activation region only (the seed's conclusion; ``active_background`` adds the background
-links there, the seed's Fig. 3e,f), ramped with the exponential profile of
-:class:`rhofit.protocol.Pulse`. A dipole stands for the activation stress over the fibre's
-cross-section, :math:`F^a = \sigma_0(t) A_f`; the uniform motor stress :math:`\sigma_{out}`
-of the protocol acts on every fibre link. :math:`w_ν` counts the dipoles a link carries
-(merged parallel links add theirs, seed "Cable properties during triangle removal").
+Active contraction (seed, "Active contraction"): force dipoles on the stress fibre links
+in the activation region only (the seed's conclusion), ramped with the exponential profile
+of :class:`rhofit.protocol.Pulse`. A dipole stands for the activation stress over the
+fibre's cross-section, :math:`F^a = \sigma_0(t) A_f`; the uniform motor stress
+:math:`\sigma_{out}` of the protocol acts on every fibre link. :math:`w_ν` counts the
+dipoles a link carries (merged parallel links add theirs, seed "Cable properties during
+triangle removal"). Ours, where the seed gives no numbers:
+
+* ``Activation(background=True)`` adds the background links of the region (the seed's
+  Fig. 3e,f) with dipoles scaled by ``background_E``: the fibres' active strain;
+* on a link shorter than the collapse length :math:`\bar l_0/S` a dipole fades linearly
+  with the length: the seed collapses such links, and where its checks refuse a collapse,
+  a force that does not depend on the length would pull the link to a point in finite
+  time.
 
 Time stepping (seed steps 1–5): explicit Euler with the step chosen from the stability bound
 of the linearised system (:meth:`CableNetwork.stable_dt`).
@@ -55,7 +62,6 @@ of the linearised system (:meth:`CableNetwork.stable_dt`).
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass
 
@@ -68,6 +74,8 @@ from rhofit.protocol import StressProtocol
 __all__ = ["NetworkParameters", "CableNetwork", "NetworkError", "SQRT3_2"]
 
 SQRT3_2 = math.sqrt(3.0) / 2.0
+#: a cable shorter than (1 - SLACK_MARGIN) l0 counts as slack in the step bound
+SLACK_MARGIN = 0.1
 
 
 class NetworkError(FloatingPointError):
@@ -201,6 +209,10 @@ class CableNetwork:
         self.stats = {"split": 0, "collapse": 0, "height_collapse": 0, "flip": 0, "refused": 0}
         #: why operations were refused (the seed's checks), by name
         self.refusals: dict[str, int] = {}
+        #: remeshing passes so far, and the pass until which a refused operation is not
+        #: tried again (a refusal mostly holds for a while; retrying every step costs)
+        self.passes = 0
+        self.cooldown: dict[tuple, int] = {}
 
     # --- links ----------------------------------------------------------------------------
     def add_link(self, e, k: float, H: float, l0: float, fibre: int = -1, w: float = 0.0) -> int:
@@ -242,7 +254,7 @@ class CableNetwork:
         """A copy of the whole state, for :meth:`restore` (composite remeshing operations)."""
         keep = ("a", "b", "k", "H", "l0", "w", "fibre", "live", "fixed", "fibre_vertex")
         arrays = {name: getattr(self, name).copy() for name in keep}
-        return copy.deepcopy(self.mesh), arrays, dict(self.slot), self._n
+        return self.mesh.copy(), arrays, dict(self.slot), self._n
 
     def restore(self, snap) -> None:
         self.mesh, arrays, self.slot, self._n = snap
@@ -269,8 +281,13 @@ class CableNetwork:
         sigma0 = float(self.protocol.sigma_0(tt)[0])
         sigma_out = self.protocol.sigma_out_Pa if t >= 0 else 0.0
         A_f = self.params.fibre_area(self.l0_mean)
-        weight = np.where(fib, self.w[s], 1.0)
-        return A_f * weight * (np.where(who, sigma0, 0.0) + np.where(fib, sigma_out, 0.0))
+        weight = np.where(fib, self.w[s], self.params.background_E)
+        # a dipole fades on a link shorter than the collapse length (our choice, see the
+        # module docstring): a short link whose collapse is refused must not contract to a
+        # point in finite time under a force that does not depend on its length
+        length = np.linalg.norm(p[self.b[s]] - p[self.a[s]], axis=1)
+        fade = np.minimum(1.0, length * self.S / self.l0_mean)
+        return A_f * weight * fade * (np.where(who, sigma0, 0.0) + np.where(fib, sigma_out, 0.0))
 
     def link_forces(self, t: float):
         """(slots, unit vectors a->b, lengths, elastic forces, total forces)."""
@@ -308,9 +325,16 @@ class CableNetwork:
         2/\lambda_{max}`, i.e. for :math:`\Delta t < \min_i \gamma_n A_i / \sum_{ν\ni i}
         (k_ν + F_ν/l_ν)`. Dashpots: :math:`\dot l_0 = k l_0 (l - l_0)/H` relaxes at the
         rate :math:`k l_0/H = 1/\tau_ν`: stable for :math:`\Delta t < 2\tau_ν`.
+
+        A cable compressed by more than ``SLACK_MARGIN`` of its rest length adds no
+        :math:`k` (it is slack and stays so within a step; in a contracting region nearly
+        all links are, and counting them would shrink the step for nothing).
         """
         s, _, length, _, F = self.link_forces(t)
-        stiff = self.k[s] + np.abs(F) / length
+        k = self.k[s]
+        if self.params.links == "cable":
+            k = np.where(length > (1.0 - SLACK_MARGIN) * self.l0[s], k, 0.0)
+        stiff = k + np.abs(F) / length
         n = len(self.mesh.pos)
         row = np.bincount(self.a[s], stiff, n) + np.bincount(self.b[s], stiff, n)
         area = self.mesh.vertex_areas()
@@ -323,10 +347,15 @@ class CableNetwork:
         dt_dashpots = 2.0 * float(np.min(tau[finite])) if np.any(finite) else math.inf
         return safety * min(dt_vertices, dt_dashpots)
 
-    def step(self, t: float, dt: float, n: int = 0) -> np.ndarray:
+    def step(
+        self, t: float, dt: float, n: int = 0, max_travel: float | None = None
+    ) -> tuple[np.ndarray, float]:
         """One Euler step (seed steps 1–4): move the vertices, let the dashpots flow.
 
-        Returns the vertex velocities (µm/s) of the step.
+        ``max_travel``: if given, the step is shortened so that no vertex travels more than
+        this fraction of the smallest height of its triangles (a sliver's apex must not
+        cross its base within one step; the stability bound does not see geometry).
+        Returns the vertex velocities (µm/s) and the step taken (s).
         """
         s, e, _, Fe, F = self.link_forces(t)
         Fv = self._gather(s, F[:, None] * e)
@@ -334,13 +363,19 @@ class CableNetwork:
         mov = (~self.fixed[: len(area)]) & self.mesh.alive
         v = np.zeros_like(Fv)
         v[mov] = Fv[mov] / (self.params.drag_per_area * area[mov, None])
+        if max_travel is not None:
+            speed = np.hypot(v[:, 0], v[:, 1])
+            fast = speed > 0
+            if np.any(fast):
+                room = self.mesh.vertex_min_heights()
+                dt = min(dt, max_travel * float(np.min(room[fast] / speed[fast])))
         self.mesh.move(dt * v)
         H = self.H[s]
         finite = np.isfinite(H)
         ss = s[finite]
         self.l0[ss] += dt * self.l0[ss] * Fe[finite] / H[finite]  # cables: Fe >= 0, never decreases
         self._check_state(t + dt, n)
-        return v
+        return v, dt
 
     def _check_state(self, t: float, n: int) -> None:
         p = self.mesh.pos[self.mesh.alive]

@@ -30,12 +30,14 @@ Refusals (the seed's checks): a collapse is refused if a surviving triangle woul
 than the two opposite vertices (an internal structure, check 2; this is the link
 condition that keeps the mesh a manifold), if a new edge would exceed the split threshold
 (a refinement loop, check 3), and if it would join two boundaries, two fibres, or two fixed
-vertices. A height collapse is refused if the collapse is, or if a triangle around the new
-vertex would again meet the height criterion (the seed's check 2). Structures keep their
-place in the seed's order: fixed vertices, then boundary vertices (corners before straight
-boundary), then fibre vertices; a collapse between two vertices of one rank on one straight
-boundary or one fibre goes to the midpoint, which stays on the line. ``net.refusals``
-counts the refusals by reason.
+vertices. A height collapse is refused if the collapse is, or if the smallest height around
+the new vertex would not exceed the removed triangle's (the seed's check 2 asks that the
+neighbours not meet the criterion too, lest an endless chain follow; asking for progress
+instead ends every chain and does not leave a sliver that stalls the run). Structures keep
+their place in the seed's order: fixed vertices, then boundary vertices (corners, where the
+boundary turns by more than 30°, before the rest), then fibre vertices; a collapse between
+two vertices of one rank on one straight boundary or one fibre goes to the midpoint, which
+stays on the line. ``net.refusals`` counts the refusals by reason.
 """
 
 from __future__ import annotations
@@ -52,9 +54,25 @@ __all__ = ["split_edge", "collapse_edge", "height_collapse", "flip_edge", "remes
 FLIP_ANGLE_DEG = 110.0
 
 
-def _refuse(net: CableNetwork, why: str) -> None:
+#: remeshing passes for which a refused operation is not tried again
+COOLDOWN_PASSES = 10
+
+
+def _refuse(net: CableNetwork, why: str, what: tuple | None = None) -> None:
     net.stats["refused"] += 1
     net.refusals[why] = net.refusals.get(why, 0) + 1
+    if what is not None:
+        net.cooldown[what] = net.passes + COOLDOWN_PASSES
+
+
+def _cooling(net: CableNetwork, what: tuple) -> bool:
+    until = net.cooldown.get(what)
+    if until is None:
+        return False
+    if until < net.passes:
+        del net.cooldown[what]
+        return False
+    return True
 
 
 def _oriented(tri: tuple[int, int, int], p: int, q: int) -> tuple[int, int, int]:
@@ -76,13 +94,17 @@ def _is_boundary_vertex(net: CableNetwork, v: int) -> bool:
     return any(len(et[edge_key(v, x)]) == 1 for x in net.mesh.neighbours(v))
 
 
+#: a boundary vertex where the boundary turns by more than this is a corner (kept in place)
+CORNER_DEG = 30.0
+
+
 def _is_corner(net: CableNetwork, v: int) -> bool:
     m = net.mesh
     nb = [x for x in m.neighbours(v) if len(m.et[edge_key(v, x)]) == 1]
     if len(nb) != 2:
         return True
     u, w = m.pos[nb[0]] - m.pos[v], m.pos[nb[1]] - m.pos[v]
-    return abs(u[0] * w[1] - u[1] * w[0]) > 1e-6 * np.linalg.norm(u) * np.linalg.norm(w)
+    return 180.0 - _angle(np.zeros(2), u, w) > CORNER_DEG
 
 
 def _rank(net: CableNetwork, v: int) -> tuple[int, int]:
@@ -154,27 +176,29 @@ def collapse_edge(net: CableNetwork, e) -> bool:
     key = edge_key(*e)
     if key not in net.slot:
         return False
+    if _cooling(net, ("collapse", key)):
+        return False
     p, q = key
     plan = _collapse_plan(net, p, q)
     if plan is None:
-        _refuse(net, "structure")
+        _refuse(net, "structure", ("collapse", key))
         return False
     keep, gone, target = plan
     doomed = set(m.et[key])
     opp = {m.opposite(key, t) for t in doomed}
     if (m.neighbours(p) & m.neighbours(q)) != opp:
-        _refuse(net, "link_condition")
+        _refuse(net, "link_condition", ("collapse", key))
         return False  # check 2: internal structure / link condition
     pos = m.pos
     high = net.l0_mean * net.S
     for t in (m.vt[p] | m.vt[q]) - doomed:
         pts = [target if v in (p, q) else pos[v] for v in m.tris[t]]
         if _area2(*pts) <= 1e-9 * high * high:
-            _refuse(net, "inversion")
+            _refuse(net, "inversion", ("collapse", key))
             return False  # check 1: a surviving triangle would invert
     others = (m.neighbours(p) | m.neighbours(q)) - {p, q}
     if any(np.linalg.norm(target - pos[x]) > high for x in others):
-        _refuse(net, "refinement_loop")
+        _refuse(net, "refinement_loop", ("collapse", key))
         return False  # check 3: a refinement loop
     # forces of the links that move, before anything changes
     old = {}
@@ -244,6 +268,8 @@ def height_collapse(net: CableNetwork, t: int) -> bool:
     if t not in m.tris:
         return False
     tri = m.tris[t]
+    if _cooling(net, ("height", tri)):
+        return False
     h, longest = _heights(m.pos, np.array([tri]))
     i = int(longest[0])
     x, y, z = tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]
@@ -257,11 +283,13 @@ def height_collapse(net: CableNetwork, t: int) -> bool:
         keep = new if net.mesh.alive[new] else z
         T = np.array([net.mesh.tris[s] for s in net.mesh.vt[keep]])
         hk, _ = _heights(net.mesh.pos, T)
-        ok = bool(np.all(hk >= net.l0_mean / (2 * net.S)))
+        # the seed's check 2 (no endless chain): the smallest height around the new vertex
+        # must exceed the removed one's, so every height collapse makes progress
+        ok = bool(np.min(hk) > h[0])
     if not ok:
         net.restore(snap)
         net.stats = stats
-        _refuse(net, "height_chain")
+        _refuse(net, "height_collapse", ("height", tri))
         return False
     net.stats = stats
     net.stats["height_collapse"] += 1
@@ -306,6 +334,7 @@ def flip_edge(net: CableNetwork, e, threshold_deg: float = FLIP_ANGLE_DEG) -> bo
 def remesh(net: CableNetwork) -> int:
     """One pass of splits, collapses, height collapses and flips; the number done."""
     before = sum(v for k, v in net.stats.items() if k != "refused")
+    net.passes += 1
     m = net.mesh
     s = net.live_slots()
     length = np.linalg.norm(m.pos[net.b[s]] - m.pos[net.a[s]], axis=1)

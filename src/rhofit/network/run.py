@@ -77,6 +77,7 @@ class NetworkRun:
 
 def _fibre_profile(net: CableNetwork, v: np.ndarray, fibre: int):
     idx = np.flatnonzero((net.fibre_vertex[: len(net.mesh.pos)] == fibre) & net.mesh.alive)
+    idx = idx[np.isfinite(v[idx, 0])]
     x = net.mesh.pos[idx, 0]
     order = np.argsort(x)
     return x[order], v[idx[order], 0]
@@ -93,13 +94,17 @@ def run_network(
     record_vertices: bool = True,
     remesh_every: int = 1,
     max_steps: int = 2_000_000,
+    max_travel: float | None = 0.25,
 ) -> NetworkRun:
     """Euler steps to ``t_end_s``, recording every ``record_every_s``.
 
     ``dt_s=None`` takes ``safety`` times the stability bound (recomputed every 10 steps and
-    after every remeshing); a given ``dt_s`` is used as it is (a too large one raises
-    :class:`NetworkError` when the mesh inverts). More than ``max_steps`` steps raise
-    before the run starts.
+    after every remeshing); a given ``dt_s`` is used as it is. ``max_travel`` (see
+    :meth:`CableNetwork.step`) shortens any step that would carry a vertex across a quarter
+    of its smallest triangle height; with ``None`` a too large step inverts triangles and
+    raises :class:`NetworkError`. More than ``max_steps`` steps raise before the run
+    starts, and a run whose steps a sliver keeps below 1e-6 of the bound for 100 steps
+    raises (naming the refusals that kept the sliver).
     """
     start = time.perf_counter()
     t = 0.0
@@ -120,6 +125,8 @@ def run_network(
     v = np.zeros_like(net.mesh.pos)
 
     def record(time_s, vel):
+        if len(vel) < len(net.mesh.pos):  # vertices born in this step's remeshing: no velocity yet
+            vel = np.vstack([vel, np.full((len(net.mesh.pos) - len(vel), 2), np.nan)])
         if record_vertices:
             alive = np.flatnonzero(net.mesh.alive)
             p = net.mesh.pos[alive]
@@ -150,7 +157,7 @@ def run_network(
                 )  # fmt: skip
             )
 
-    n = 0
+    n = stalled = 0
     dts = []
     next_rec = 1
     record(0.0, v)
@@ -158,7 +165,15 @@ def run_network(
         if dt_s is None and n % 10 == 0:
             dt = net.stable_dt(t, safety)
         h = min(dt, rec_t[next_rec] - t)
-        v = net.step(t, h, n)
+        v, h = net.step(t, h, n, max_travel=max_travel)
+        stalled = stalled + 1 if h < 1e-6 * dt else 0
+        if stalled > 100:
+            msg = (
+                f"network: stalled at t = {t:g} s (step {n}): a sliver triangle that "
+                f"remeshing cannot remove limits the step to {h:.2g} s; refusals so far: "
+                f"{net.refusals}"
+            )
+            raise NetworkError(msg)
         if tracer_x is not None:
             xs, vs = _fibre_profile(net, v, tracer_fibre)
             tracer_x += h * np.interp(tracer_x, xs - h * vs, vs)

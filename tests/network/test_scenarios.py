@@ -1,0 +1,81 @@
+"""The network's scenarios on small cells: the fibre kymograph against the 1D bar (Fig. 4h),
+fibres in a passive versus a contractile background (Fig. 3e,f), and the flow box."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rhofit.model import MaxwellBar
+from rhofit.network import NetworkParameters
+from rhofit.network.run import build_cell, run_network
+from rhofit.network.scenarios import (
+    background_contraction,
+    bar_from_fit,
+    box_flow,
+    fibre_kymograph,
+    kymograph_summary,
+)
+from rhofit.protocol import Pulse, StressProtocol
+
+
+@pytest.fixture(scope="module")
+def kymograph():
+    bar = MaxwellBar("glass", E_Pa=2300.0, eta_Pa_s=1e7, gamma_Pa_s_per_um2=3e4, L_um=12.0,
+                     l0_um=2.0)  # fmt: skip
+    prot = StressProtocol(300.0, (Pulse(100.0, 400.0, 5000.0, 60.0, 60.0, 500.0),))
+    X = np.array([-8.0, -4.0, 4.0, 8.0])
+    return fibre_kymograph(bar, prot, X, 700.0, width_um=6.0, spacing_um=1.0)
+
+
+def test_the_spring_network_follows_the_continuum_paths_and_cables_collapse(kymograph):
+    paths, vertices, runs = kymograph
+    summary = kymograph_summary(paths).set_index("source")
+    assert summary.loc["network (spring)", "rms_relative"] < 0.25
+    assert summary.loc["network (cable)", "rms_um"] > 2 * summary.loc["network (spring)", "rms_um"]
+    cont = paths[paths.source == "continuum"].pivot(index="t_s", columns="X_um", values="x_um")
+    moved = cont.loc[400.0] - cont.loc[0.0]
+    assert (moved[[-8.0, -4.0]] > 0).all() and (moved[[4.0, 8.0]] < 0).all()  # inwards
+    assert set(runs.links) == {"cable", "spring"} and (runs.n_steps > 0).all()
+    assert {"t_s", "vertex", "x_um", "y_um", "fibre", "links"} <= set(vertices.columns)
+
+
+def test_the_box_flow_points_inwards_during_the_activation(kymograph):
+    _, vertices, _ = kymograph
+    flow = box_flow(vertices[vertices.links == "spring"], 2.0).set_index("t_s").flow_nm_per_s
+    assert flow.loc[150.0:400.0].min() > 0
+    assert flow.loc[150.0:400.0].max() > 5 * abs(flow.loc[0.0:90.0]).max()
+
+
+def test_only_a_contracting_background_pinches_the_fibres():
+    params = NetworkParameters()
+    _, s = background_contraction(
+        params, Pulse(30.0, 330.0, 1000.0, 70.0, 70.0), 360.0, spacing_um=1.5
+    )  # 50 x 20 um, three fibres, activated 10 x 15 um
+    s = s.set_index("case")
+    only, both = s.loc["fibres only"], s.loc["fibres and background"]
+    assert both.pinch_um > 3 * only.pinch_um and both.pinch_um > 0.02
+    assert only.background_over_fibre_speed < 0.5 < both.background_over_fibre_speed
+
+
+def test_a_fit_table_gives_the_bar_and_protocol_or_names_what_is_missing():
+    class Cell:
+        cell_id, L_um, l0_um, pulses = "c1", 20.0, 2.5, ((600.0, 1500.0),)
+
+    fit = pd.DataFrame({
+        "parameter": ["E_Pa", "eta_Pa_s", "gamma_Pa_s_per_um2", "sigma_act_Pa", "tau_act_s",
+                      "tau_rel_s", "sigma_out_Pa"],
+        "value": [2300.0, 1e7, 3e4, 5000.0, 70.0, 100.0, 600.0],
+    })  # fmt: skip
+    bar, prot = bar_from_fit(fit, Cell)
+    assert bar.L_um == 20.0 and prot.sigma_out_Pa == 600.0 and prot.pulses[0].t_on_s == 600.0
+    with pytest.raises(ValueError, match="c1.*tau_rel_s"):
+        bar_from_fit(fit[fit.parameter != "tau_rel_s"], Cell)
+
+
+def test_the_seed_sized_cell_runs_with_its_step_bound():
+    """50 x 20 um at 1 um spacing (the size of the issue's speed target, a short run)."""
+    prot = StressProtocol(0.0, (Pulse(10.0, 40.0, 5000.0, 10.0, 10.0),))
+    net = build_cell(NetworkParameters(c=5.5), 25.0, 10.0, 1.0, (0.0,), prot)
+    run = run_network(net, 60.0, 10.0, record_vertices=False)
+    assert net.mesh.alive.sum() > 1000 and run.n_steps >= 60.0 / net.stable_dt(0.0) * 0.5
+    net.mesh.check()

@@ -1,0 +1,66 @@
+# The seed's discrete cable-Maxwell network: a fibre driven by a 3T3 cell's fit against the
+# continuum paths (Fig. 4h), fibres in a passive versus a contractile background (Fig. 3e,f),
+# and the network's error against run time for the verification report.
+
+
+rule network_kymograph:
+    input:
+        sheet=config["cells"],
+        fit=f"results/fits/{NETWORK_CELL}.parquet",
+        curves=f"results/fits/{NETWORK_CELL}.curves.parquet",
+    output:
+        paths="results/network/kymograph.parquet",
+        vertices="results/network/kymograph_vertices.parquet",
+        summary="results/network/kymograph_summary.parquet",
+        png=report("results/figures/network_kymograph.png",
+                   caption="../report/network_kymograph.rst", category="Network"),
+        svg="results/figures/network_kymograph.svg",
+    params:
+        network=config["network"],
+        cell=NETWORK_CELL,
+        conditions=config["conditions"],
+    log:
+        "logs/network_kymograph.log",
+    benchmark:
+        "benchmarks/network_kymograph.tsv"
+    conda:
+        "../envs/rhofit.yaml"
+    script:
+        "../scripts/network_kymograph.py"
+
+
+rule network_background:
+    output:
+        vertices="results/network/background.parquet",
+        summary="results/network/background_summary.parquet",
+        png=report("results/figures/network_background.png",
+                   caption="../report/network_background.rst", category="Network"),
+        svg="results/figures/network_background.svg",
+    params:
+        background=config["network"]["background"],
+    log:
+        "logs/network_background.log",
+    benchmark:
+        "benchmarks/network_background.tsv"
+    conda:
+        "../envs/rhofit.yaml"
+    script:
+        "../scripts/network_background.py"
+
+
+rule verification_network:
+    output:
+        table=f"{VERIFICATION_DIR}/network_work_precision.parquet",
+        png=report(f"{VERIFICATION_DIR}/network_work_precision.png",
+                   caption="../report/network_work_precision.rst", category="Verification"),
+        svg=f"{VERIFICATION_DIR}/network_work_precision.svg",
+    params:
+        quick=config["verification"]["quick"],
+    log:
+        "logs/verification_network.log",
+    benchmark:
+        "benchmarks/verification_network.tsv"
+    conda:
+        "../envs/rhofit.yaml"
+    script:
+        "../scripts/verification_network.py"

@@ -1,0 +1,38 @@
+"""The seed's Fig. 4h: a fibre of the discrete network driven by a 3T3 cell's fit (thin)."""
+
+from pathlib import Path
+
+import pandas as pd
+
+from rhofit.io.sheet import read_cell_sheet
+from rhofit.io.tables import write_parquet
+from rhofit.network.scenarios import bar_from_fit, fibre_kymograph, kymograph_summary
+from rhofit.plots import save
+from rhofit.plots.network import kymograph_figure
+from rhofit.scripting import logged
+
+snakemake = globals()["snakemake"]  # injected by Snakemake
+
+with logged(snakemake.log[0]):
+    cfg = dict(snakemake.params.network)
+    cid = snakemake.params.cell
+    cells = {c.cell_id: c for c in read_cell_sheet(
+        snakemake.input.sheet, tuple(snakemake.params.conditions), root=Path.cwd())}  # fmt: skip
+    cell = cells[cid]
+    bar, protocol = bar_from_fit(pd.read_parquet(snakemake.input.fit), cell)
+    curves = pd.read_parquet(snakemake.input.curves)
+    X = curves.groupby("path_id").X_um.first().to_numpy()
+    paths, vertices, runs = fibre_kymograph(
+        bar, protocol, X, float(curves.t_s.max()), cfg["width_um"], cfg["spacing_um"],
+        cfg["background_E"], cfg["background_eta"], cfg["record_every_s"],
+    )  # fmt: skip
+    summary = kymograph_summary(paths)
+    meta = {"network": cfg, "cell": cid}
+    write_parquet(paths, snakemake.output.paths, meta)
+    write_parquet(vertices, snakemake.output.vertices, meta)
+    write_parquet(summary.merge(runs.assign(source="network (" + runs.links + ")"), on="source"),
+                  snakemake.output.summary, meta)  # fmt: skip
+    title = f"fibre kymograph, network vs continuum, fit of {cid}"
+    save(kymograph_figure(paths, summary, cell.pulses, title), snakemake.output.png)
+    print(summary.to_string())
+    print(runs.to_string())
