@@ -92,6 +92,12 @@ network:
   # background's dipoles are scaled by background_E (the fibres' active strain). At
   # 5 kPa (active strain sigma/E > 1) the activated background implodes and drags the
   # outer fibres onto the middle one (10 um) in a run of minutes; 1 kPa shows the pinching.
+  # the seed's Fig. 3d: a uniform network against its continuum twin (the 2D model of the
+  # section twod, with the lattice's elastic constants); the twod pulse at this stress
+  calibration:
+    sigma_act_Pa: 1000
+    spacing_um: 1.5
+    record_every_s: 20
   background:
     links: cable
     E_Pa: 2300

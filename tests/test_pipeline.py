@@ -143,10 +143,12 @@ def test_the_network_outputs(tiny_run):
     only, both = bg.loc["fibres only"], bg.loc["fibres and background"]
     assert both.pinch_um > 3 * only.pinch_um  # pinched when the background contracts too
     assert only.background_over_fibre_speed < 0.5 < both.background_over_fibre_speed
+    cal = pd.read_parquet(res / "network/calibration_summary.parquet").set_index("source")
+    assert cal.loc["network (spring)", "p90_difference_relative"] < 0.2  # Fig. 3d twin
     wp = pd.read_parquet(res / "verification/network_work_precision.parquet")
     assert set(wp.links) == {"cable", "spring"} and set(wp.sweep) == {"spacing", "dt"}
     assert np.isfinite(wp.kymograph_error_um).all()
-    for name in ("network_kymograph", "network_background"):
+    for name in ("network_kymograph", "network_background", "network_calibration"):
         assert (res / f"figures/{name}.png").stat().st_size > 20_000
 
 

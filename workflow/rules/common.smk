@@ -84,6 +84,7 @@ NETWORK_CELL = _network_cell()
 
 def network_outputs():
     out = ["results/network/background_summary.parquet", "results/figures/network_background.png",
+           "results/network/calibration_summary.parquet", "results/figures/network_calibration.png",
            f"{VERIFICATION_DIR}/network_work_precision.png"]
     if NETWORK_CELL is not None:
         out += ["results/network/kymograph_summary.parquet",

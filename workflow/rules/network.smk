@@ -64,3 +64,23 @@ rule verification_network:
         "../envs/rhofit.yaml"
     script:
         "../scripts/verification_network.py"
+
+
+rule network_calibration:
+    output:
+        flow="results/network/calibration.parquet",
+        summary="results/network/calibration_summary.parquet",
+        png=report("results/figures/network_calibration.png",
+                   caption="../report/network_calibration.rst", category="Network"),
+        svg="results/figures/network_calibration.svg",
+    params:
+        twod=config["twod"],
+        calibration=config["network"]["calibration"],
+    log:
+        "logs/network_calibration.log",
+    benchmark:
+        "benchmarks/network_calibration.tsv"
+    conda:
+        "../envs/rhofit.yaml"
+    script:
+        "../scripts/network_calibration.py"

@@ -87,6 +87,14 @@ properties:
       background_E: {type: number, exclusiveMinimum: 0}
       background_eta: {type: number, exclusiveMinimum: 0}
       record_every_s: {type: number, exclusiveMinimum: 0}
+      calibration:
+        type: object
+        properties:
+          sigma_act_Pa: {type: number, exclusiveMinimum: 0}
+          spacing_um: {type: number, exclusiveMinimum: 0}
+          record_every_s: {type: number, exclusiveMinimum: 0}
+        required: [sigma_act_Pa, spacing_um, record_every_s]
+        additionalProperties: false
       background:
         type: object
         properties:
@@ -109,6 +117,6 @@ properties:
                    Ly_um, fibres_y_um, region_um, spacing_um, pulse, record_s, record_every_s]
         additionalProperties: false
     required: [cell, width_um, spacing_um, background_E, background_eta, record_every_s,
-               background]
+               calibration, background]
     additionalProperties: false
 required: [cells, conditions, fit, verification, synthetic, twod, network]

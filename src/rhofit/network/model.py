@@ -146,6 +146,9 @@ class Activation:
     halfwidth_x_um: float = 2.5
     halfwidth_y_um: float = math.inf
     background: bool = False
+    #: background dipoles only on links within 30° of x: a uniaxial active stress σ0 along
+    #: x, as in the 2D continuum; on all links of the lattice it is isotropic, 1.5 σ0
+    along_x: bool = False
 
     def __post_init__(self) -> None:
         require_positive("halfwidth_x_um", self.halfwidth_x_um, "µm")
@@ -277,6 +280,10 @@ class CableNetwork:
         inside = (np.abs(mid[:, 0]) < act.halfwidth_x_um) & (np.abs(mid[:, 1]) < act.halfwidth_y_um)
         fib = self.fibre[s] >= 0
         who = inside if act.background else inside & fib
+        if act.background and act.along_x:
+            dx = np.abs(p[self.b[s], 0] - p[self.a[s], 0])
+            length = np.linalg.norm(p[self.b[s]] - p[self.a[s]], axis=1)
+            who &= fib | (dx > SQRT3_2 * length)
         tt = np.array([t])
         sigma0 = float(self.protocol.sigma_0(tt)[0])
         sigma_out = self.protocol.sigma_out_Pa if t >= 0 else 0.0

@@ -10,6 +10,8 @@ network's error against run time.
 * :func:`background_contraction` (Fig. 3e,f): three fibres through an activation region
   that spans part of the cell's width, with only the fibres contracting or the background
   too; the fibres' transverse pinching and how much the background flows.
+* :func:`flow_calibration` (Fig. 3d): the mean flow next to the activation region of a
+  uniform network and of its continuum twin, the 2D model with the same elastic constants.
 * :func:`network_work_precision`: the observables as the spacing and the step shrink.
 """
 
@@ -27,6 +29,7 @@ from rhofit.protocol import Pulse, StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
 
 __all__ = [
+    "flow_calibration",
     "bar_from_fit",
     "fibre_kymograph",
     "kymograph_summary",
@@ -253,3 +256,82 @@ def network_work_precision(quick: bool = False) -> pd.DataFrame:
                 "wall_s": wall,
             })  # fmt: skip
     return pd.DataFrame(rows)
+
+
+#: the seed's 2D parametrisation (λ' = ν/(1 - 2ν), μ' = 1/2) that has the triangular
+#: lattice's elastic constants, λ = μ (ν = 1/4), and the mapping factor that makes the
+#: lattice's λ = μ = (3/8) c E equal to E/2
+LATTICE_NU = 0.25
+LATTICE_C = 4.0 / 3.0
+
+
+def flow_calibration(
+    E_Pa: float,
+    eta_Pa_s: float,
+    gamma_Pa_s_per_um2: float,
+    Lx_um: float,
+    Ly_um: float,
+    l0_um: float,
+    pulse: Pulse,
+    t_end_s: float,
+    spacing_um: float = 1.5,
+    record_every_s: float = 20.0,
+    box_width_um: float = 3.0,
+    h_um: float = 1.5,
+    dt_s: float = 4.0,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(flow, summary): the seed's Fig. 3d, discrete against continuum.
+
+    The network is a uniform lattice (every link the material: background = fibre values)
+    on [-Lx, Lx] x [-Ly, Ly], boundary held, dipoles on the links along x in |x| < l0 (a
+    uniaxial active stress σ0 along x). Its continuum twin is :class:`HalfCell2D` with a
+    Maxwell activation region, mirrored at x = 0, sides and end fixed, and ν = 1/4 with
+    the mapping factor c = 4/3, which give it the lattice's elastic constants. Flow: the
+    mean x velocity (nm/s, negative: towards the activation region) in the box
+    l0 < |x| < l0 + w, |y| < Ly/2, mirrored. Summary per network: the difference from the
+    continuum over time relative to the continuum's peak: median, 90th percentile and
+    largest (the lattice snaps now and then under the activation: short spikes).
+    """
+    from rhofit.twod import HalfCell2D, Options2D, simulate_2d
+    from rhofit.twod.solver import default_box
+
+    protocol = StressProtocol(0.0, (pulse,))
+    cell = HalfCell2D(
+        E_Pa, eta_Pa_s, gamma_Pa_s_per_um2, Lx_um, Ly_um, l0_um, nu=LATTICE_NU, mu=0.5,
+        activation="maxwell", left="symmetric", sides="fixed",
+    )  # fmt: skip
+    res = simulate_2d(
+        cell, protocol, t_end_s, Options2D(h_um=h_um, dt_s=dt_s),
+        box_um=default_box(cell, box_width_um),
+    )  # fmt: skip
+    t = np.arange(0.0, t_end_s + record_every_s / 2, record_every_s)
+    cont = np.interp(t, res.t_s, res.box_flow_um_per_s) * 1e3
+    frames = [pd.DataFrame({"source": "continuum (2D twin)", "t_s": t, "flow_nm_per_s": cont})]
+    rows = []
+    peak = float(np.abs(cont).max())
+    for kind in LINKS:
+        params = NetworkParameters(
+            E_Pa, eta_Pa_s, gamma_Pa_s_per_um2, c=LATTICE_C, background_E=1.0,
+            background_eta=1.0, links=kind,
+        )  # fmt: skip
+        act = Activation(l0_um, background=True, along_x=True)
+        net = build_cell(params, Lx_um, Ly_um, spacing_um, (), protocol, act, fix="boundary")
+        run = run_network(net, t_end_s, record_every_s)
+        v = run.vertices
+        ax = v.x_um.abs()
+        box = v[(ax > l0_um) & (ax < l0_um + box_width_um) & (v.y_um.abs() < Ly_um / 2)]
+        flow = (np.sign(box.x_um) * box.vx_um_per_s * 1e3).groupby(box.t_s).mean()
+        flow = flow.reindex(t).to_numpy()
+        frames.append(pd.DataFrame({"source": f"network ({kind})", "t_s": t,
+                                    "flow_nm_per_s": flow}))  # fmt: skip
+        diff = np.abs(flow - cont)
+        rows.append({
+            "source": f"network ({kind})", "continuum_peak_nm_per_s": peak,
+            "max_difference_nm_per_s": float(np.nanmax(diff)),
+            "max_difference_relative": float(np.nanmax(diff)) / peak,
+            "median_difference_relative": float(np.nanmedian(diff)) / peak,
+            "p90_difference_relative": float(np.nanquantile(diff, 0.9)) / peak,
+            "n_vertices": int(net.mesh.alive.sum()), "n_steps": run.n_steps,
+            "wall_s": run.wall_s, **run.stats,
+        })  # fmt: skip
+    return pd.concat(frames, ignore_index=True), pd.DataFrame(rows)

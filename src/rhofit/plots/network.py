@@ -7,7 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-__all__ = ["kymograph_figure", "background_figure", "work_precision_network_figure"]
+__all__ = [
+    "kymograph_figure",
+    "background_figure",
+    "calibration_figure",
+    "work_precision_network_figure",
+]
 
 _STYLE = {
     "continuum": dict(color="black", lw=1.0, ls="-"),
@@ -32,6 +37,27 @@ def kymograph_figure(paths: pd.DataFrame, summary: pd.DataFrame, pulses, title: 
             ax.plot(p.x_um, p.t_s, label=label, **style)
     ax.invert_yaxis()
     ax.set(xlabel="position along the fibre (um)", ylabel="time (s)", title=title)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def calibration_figure(flow: pd.DataFrame, summary: pd.DataFrame, pulse, title: str):
+    import matplotlib.pyplot as plt
+
+    sm = summary.set_index("source")
+    rel = {
+        src: f"off the continuum by {r.median_difference_relative:.0%} of its peak (median), "
+        f"< {r.p90_difference_relative:.0%} 90 % of the time"
+        for src, r in sm.iterrows()
+    }
+    fig, ax = plt.subplots(figsize=(7.0, 3.8))
+    ax.axvspan(*pulse, color="tab:blue", alpha=0.08, lw=0, label="activation")
+    for src, g in flow.groupby("source", sort=False):
+        label = src if src not in rel else f"{src}: {rel[src]}"
+        ax.plot(g.t_s, g.flow_nm_per_s, label=label, **_STYLE.get(src.split(" (2D")[0], {}))
+    ax.axhline(0.0, color="grey", lw=0.6)
+    ax.set(xlabel="time (s)", ylabel="mean x velocity in the box (nm/s)", title=title)
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     return fig
