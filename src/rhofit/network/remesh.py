@@ -126,8 +126,8 @@ def _new_background_link(net: CableNetwork, e) -> None:
 def split_edge(net: CableNetwork, e, frac: float = 0.5) -> int | None:
     """Split edge e at ``frac`` of the way from its first vertex; the new vertex, or None.
 
-    A new edge shorter than the collapse threshold (the long edge of a sliver) is collapsed
-    in the same pass: the two steps make the seed's height collapse.
+    A new edge shorter than the collapse threshold (from the long edge of a sliver to its
+    apex) is collapsed by the next pass: the two steps make the seed's height collapse.
     """
     m = net.mesh
     p, q = e
