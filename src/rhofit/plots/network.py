@@ -106,6 +106,9 @@ def work_precision_network_figure(df: pd.DataFrame):
                       ms=3.5, lw=0.9, label=f"{links}: {sweep}")  # fmt: skip
         ax.set(xlabel="run time (s)", ylabel=label)
         ax.legend(fontsize=7)
-    fig.suptitle("network: error against the finest run (spacing 2 ... 0.5 um, step / 8)")
+    fig.suptitle(
+        "network: error against the finest run of each sweep "
+        "(spacing 2 ... 0.5 um; step 1 ... 1/8 of the automatic one at 1 um)"
+    )
     fig.tight_layout()
     return fig
