@@ -137,6 +137,8 @@ def test_the_network_outputs(tiny_run):
     # the linear twin follows the continuum; the seed's cables collapse the activated stretch
     assert kym.loc["network (spring)", "rms_relative"] < 0.3
     assert kym.loc["network (cable)", "rms_um"] > kym.loc["network (spring)", "rms_um"]
+    flow = pd.read_parquet(res / "network/fibre_flow.parquet")
+    assert set(flow.source) == {"continuum", "network (cable)", "network (spring)"}
     paths = pd.read_parquet(res / "network/kymograph.parquet")
     assert set(paths.source) == {"continuum", "network (cable)", "network (spring)"}
     bg = pd.read_parquet(res / "network/background_summary.parquet").set_index("case")

@@ -12,6 +12,7 @@ from rhofit.network.scenarios import (
     background_contraction,
     bar_from_fit,
     box_flow,
+    fibre_flow,
     fibre_kymograph,
     kymograph_summary,
 )
@@ -44,6 +45,15 @@ def test_the_box_flow_points_inwards_during_the_activation(kymograph):
     flow = box_flow(vertices[vertices.links == "spring"], 2.0).set_index("t_s").flow_nm_per_s
     assert flow.loc[150.0:400.0].min() > 0
     assert flow.loc[150.0:400.0].max() > 5 * abs(flow.loc[0.0:90.0]).max()
+    bar = MaxwellBar("glass", E_Pa=2300.0, eta_Pa_s=1e7, gamma_Pa_s_per_um2=3e4, L_um=12.0,
+                     l0_um=2.0)  # fmt: skip
+    prot = StressProtocol(300.0, (Pulse(100.0, 400.0, 5000.0, 60.0, 60.0, 500.0),))
+    both = fibre_flow(bar, prot, vertices, 2.0).pivot(index="t_s", columns="source",
+                                                      values="flow_nm_per_s")  # fmt: skip
+    during = both.loc[150.0:400.0]
+    assert (during["continuum"] > 0).all() and (during["network (cable)"] > 0).all()
+    spring, cont = during["network (spring)"], during["continuum"]
+    assert 0.5 < spring.mean() / cont.mean() < 2.0  # same flow, up to the lattice
 
 
 def test_only_a_contracting_background_pinches_the_fibres():

@@ -11,6 +11,7 @@ rule network_kymograph:
     output:
         paths="results/network/kymograph.parquet",
         vertices="results/network/kymograph_vertices.parquet",
+        flow="results/network/fibre_flow.parquet",
         summary="results/network/kymograph_summary.parquet",
         png=report("results/figures/network_kymograph.png",
                    caption="../report/network_kymograph.rst", category="Network"),

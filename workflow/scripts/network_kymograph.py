@@ -6,7 +6,12 @@ import pandas as pd
 
 from rhofit.io.sheet import read_cell_sheet
 from rhofit.io.tables import write_parquet
-from rhofit.network.scenarios import bar_from_fit, fibre_kymograph, kymograph_summary
+from rhofit.network.scenarios import (
+    bar_from_fit,
+    fibre_flow,
+    fibre_kymograph,
+    kymograph_summary,
+)
 from rhofit.plots import save
 from rhofit.plots.network import kymograph_figure
 from rhofit.scripting import logged
@@ -30,6 +35,7 @@ with logged(snakemake.log[0]):
     meta = {"network": cfg, "cell": cid}
     write_parquet(paths, snakemake.output.paths, meta)
     write_parquet(vertices, snakemake.output.vertices, meta)
+    write_parquet(fibre_flow(bar, protocol, vertices), snakemake.output.flow, meta)
     write_parquet(summary.merge(runs.assign(source="network (" + runs.links + ")"), on="source"),
                   snakemake.output.summary, meta)  # fmt: skip
     title = f"fibre kymograph, network vs continuum, fit of {cid}"

@@ -31,6 +31,7 @@ from rhofit.solvers import Request, SolverOptions, simulate
 __all__ = [
     "flow_calibration",
     "bar_from_fit",
+    "fibre_flow",
     "fibre_kymograph",
     "kymograph_summary",
     "background_contraction",
@@ -70,6 +71,27 @@ def box_flow(vertices: pd.DataFrame, l0_um: float, width_um: float = 3.0) -> pd.
     return (
         inward.groupby(box.t_s).mean().rename("flow_nm_per_s").reset_index().astype(float)
     )  # fmt: skip
+
+
+def fibre_flow(
+    bar: MaxwellBar, protocol: StressProtocol, vertices: pd.DataFrame, width_um: float = 3.0
+) -> pd.DataFrame:
+    """Mean inward flow (nm/s) of the fibre next to the activation region, l0 < |x| < l0 + w:
+    one row per source (``continuum``: the 1D bar without σ_out, as in
+    :func:`fibre_kymograph`; ``network (...)``: its fibre vertices) and time."""
+    t = np.unique(vertices.t_s)
+    x = np.linspace(bar.l0_um, min(bar.l0_um + width_um, bar.L_um), 16)
+    sol = simulate(
+        bar, StressProtocol(0.0, protocol.pulses), Request(t_s=t[t > 0], x_um=x, velocity=True),
+        "exact", SolverOptions(tol=1e-6, max_modes=8192, strict=False),
+    )  # fmt: skip
+    inward = -1e3 * sol.velocity_um_per_s.mean(axis=1)  # x > 0: inwards is -x
+    cont = np.concatenate([np.zeros(int(np.sum(t <= 0))), inward])
+    frames = [pd.DataFrame({"source": "continuum", "t_s": t, "flow_nm_per_s": cont})]
+    for kind, v in vertices.groupby("links", sort=False):
+        f = box_flow(v, bar.l0_um, width_um)
+        frames.append(f.assign(source=f"network ({kind})")[["source", "t_s", "flow_nm_per_s"]])
+    return pd.concat(frames, ignore_index=True)
 
 
 def fibre_kymograph(
