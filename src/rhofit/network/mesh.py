@@ -158,7 +158,7 @@ class TriMesh:
         return list(self.et)
 
     def is_boundary_edge(self, e: tuple[int, int]) -> bool:
-        return len(self.et[edge_key(*e)]) == 1
+        return len(self.et.get(edge_key(*e), ())) == 1  # .get: no empty entry for non-edges
 
     def boundary_edges(self) -> list[tuple[int, int]]:
         return [e for e, ts in self.et.items() if len(ts) == 1]
