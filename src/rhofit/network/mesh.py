@@ -17,7 +17,15 @@ from collections import defaultdict
 
 import numpy as np
 
-__all__ = ["TriMesh", "MeshError", "edge_key", "triangular_lattice"]
+__all__ = [
+    "TriMesh",
+    "MeshError",
+    "edge_key",
+    "triangular_lattice",
+    "area2",
+    "doubled_areas",
+    "triangle_heights",
+]
 
 
 class MeshError(RuntimeError):
@@ -28,8 +36,24 @@ def edge_key(a: int, b: int) -> tuple[int, int]:
     return (a, b) if a < b else (b, a)
 
 
-def _cross(o, p, q) -> float:
+def area2(o, p, q) -> float:
+    """Twice the signed area of triangle (o, p, q): positive when counter-clockwise."""
     return (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0])
+
+
+def doubled_areas(pos: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """:func:`area2` of every triangle (rows of vertex ids) of T, vectorised."""
+    a, b, c = pos[T[:, 0]], pos[T[:, 1]], pos[T[:, 2]]
+    return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+
+
+def triangle_heights(pos: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest height of every triangle of T and the index (0..2) of its longest edge
+    (edge i joins corners i and i + 1)."""
+    a, b, c = pos[T[:, 0]], pos[T[:, 1]], pos[T[:, 2]]
+    L = np.linalg.norm(np.stack([b - a, c - b, a - c], axis=1), axis=2)
+    longest = np.argmax(L, axis=1)
+    return np.abs(doubled_areas(pos, T)) / L[np.arange(len(T)), longest], longest
 
 
 class TriMesh:
@@ -46,7 +70,7 @@ class TriMesh:
         self._tri_cache: np.ndarray | None = None
         for tri in np.asarray(triangles, dtype=int):
             a, b, c = (int(v) for v in tri)
-            if _cross(points[a], points[b], points[c]) < 0:
+            if area2(points[a], points[b], points[c]) < 0:
                 b, c = c, b
             self.add_triangle(a, b, c)
         #: boundary loops of the mesh as built; no edit may open a hole or close one
@@ -90,7 +114,7 @@ class TriMesh:
     def area(self, t: int) -> float:
         a, b, c = self.tris[t]
         p = self._pos
-        return 0.5 * _cross(p[a], p[b], p[c])
+        return 0.5 * area2(p[a], p[b], p[c])
 
     def vertex_area(self, v: int) -> float:
         """One third of the area of the adjacent triangles (seed: A_i)."""
@@ -99,24 +123,15 @@ class TriMesh:
     def vertex_areas(self) -> np.ndarray:
         """A_i of every vertex (0 for removed ones), vectorised over the triangles."""
         T = self.tri_array()
-        p = self._pos
-        a, b, c = p[T[:, 0]], p[T[:, 1]], p[T[:, 2]]
-        third = (
-            (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-        ) / 6.0
-        return np.bincount(T.ravel(), np.repeat(third, 3), len(p))
+        third = doubled_areas(self._pos, T) / 6.0
+        return np.bincount(T.ravel(), np.repeat(third, 3), len(self._pos))
 
     def vertex_min_heights(self) -> np.ndarray:
         """Smallest height of the triangles around every vertex (inf for removed ones)."""
         T = self.tri_array()
-        p = self._pos
-        a, b, c = p[T[:, 0]], p[T[:, 1]], p[T[:, 2]]
-        area2 = np.abs(
-            (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-        )
-        longest = np.linalg.norm(np.stack([b - a, c - b, a - c], axis=1), axis=2).max(axis=1)
-        out = np.full(len(p), np.inf)
-        np.minimum.at(out, T.ravel(), np.repeat(area2 / longest, 3))
+        h, _ = triangle_heights(self._pos, T)
+        out = np.full(len(self._pos), np.inf)
+        np.minimum.at(out, T.ravel(), np.repeat(h, 3))
         return out
 
     def length(self, e: tuple[int, int]) -> float:
@@ -208,7 +223,7 @@ class TriMesh:
             if not (self.alive[a] and self.alive[b] and self.alive[c]):
                 msg = f"triangle {t} uses a removed vertex: {(a, b, c)}"
                 raise MeshError(msg)
-            if _cross(p[a], p[b], p[c]) <= 2 * min_area:
+            if area2(p[a], p[b], p[c]) <= 2 * min_area:
                 msg = (
                     f"triangle {t} {(a, b, c)} is inverted or degenerate (area {self.area(t):.3g})"
                 )

@@ -68,7 +68,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rhofit._checks import require_choice, require_positive
-from rhofit.network.mesh import TriMesh, edge_key
+from rhofit.network.mesh import TriMesh, doubled_areas, edge_key
 from rhofit.protocol import StressProtocol
 
 __all__ = ["NetworkParameters", "CableNetwork", "NetworkError", "SQRT3_2"]
@@ -390,11 +390,7 @@ class CableNetwork:
             msg = f"network: non-finite vertex position at t = {t:g} s (step {n})"
             raise NetworkError(msg)
         tris = self.mesh.tri_array()
-        q = self.mesh.pos
-        a, b, c = q[tris[:, 0]], q[tris[:, 1]], q[tris[:, 2]]
-        cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (
-            c[:, 0] - a[:, 0]
-        )
+        cross = doubled_areas(self.mesh.pos, tris)
         if np.any(cross <= 0):
             i = int(np.argmin(cross))
             msg = (

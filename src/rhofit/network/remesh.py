@@ -46,7 +46,7 @@ import math
 
 import numpy as np
 
-from rhofit.network.mesh import edge_key
+from rhofit.network.mesh import area2, edge_key, triangle_heights
 from rhofit.network.model import CableNetwork
 
 __all__ = ["split_edge", "collapse_edge", "height_collapse", "flip_edge", "remesh"]
@@ -83,10 +83,6 @@ def _oriented(tri: tuple[int, int, int], p: int, q: int) -> tuple[int, int, int]
             return x, y, r
     msg = f"edge {(p, q)} not in triangle {tri}"
     raise ValueError(msg)
-
-
-def _area2(p, q, r) -> float:
-    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
 
 
 def _is_boundary_vertex(net: CableNetwork, v: int) -> bool:
@@ -193,7 +189,7 @@ def collapse_edge(net: CableNetwork, e) -> bool:
     high = net.l0_mean * net.S
     for t in (m.vt[p] | m.vt[q]) - doomed:
         pts = [target if v in (p, q) else pos[v] for v in m.tris[t]]
-        if _area2(*pts) <= 1e-9 * high * high:
+        if area2(*pts) <= 1e-9 * high * high:
             _refuse(net, "inversion", ("collapse", key))
             return False  # check 1: a surviving triangle would invert
     others = (m.neighbours(p) | m.neighbours(q)) - {p, q}
@@ -251,17 +247,6 @@ def collapse_edge(net: CableNetwork, e) -> bool:
 
 
 # --- height collapse --------------------------------------------------------------------------
-def _heights(pos, T) -> tuple[np.ndarray, np.ndarray]:
-    """Smallest height of every triangle and the index (0..2) of its longest edge."""
-    a, b, c = pos[T[:, 0]], pos[T[:, 1]], pos[T[:, 2]]
-    area2 = np.abs(
-        (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    )
-    L = np.linalg.norm(np.stack([b - a, c - b, a - c], axis=1), axis=2)
-    longest = np.argmax(L, axis=1)
-    return area2 / L[np.arange(len(T)), longest], longest
-
-
 def height_collapse(net: CableNetwork, t: int) -> bool:
     """Remove triangle t whose height is small (seed Fig. 8B); True when done."""
     m = net.mesh
@@ -270,7 +255,7 @@ def height_collapse(net: CableNetwork, t: int) -> bool:
     tri = m.tris[t]
     if _cooling(net, ("height", tri)):
         return False
-    h, longest = _heights(m.pos, np.array([tri]))
+    h, longest = triangle_heights(m.pos, np.array([tri]))
     i = int(longest[0])
     x, y, z = tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]
     d = m.pos[y] - m.pos[x]
@@ -282,7 +267,7 @@ def height_collapse(net: CableNetwork, t: int) -> bool:
     if ok:
         keep = new if net.mesh.alive[new] else z
         T = np.array([net.mesh.tris[s] for s in net.mesh.vt[keep]])
-        hk, _ = _heights(net.mesh.pos, T)
+        hk, _ = triangle_heights(net.mesh.pos, T)
         # the seed's check 2 (no endless chain): the smallest height around the new vertex
         # must exceed the removed one's, so every height collapse makes progress
         ok = bool(np.min(hk) > h[0])
@@ -317,7 +302,7 @@ def flip_edge(net: CableNetwork, e, threshold_deg: float = FLIP_ANGLE_DEG) -> bo
         return False
     if edge_key(r, s) in m.et:
         return False
-    if _area2(P[x], P[s], P[r]) <= 0 or _area2(P[s], P[y], P[r]) <= 0:
+    if area2(P[x], P[s], P[r]) <= 0 or area2(P[s], P[y], P[r]) <= 0:
         _refuse(net, "flip_inversion")
         return False
     m.remove_triangle(t1)
@@ -350,7 +335,7 @@ def remesh(net: CableNetwork) -> int:
     m = net.mesh
     ids = np.array(list(m.tris.keys()))
     if ids.size:
-        h, _ = _heights(m.pos, m.tri_array())
+        h, _ = triangle_heights(m.pos, m.tri_array())
         for j in np.flatnonzero(h < net.l0_mean / (2 * net.S)):
             height_collapse(net, int(ids[j]))
     m = net.mesh
