@@ -271,28 +271,32 @@ class CableNetwork:
         return k * (length - l0)
 
     # --- mechanics ------------------------------------------------------------------------
-    def active_force(self, t: float, s: np.ndarray | None = None) -> np.ndarray:
-        """Dipole force (pN) on the links in slots s (default: all live) at time t."""
+    def active_force(
+        self, t: float, s: np.ndarray | None = None, d: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Dipole force (pN) on the links in slots s (default: all live) at time t.
+
+        ``d``: the links' vectors a -> b, if the caller has them (the force step does).
+        """
         s = self.live_slots() if s is None else s
         p = self.mesh.pos
+        if d is None:
+            d = p[self.b[s]] - p[self.a[s]]
+        length = np.hypot(d[:, 0], d[:, 1])
         mid = 0.5 * (p[self.a[s]] + p[self.b[s]])
         act = self.activation
         inside = (np.abs(mid[:, 0]) < act.halfwidth_x_um) & (np.abs(mid[:, 1]) < act.halfwidth_y_um)
         fib = self.fibre[s] >= 0
         who = inside if act.background else inside & fib
         if act.background and act.along_x:
-            dx = np.abs(p[self.b[s], 0] - p[self.a[s], 0])
-            length = np.linalg.norm(p[self.b[s]] - p[self.a[s]], axis=1)
-            who &= fib | (dx > SQRT3_2 * length)
-        tt = np.array([t])
-        sigma0 = float(self.protocol.sigma_0(tt)[0])
+            who &= fib | (np.abs(d[:, 0]) > SQRT3_2 * length)
+        sigma0 = float(self.protocol.sigma_0(np.array([t]))[0])
         sigma_out = self.protocol.sigma_out_Pa if t >= 0 else 0.0
         A_f = self.params.fibre_area(self.l0_mean)
         weight = np.where(fib, self.w[s], self.params.background_E)
         # a dipole fades on a link shorter than the collapse length (our choice, see the
         # module docstring): a short link whose collapse is refused must not contract to a
         # point in finite time under a force that does not depend on its length
-        length = np.linalg.norm(p[self.b[s]] - p[self.a[s]], axis=1)
         fade = np.minimum(1.0, length * self.S / self.l0_mean)
         return A_f * weight * fade * (np.where(who, sigma0, 0.0) + np.where(fib, sigma_out, 0.0))
 
@@ -304,7 +308,7 @@ class CableNetwork:
         length = np.hypot(d[:, 0], d[:, 1])
         e = d / length[:, None]
         Fe = self.elastic(self.k[s], length, self.l0[s])
-        F = Fe + self.active_force(t, s)
+        F = Fe + self.active_force(t, s, d)
         return s, e, length, Fe, F
 
     def vertex_forces(self, t: float) -> np.ndarray:
