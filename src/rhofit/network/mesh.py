@@ -89,6 +89,11 @@ class TriMesh:
         new.n_loops = self.n_loops
         return new
 
+    def restore(self, copy: TriMesh) -> None:
+        """Take back the state of ``copy`` (from :meth:`copy`) in place: whoever holds this
+        mesh sees the restored one."""
+        vars(self).update(vars(copy))
+
     # --- geometry -----------------------------------------------------------------------
     @property
     def pos(self) -> np.ndarray:

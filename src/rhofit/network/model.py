@@ -260,7 +260,8 @@ class CableNetwork:
         return self.mesh.copy(), arrays, dict(self.slot), self._n
 
     def restore(self, snap) -> None:
-        self.mesh, arrays, self.slot, self._n = snap
+        mesh, arrays, self.slot, self._n = snap
+        self.mesh.restore(mesh)
         for name, arr in arrays.items():
             setattr(self, name, arr)
 

@@ -330,15 +330,13 @@ def remesh(net: CableNetwork) -> int:
             split_edge(net, e)
     for j in np.argsort(length)[: int(np.sum(length < low))]:
         e = (int(net.a[s[j]]), int(net.b[s[j]]))
-        if e in net.slot and net.mesh.length(e) < low:
+        if e in net.slot and m.length(e) < low:
             collapse_edge(net, e)
-    m = net.mesh
     ids = np.array(list(m.tris.keys()))
     if ids.size:
         h, _ = triangle_heights(m.pos, m.tri_array())
         for j in np.flatnonzero(h < net.l0_mean / (2 * net.S)):
             height_collapse(net, int(ids[j]))
-    m = net.mesh
     T = m.tri_array()
     if T.size:
         P = m.pos
