@@ -61,12 +61,18 @@ def bar_from_fit(fit: pd.DataFrame, cell) -> tuple[MaxwellBar, StressProtocol]:
     return bar, StressProtocol(float(v.get("sigma_out_Pa", 0.0)), pulses)
 
 
-def box_flow(vertices: pd.DataFrame, l0_um: float, width_um: float = 3.0) -> pd.DataFrame:
-    """Mean inward fibre velocity (nm/s, positive: towards the activation region) of the
-    fibre vertices with l0 < |x| < l0 + width, per time."""
-    v = vertices[vertices.fibre >= 0]
+def box_flow(
+    vertices: pd.DataFrame,
+    l0_um: float,
+    width_um: float = 3.0,
+    fibres_only: bool = True,
+    halfheight_um: float = np.inf,
+) -> pd.DataFrame:
+    """Mean inward velocity (nm/s, positive: towards the activation region) of the vertices
+    with l0 < |x| < l0 + width and |y| < halfheight (the fibres' only, by default), per time."""
+    v = vertices[vertices.fibre >= 0] if fibres_only else vertices
     ax = v.x_um.abs()
-    box = v[(ax > l0_um) & (ax < l0_um + width_um)]
+    box = v[(ax > l0_um) & (ax < l0_um + width_um) & (v.y_um.abs() < halfheight_um)]
     inward = -np.sign(box.x_um) * box.vx_um_per_s * 1e3
     return (
         inward.groupby(box.t_s).mean().rename("flow_nm_per_s").reset_index().astype(float)
@@ -339,11 +345,8 @@ def flow_calibration(
         act = Activation(l0_um, background=True, along_x=True)
         net = build_cell(params, Lx_um, Ly_um, spacing_um, (), protocol, act, fix="boundary")
         run = run_network(net, t_end_s, record_every_s)
-        v = run.vertices
-        ax = v.x_um.abs()
-        box = v[(ax > l0_um) & (ax < l0_um + box_width_um) & (v.y_um.abs() < Ly_um / 2)]
-        flow = (np.sign(box.x_um) * box.vx_um_per_s * 1e3).groupby(box.t_s).mean()
-        flow = flow.reindex(t).to_numpy()
+        inward = box_flow(run.vertices, l0_um, box_width_um, False, Ly_um / 2)
+        flow = -inward.set_index("t_s").flow_nm_per_s.reindex(t).to_numpy()  # x, like 2D
         frames.append(pd.DataFrame({"source": f"network ({kind})", "t_s": t,
                                     "flow_nm_per_s": flow}))  # fmt: skip
         diff = np.abs(flow - cont)
