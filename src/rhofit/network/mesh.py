@@ -206,6 +206,10 @@ class TriMesh:
                     stack.extend(nxt[u])
         return loops
 
+    def boundary_neighbours(self, v: int) -> list[int]:
+        """The neighbours of v joined to it by boundary edges (none for an inner vertex)."""
+        return [x for x in self.neighbours(v) if self.is_boundary_edge((v, x))]
+
     def neighbours(self, v: int) -> set[int]:
         out = set()
         for t in self.vt.get(v, ()):

@@ -85,21 +85,16 @@ def _oriented(tri: tuple[int, int, int], p: int, q: int) -> tuple[int, int, int]
     raise ValueError(msg)
 
 
-def _is_boundary_vertex(net: CableNetwork, v: int) -> bool:
-    et = net.mesh.et
-    return any(len(et[edge_key(v, x)]) == 1 for x in net.mesh.neighbours(v))
-
-
 #: a boundary vertex where the boundary turns by more than this is a corner (kept in place)
 CORNER_DEG = 30.0
 
 
-def _is_corner(net: CableNetwork, v: int) -> bool:
-    m = net.mesh
-    nb = [x for x in m.neighbours(v) if len(m.et[edge_key(v, x)]) == 1]
+def _is_corner(net: CableNetwork, v: int, nb: list[int]) -> bool:
+    """Boundary vertex v, with boundary neighbours nb, is a corner."""
     if len(nb) != 2:
         return True
-    u, w = m.pos[nb[0]] - m.pos[v], m.pos[nb[1]] - m.pos[v]
+    p = net.mesh.pos
+    u, w = p[nb[0]] - p[v], p[nb[1]] - p[v]
     return 180.0 - _angle(np.zeros(2), u, w) > CORNER_DEG
 
 
@@ -108,8 +103,9 @@ def _rank(net: CableNetwork, v: int) -> tuple[int, int]:
     fibre = int(net.fibre_vertex[v] >= 0)
     if net.fixed[v]:
         return 3, fibre
-    if _is_boundary_vertex(net, v):
-        return (2 if _is_corner(net, v) else 1), fibre
+    nb = net.mesh.boundary_neighbours(v)
+    if nb:
+        return (2 if _is_corner(net, v, nb) else 1), fibre
     return 0, fibre
 
 
