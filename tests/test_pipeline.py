@@ -10,6 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from rhofit.fit.profiles import interval_threshold
+
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 
@@ -96,6 +98,10 @@ def test_fits_recovery_and_figures(tiny_run):
     assert len(fits) == 7 and fits.status.str.len().gt(0).all()
     # the marking noise of the cohort is one pixel, 0.1 um
     assert (fits.noise_sd.between(0.07, 0.14) | (fits.scene == "strain_energy")).all()
+    # the profiles' small-sample threshold, from each cell's points and fitted values
+    for row in fits.itertuples():
+        expected = interval_threshold(0.95, row.n_points, row.n_parameters)
+        assert row.interval_threshold == pytest.approx(expected) and expected > 3.84
     rec = pd.read_parquet(tiny_run / "results/recovery.parquet")
     assert {"median_rel_error", "coverage", "n_cells"} <= set(rec.columns)
     for name in (

@@ -111,6 +111,7 @@ def pool_meta(paths: Iterable[str | Path]) -> pd.DataFrame:
                 "n_points": m["n_points"],
                 "n_parameters": m["n_parameters"],
                 "noise_sd": m["noise_sd"],
+                "interval_threshold": m["interval_threshold"],
                 "nfev": m["nfev"],
                 "seed_entropy": m["seed"]["entropy"],
                 "seed_spawn_key": m["seed"]["spawn_key"][0],

@@ -98,7 +98,9 @@ def _energy_cell(tmp_path, rng, noise=0.005):
 @pytest.fixture(scope="module")
 def kymo_fit(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("k")
-    cell = _kymograph_cell(tmp, np.random.default_rng(7))
+    # 6 paths x 12 points: with the small-sample threshold (4.7 for 72 points and 13 fitted
+    # values) 10 points per path bound ell only to a factor 2.2, not identifiable
+    cell = _kymograph_cell(tmp, np.random.default_rng(7), n_points=12)
     return fit_cell(cell, TABLE, FitOptions(n_starts=2))
 
 

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.stats import norm
 
 from rhofit.fit.coords import EnergyCoords, KymographCoords
 from rhofit.fit.energy import EnergyObjective
@@ -37,6 +36,7 @@ from rhofit.fit.parameters import PULSE_IDS, ParameterSpec
 from rhofit.fit.profiles import (
     flat_profile,
     gauss_newton_hessian,
+    interval_threshold,
     null_directions,
     profile,
 )
@@ -138,6 +138,8 @@ def fit_cell(
         return obj.evaluate(th[nl], fixed=fixed).residuals
 
     t_prof = time.perf_counter()
+    n_par = len(coords.names) + obj.n_nuisance
+    threshold = interval_threshold(options.level, obj.n, n_par)
     profiles = {}
     cov = np.full((theta.size, theta.size), np.nan)
     if options.profiles:
@@ -158,7 +160,7 @@ def fit_cell(
         for i, (name, a) in enumerate(targets.items()):
             if progress:
                 progress(f"profile {i + 1}/{len(targets)}: {name}")
-            prof = _profile_combination(obj, a, name, theta, ev.f, lo, hi, cov, options)
+            prof = _profile_combination(obj, a, name, theta, ev.f, lo, hi, cov, options, threshold)
             on_bound = (a != 0) & ((theta - lo < 1e-3) | (hi - theta < 1e-3))
             if np.any(on_bound):
                 # an optimum on a bound is no interior estimate: the interval is open there
@@ -196,7 +198,7 @@ def fit_cell(
                 if pts and max(abs(d) for _, d in pts) < 0.05:
                     structural.add(pids[j])
     t_end = time.perf_counter()
-    rows = _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, options)
+    rows = _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, threshold)
     prof_rows = [
         dict(parameter=name, value=10.0**v, delta_f=d)
         for name, p in profiles.items()
@@ -206,7 +208,6 @@ def fit_cell(
         for pid, pts in flat.items()
         for off, d in pts
     ]
-    n_par = len(coords.names) + obj.n_nuisance
     meta = {
         "cell_id": cell.cell_id,
         "condition": cell.condition,
@@ -216,6 +217,7 @@ def fit_cell(
         "n_points": obj.n,
         "n_parameters": n_par,
         "noise_sd": math.sqrt(ev.rss / max(obj.n - n_par, 1)),
+        "interval_threshold": threshold,
         "status": status,
         "nfev": obj.nevals,
         "seed": {"entropy": options.seed, "spawn_key": list(seed.spawn_key)},
@@ -240,7 +242,7 @@ def fit_cell(
     )
 
 
-def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options):
+def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options, threshold):
     """Profile of c = a . theta (log10 of a coordinate or of a combination of them).
 
     Every reported combination is linear in the log coordinates. One coordinate with a
@@ -281,7 +283,7 @@ def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options):
     se = math.sqrt(var) if np.isfinite(var) and var > 0 else np.inf
     slope = (cov[o_idx] @ a) / var if np.isfinite(se) else None
     return profile(
-        res_of, name, c0, start, f_best, bounds, lo[o_idx], hi[o_idx], se, options, slope
+        res_of, name, c0, start, f_best, bounds, lo[o_idx], hi[o_idx], se, options, slope, threshold
     )
 
 
@@ -300,12 +302,16 @@ def _wald(value: float, grad: np.ndarray, cov: np.ndarray, z: float) -> tuple[fl
     var = float(grad @ cov @ grad)
     if not np.isfinite(var) or var < 0:
         return -np.inf, np.inf
-    sd = math.sqrt(var)
-    return value * 10.0 ** (-z * sd), value * 10.0 ** (z * sd)
+    half = z * math.sqrt(var)  # decades
+    if half > 300.0:  # the covariance bounds nothing (10**half would overflow a float)
+        return 0.0, np.inf
+    return value * 10.0**-half, value * 10.0**half
 
 
-def _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, options):
-    z = norm.ppf(0.5 + options.level / 2)
+def _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, threshold):
+    # Wald intervals at the profiles' level: for a quadratic f the profile rises by
+    # (x - x_best)^2 / var, so the same threshold is sqrt(threshold) standard errors
+    z = math.sqrt(threshold)
     coords = obj.coords
     rows = []
 

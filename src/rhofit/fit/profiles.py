@@ -6,7 +6,10 @@ f`, the other coordinates re-optimised by a bounded trust-region least-squares s
 residuals (``scipy.optimize.least_squares``, far fewer evaluations than Nelder–Mead near an
 optimum), warm-started from the previous point of the walk moved along the Hessian's
 prediction; linear coordinates and nuisances are solved inside the objective. The 95 %
-interval is where :math:`\Delta f < \chi^2_1(0.95) = 3.84`. The walk starts with steps of
+interval is where :math:`\Delta f` stays below the threshold of :func:`interval_threshold`
+(3.84, the asymptotic :math:`\chi^2_1(0.95)`, made exact for linear least squares with the
+noise estimated from the residuals: 4.45 for 130 marks and 17 fitted values). The walk starts
+with steps of
 half the Wald standard error (from a finite-difference Hessian), lengthens them where the
 profile is flat, and stops past the threshold or at the parameter's bound.
 
@@ -29,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import chi2
+from scipy.stats import f as f_dist
 
 from rhofit.fit.optimize import FitOptions
 
@@ -36,6 +40,7 @@ __all__ = [
     "Profile",
     "profile",
     "hessian",
+    "interval_threshold",
     "gauss_newton_hessian",
     "classify",
     "null_directions",
@@ -54,6 +59,26 @@ class Profile:
     ci: tuple = (np.nan, np.nan)  # log10 bounds (-inf/+inf: open)
     closed: tuple = (False, False)
     identifiability: str = ""
+
+
+def interval_threshold(level: float, n: int, p: int) -> float:
+    r"""The rise of :math:`f = n\log(\mathrm{RSS}/n)` that bounds a profile interval.
+
+    The noise variance is not known but estimated from the residuals, so the asymptotic
+    :math:`\chi^2_1` threshold is too small for a few hundred points and tens of fitted
+    values: with :math:`p` fitted values (coordinates and nuisances) the likelihood-ratio
+    region that is exact for linear least squares (Bates & Watts 1988, sec. 6.1, the
+    profile t) is :math:`\mathrm{RSS}(\theta) \le \mathrm{RSS}_{min}(1 + F_{1,n-p}/(n-p))`,
+
+    .. math:: \Delta f \le n \log\left(1 + \frac{F_{1,\,n-p}(\text{level})}{n-p}\right),
+
+    which tends to :math:`\chi^2_1(\text{level})` as n grows (3.84 at 95 %). For n = 130
+    marks and p = 7 + 10 (a kymograph cell of 10 paths) it is 4.45: intervals 8 % wider.
+    """
+    dof = n - p
+    if dof < 1:
+        raise ValueError(f"{n} data points cannot bound {p} fitted values")
+    return float(n * np.log1p(f_dist.ppf(level, 1, dof) / dof))
 
 
 def hessian(fun: Callable[[np.ndarray], float], x: np.ndarray, h: float = 1e-2) -> np.ndarray:
@@ -158,13 +183,16 @@ def profile(
     se: float,
     options: FitOptions,
     slope: np.ndarray | None = None,
+    threshold: float | None = None,
 ) -> Profile:
     """Walk both sides of ``x_best``; ``res_of(x, others)`` gives the residuals.
 
     ``slope``: d(others)/dx along the valley (from the Hessian), for the warm starts. A side
     whose profile stays flat over several of the longest steps is stopped early (open).
+    ``threshold``: the rise of f that bounds the interval (:func:`interval_threshold`;
+    default the asymptotic chi-square quantile of ``options.level``).
     """
-    thr = chi2.ppf(options.level, 1)
+    thr = chi2.ppf(options.level, 1) if threshold is None else threshold
     prof = Profile(name, [x_best], [0.0])
     lo_b, hi_b = bounds
     slope = np.zeros(others_best.size) if slope is None else np.nan_to_num(slope)
@@ -201,8 +229,15 @@ def profile(
 
 
 def _interval(x: np.ndarray, d: np.ndarray, x0: float, thr: float):
-    """Threshold crossings either side of x0 (linear interpolation); open (+-inf) if none."""
+    """Threshold crossings either side of x0; open (+-inf) if none.
+
+    Interpolated linearly in sqrt(delta f), the profile's signed root, which is linear in x
+    where the profile is quadratic; linear interpolation of delta f itself would put the
+    crossing of a quadratic too close to x0 (intervals too narrow) between far-apart points.
+    """
     i0 = int(np.argmin(np.abs(x - x0)))
+    d = np.sqrt(np.maximum(d, 0.0))
+    thr = float(np.sqrt(thr))
     lo, hi = -np.inf, np.inf
     closed_lo = closed_hi = False
     for i in range(i0, 0, -1):

@@ -1,0 +1,100 @@
+"""Are the kymograph fits' 95 % intervals honest? Coverage on fresh synthetic cohorts.
+
+Run by hand (not a test; about 13 s per cell and core):
+
+    python bench/bench_interval_calibration.py --seed 777 --cells 16 --conditions 3T3 --jobs 2
+
+Draws a cohort with the shipped cohort's design and truth distributions but another seed
+(``rhofit.synth.CohortSpec``; written under ``--out``, default a temporary directory), fits
+every cell with the settings of ``config/config.yaml``, and compares the intervals with the
+truth. Prints, per condition and quantity, for the pairs classified identifiable: the
+number, the median relative error and the coverage; then for all closed intervals the
+coverage and the median |z|, z = log(value/truth) / (half width / 1.96), which is 0.67 for
+calibrated intervals. The shipped 8 cells per condition are too few to tell an unlucky draw
+from intervals that are too narrow; this study is how the small-sample threshold of the
+profiles (``rhofit.fit.profiles.interval_threshold``) was checked.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from multiprocessing import Pool
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from rhofit.fit.cell import fit_cell
+from rhofit.fit.output import fit_options
+from rhofit.fit.parameters import read_parameter_table
+from rhofit.io.sheet import read_cell_sheet
+from rhofit.synth import CohortSpec, make_cohort
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _fit(args: tuple) -> pd.DataFrame:
+    cell, table, options = args
+    return fit_cell(cell, table, options).parameters
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=777)
+    ap.add_argument("--cells", type=int, default=16, help="kymograph cells per condition")
+    ap.add_argument("--conditions", default="3T3,zyxin_null,rescue")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args()
+    out = args.out or Path(tempfile.mkdtemp(prefix="rhofit-calibration-"))
+    conditions = args.conditions.split(",")
+    spec = CohortSpec(
+        seed=args.seed, kymograph_cells={c: args.cells for c in conditions}, strain_energy_cells=0
+    )
+    truth = make_cohort(out / "data", out / "cells.tsv", spec, root="/")
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    options = fit_options(cfg["fit"])
+    table = read_parameter_table(ROOT / "config" / "parameters.tsv")
+    cells = read_cell_sheet(out / "cells.tsv", tuple(cfg["conditions"]), root="/")
+    with Pool(args.jobs) as pool:
+        fits = pool.map(_fit, [(c, table, options) for c in cells], chunksize=1)
+    res = pd.concat(fits, ignore_index=True)
+    res = res[res.kind == "combination"].merge(
+        truth[["cell_id", "parameter", "value"]].rename(columns={"value": "truth"}),
+        on=["cell_id", "parameter"],
+    )
+    res.to_parquet(out / "intervals.parquet")
+    res["error"] = (res.value / res.truth - 1).abs()
+    res["cover"] = (res.ci_low <= res.truth) & (res.truth <= res.ci_high)
+    closed = res[np.isfinite(res.ci_high) & (res.ci_low > 0)].copy()
+    half = np.log(closed.ci_high / closed.ci_low) / 2
+    closed["z"] = np.log(closed.value / closed.truth) / (half / 1.96)
+    ident = res[res.identifiability == "identifiable"]
+    print(f"cohort seed {args.seed}, {len(cells)} cells under {out}, threshold as configured\n")
+    print("| condition | quantity | identifiable in | median rel. error | coverage |")
+    print("|---|---|---|---|---|")
+    for (cond, q), g in res.groupby(["condition", "parameter"]):
+        h = ident[(ident.condition == cond) & (ident.parameter == q)]
+        if h.empty:
+            continue
+        n_cells = g.cell_id.nunique()
+        print(
+            f"| {cond} | `{q}` | {len(h)}/{n_cells} | {h.error.median():.1%} "
+            f"| {h.cover.mean():.0%} |"
+        )
+    print()
+    for cond, g in closed.groupby("condition"):
+        i = ident[ident.condition == cond]
+        gi = g[g.identifiability == "identifiable"]
+        print(
+            f"{cond}: identifiable pairs {len(i)}, coverage {i.cover.mean():.1%}, "
+            f"median |z| {np.median(np.abs(gi.z)):.2f}; all closed intervals {len(g)}, "
+            f"coverage {g.cover.mean():.1%}, median |z| {np.median(np.abs(g.z)):.2f} "
+            "(calibrated: 0.67)"
+        )
+
+
+if __name__ == "__main__":
+    main()
