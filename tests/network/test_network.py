@@ -16,6 +16,7 @@ from rhofit.network import (
     triangular_lattice,
 )
 from rhofit.network.mesh import edge_key
+from rhofit.network.model import rectangle_share
 from rhofit.network.remesh import (
     COOLDOWN_PASSES,
     collapse_edge,
@@ -262,7 +263,10 @@ def test_random_remeshing_keeps_mesh_boundary_fibres_and_fixed_vertices(rng):
 
 
 def test_cable_rest_lengths_never_decrease_and_flow_goes_in_then_back():
-    net = _cell(links="spring", background_E=0.01, background_eta=0.001)
+    # 1 kPa: an active strain sigma/E of 0.43 (at 5 kPa, 2.2, the activated links contract to
+    # the collapse length and are merged away, and what flows back depends on which)
+    weak = StressProtocol(0.0, (Pulse(20.0, 200.0, 1000.0, 30.0, 30.0),))
+    net = _cell(links="spring", background_E=0.01, background_eta=0.001, prot=weak)
     X = np.array([-5.0, -3.0, 3.0, 5.0])
     run = run_network(net, 400.0, 10.0, tracers_X_um=X, record_vertices=False)
     tr = run.tracers.pivot(index="t_s", columns="X_um", values="x_um")
@@ -314,7 +318,9 @@ def test_stiff_cases_stay_bounded_with_the_automatic_step(over, links):
         assert run.dt_max_s <= dt * 1.0001
         net.mesh.check()
         moved = np.abs(net.mesh.pos[: len(x0)] - x0).max()
-        assert np.all(np.isfinite(net.mesh.pos)) and 1e-4 < moved < 2.0
+        # bounded: the activated links (|x| < 2) contract towards the middle, no vertex
+        # leaves the fixed 8 x 4 um box
+        assert np.all(np.isfinite(net.mesh.pos)) and 1e-4 < moved < 4.0
         ends.append(net.mesh.pos[: len(x0)].copy())
     if links == "spring":
         assert np.abs(ends[0] - ends[1]).max() < 0.05 * moved
@@ -353,7 +359,64 @@ def test_only_fibre_links_in_the_region_are_active_unless_the_background_is():
     s = both.live_slots()
     F = both.active_force(100.0, s)
     p = both.mesh.pos
-    mid = 0.5 * (p[both.a[s]] + p[both.b[s]])
-    inside = (np.abs(mid[:, 0]) < 2.0) & (np.abs(mid[:, 1]) < 1.0)
-    assert np.all(F[inside] > 0) and np.all(F[~inside] == 0)
+    share = rectangle_share(p[both.a[s]], p[both.b[s]], 2.0, 1.0)  # at t = 0: the material
+    assert np.all(F[share > 0] > 0) and np.all(F[share == 0] == 0)
+    # background links wholly inside carry the full dipole, the others their share of it
+    bg, part = both.fibre[s] < 0, (share > 0) & (share < 1)
+    assert np.any(bg & part)
+    np.testing.assert_allclose(F[bg & part] / share[bg & part], F[bg & (share == 1)].max(),
+                               rtol=1e-12)  # fmt: skip
     assert isinstance(both, CableNetwork)
+
+
+@pytest.mark.parametrize("material", [True, False])
+def test_the_activation_region_holds_its_material_through_remeshing(material):
+    """Material activation (the continuum's sigma_act(X)): the dipoles sit on the links of
+    the material that is in |X| < l0 at t = 0 and are carried by the seed's transfer rules
+    through the splits and collapses of a strong contraction, so no fibre material from
+    outside is activated. A region fixed in space keeps activating the fibre that flows
+    in: 60 s into the pulse it has reeled in 2 um of it."""
+    region = 2.0
+    net = build_cell(
+        NetworkParameters(links="cable"), 8.0, 4.0, 1.0, (0.0,), PROT,
+        Activation(region, material=material),
+    )  # fmt: skip
+    s = net.live_slots()
+    if material:  # at the start: the share of each link's segment in the region
+        ref = net.ref
+        share = rectangle_share(ref[net.a[s]], ref[net.b[s]], region, np.inf)
+        np.testing.assert_array_equal(net.wa[s], share)
+    run_network(net, 60.0, 10.0, record_vertices=False)
+    net.mesh.check()
+    assert np.all(np.isfinite(net.ref[net.mesh.alive]))
+    assert net.stats["split"] + net.stats["collapse"] > 0
+    s = net.live_slots()
+    on = s[(net.active_force(150.0, s) > 0) & (net.fibre[s] >= 0)]
+    xa, xb = net.ref[net.a[on], 0], net.ref[net.b[on], 0]
+    span = np.abs(xb - xa).sum()  # reference length of the contracting fibre material
+    if material:
+        assert on.size > 0 and span <= 2 * region
+        assert np.all(np.minimum(np.abs(xa), np.abs(xb)) <= region)
+    else:
+        assert span >= 2 * region + 1.0, span
+
+
+def test_dipoles_follow_the_transfer_rules():
+    """Split: both halves carry the dipole (series); a new link: the share of its reference
+    segment in the region; the share is the clipped length of a segment in the rectangle."""
+    a = np.array([[-1.0, 0.0], [1.0, 0.0], [3.0, 0.0], [0.0, -2.0], [-3.0, 0.5]])
+    b = np.array([[1.0, 0.0], [3.0, 0.0], [5.0, 0.0], [0.0, 2.0], [3.0, 0.5]])
+    np.testing.assert_allclose(rectangle_share(a, b, 2.0, 1.0), [1.0, 0.5, 0.0, 0.5, 4 / 6])
+    np.testing.assert_allclose(rectangle_share(a[:1], a[:1], 2.0, np.inf), [1.0])  # a point
+    net = _cell()
+    s = net.live_slots()
+    k = s[(net.fibre[s] >= 0) & (net.wa[s] > 0)][0]
+    e = (int(net.a[k]), int(net.b[k]))
+    new = split_edge(net, e)
+    halves = [net.slot[edge_key(e[0], new)], net.slot[edge_key(new, e[1])]]
+    assert np.all(net.wa[halves] == net.wa[k]) and net.wa[k] > 0
+    np.testing.assert_allclose(net.ref[new], 0.5 * (net.ref[e[0]] + net.ref[e[1]]))
+    for x in net.mesh.neighbours(new) - set(e):  # new background links: their own share
+        slot = net.slot[edge_key(new, x)]
+        want = rectangle_share(net.ref[[new]], net.ref[[x]], 2.0, np.inf)[0]
+        assert net.wa[slot] == pytest.approx(want)

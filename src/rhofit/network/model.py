@@ -46,8 +46,9 @@ in the activation region only (the seed's conclusion), ramped with the exponenti
 of :class:`rhofit.protocol.Pulse`. A dipole stands for the activation stress over the
 fibre's cross-section, :math:`F^a = \sigma_0(t) A_f`; the uniform motor stress
 :math:`\sigma_{out}` of the protocol acts on every fibre link. :math:`w_ν` counts the
-dipoles a link carries (merged parallel links add theirs, seed "Cable properties during
-triangle removal"). Ours, where the seed gives no numbers:
+fibre links a link stands for and :math:`w^a_ν` its share of the activated material (the
+region's material at t = 0, see :class:`Activation`); merged parallel links add theirs
+(seed "Cable properties during triangle removal"). Ours, where the seed gives no numbers:
 
 * ``Activation(background=True)`` adds the background links of the region (the seed's
   Fig. 3e,f) with dipoles scaled by ``background_E``: the fibres' active strain;
@@ -141,7 +142,21 @@ class NetworkParameters:
 
 @dataclass(frozen=True)
 class Activation:
-    """The activated rectangle |x| < halfwidth_x, |y| < halfwidth_y (µm) and who contracts."""
+    """The activated rectangle |x| < halfwidth_x, |y| < halfwidth_y (µm) and who contracts.
+
+    ``material`` (default): the rectangle holds the material that is in it at t = 0, as the
+    continuum models' active stress acts on the material points X of the activation region
+    (1D: sigma_act(X) for |X| < l0). At t = 0 a link's dipole is the share of its segment
+    inside the rectangle; then the links carry their dipoles by the seed's transfer rules
+    (both halves of a split keep it, merged links carry the sum, "the new edge will carry
+    the summed force", and a collapsed link's dipole goes with it); a link made anew (a
+    flip, the side links of a split) gets the share of its reference segment (the vertices'
+    positions at t = 0, interpolated through splits) in the rectangle.
+    ``material=False``: a link is activated while its current midpoint lies inside (a light
+    pattern fixed in space, which also activates material that flows in). The two agree for
+    small displacements; slack cables let an activated fibre contract by micrometres, and a
+    fixed region then keeps activating the fibre flowing in and reels it in.
+    """
 
     halfwidth_x_um: float = 2.5
     halfwidth_y_um: float = math.inf
@@ -149,12 +164,35 @@ class Activation:
     #: background dipoles only on links within 30° of x: a uniaxial active stress σ0 along
     #: x, as in the 2D continuum; on all links of the lattice it is isotropic, 1.5 σ0
     along_x: bool = False
+    material: bool = True
 
     def __post_init__(self) -> None:
         require_positive("halfwidth_x_um", self.halfwidth_x_um, "µm")
         if not self.halfwidth_y_um > 0:  # inf: the whole width
             msg = f"halfwidth_y_um must be > 0 µm (inf: the whole width), got {self.halfwidth_y_um}"
             raise ValueError(msg)
+
+
+def rectangle_share(a: np.ndarray, b: np.ndarray, hx: float, hy: float) -> np.ndarray:
+    """Share of each segment a -> b (rows, µm) inside |x| < hx, |y| < hy (hy may be inf).
+
+    The dipole of a link that is only partly activated material is that share of the full
+    one, as the nodal forces of a linear finite element whose active stress covers a part
+    of it (the seed assigns dipoles to links; ours follow the material of the region).
+    """
+    t0 = np.zeros(len(a))
+    t1 = np.ones(len(a))
+    for axis, h in ((0, hx), (1, hy)):
+        if not np.isfinite(h):
+            continue
+        x, dx = a[:, axis], b[:, axis] - a[:, axis]
+        flat = np.abs(dx) < 1e-12
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lo, hi = (-h - x) / dx, (h - x) / dx
+        enter = np.where(flat, np.where(np.abs(x) < h, 0.0, 1.0), np.minimum(lo, hi))
+        leave = np.where(flat, np.where(np.abs(x) < h, 1.0, 0.0), np.maximum(lo, hi))
+        t0, t1 = np.maximum(t0, enter), np.minimum(t1, leave)
+    return np.clip(t1 - t0, 0.0, 1.0)
 
 
 class CableNetwork:
@@ -182,6 +220,8 @@ class CableNetwork:
         n = len(mesh.pos)
         self.fixed = np.zeros(n, dtype=bool) if fixed is None else np.asarray(fixed, bool).copy()
         self.fibre_vertex = np.full(n, -1, dtype=int)
+        #: reference (t = 0) position of every vertex, for the material activation region
+        self.ref = np.array(mesh.pos[:n], dtype=float).copy()
         fibre_edges: dict[tuple[int, int], int] = {}
         for fid, chain in enumerate(fibres or []):
             for a, b in zip(chain, chain[1:], strict=False):
@@ -199,6 +239,7 @@ class CableNetwork:
         self.H = np.zeros(cap)
         self.l0 = np.zeros(cap)
         self.w = np.zeros(cap)
+        self.wa = np.zeros(cap)
         self.fibre = np.full(cap, -1, dtype=int)
         self.live = np.zeros(cap, dtype=bool)
         self._n = 0
@@ -206,6 +247,9 @@ class CableNetwork:
             fid = fibre_edges.get(e, -1)
             l0 = mesh.length(e)
             self.add_link(e, params.k(fid >= 0), params.H(fid >= 0, l0), l0, fid, float(fid >= 0))
+        if self.activation.material:  # dipoles of the material in the region, carried by links
+            s = self.live_slots()
+            self.wa[s] = self.share(self.a[s], self.b[s])
         #: l̄0: the mean initial rest length; S: the seed's scale factor of the thresholds
         self.l0_mean = float(self.l0[: self._n].mean())
         self.S = float(scale_factor)
@@ -218,13 +262,20 @@ class CableNetwork:
         self.cooldown: dict[tuple, int] = {}
 
     # --- links ----------------------------------------------------------------------------
-    def add_link(self, e, k: float, H: float, l0: float, fibre: int = -1, w: float = 0.0) -> int:
+    def share(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Share of the reference segments a -> b (vertex indices) in the activation region."""
+        act = self.activation
+        return rectangle_share(self.ref[a], self.ref[b], act.halfwidth_x_um, act.halfwidth_y_um)
+
+    def add_link(
+        self, e, k: float, H: float, l0: float, fibre: int = -1, w: float = 0.0, wa: float = 0.0
+    ) -> int:
         e = edge_key(*e)
         if e in self.slot:
             msg = f"link {e} exists already"
             raise ValueError(msg)
         if self._n == self.a.size:
-            for name in ("a", "b", "k", "H", "l0", "w", "fibre", "live"):
+            for name in ("a", "b", "k", "H", "l0", "w", "wa", "fibre", "live"):
                 arr = getattr(self, name)
                 fill = -1 if name == "fibre" else 0
                 setattr(self, name, np.concatenate([arr, np.full(arr.size, fill, arr.dtype)]))
@@ -232,6 +283,7 @@ class CableNetwork:
         self._n += 1
         self.a[s], self.b[s] = e
         self.k[s], self.H[s], self.l0[s], self.fibre[s], self.w[s] = k, H, l0, fibre, w
+        self.wa[s] = wa
         self.live[s] = True
         self.slot[e] = s
         return s
@@ -252,10 +304,12 @@ class CableNetwork:
             self.fibre_vertex = np.concatenate(
                 [self.fibre_vertex, np.full(n - self.fibre_vertex.size, -1)]
             )
+            self.ref = np.concatenate([self.ref, np.full((n - len(self.ref), 2), np.nan)])
 
     def snapshot(self):
         """A copy of the whole state, for :meth:`restore` (composite remeshing operations)."""
-        keep = ("a", "b", "k", "H", "l0", "w", "fibre", "live", "fixed", "fibre_vertex")
+        keep = ("a", "b", "k", "H", "l0", "w", "wa", "fibre", "live")
+        keep += ("fixed", "fibre_vertex", "ref")
         arrays = {name: getattr(self, name).copy() for name in keep}
         return self.mesh.copy(), arrays, dict(self.slot), self._n
 
@@ -284,22 +338,30 @@ class CableNetwork:
         if d is None:
             d = p[self.b[s]] - p[self.a[s]]
         length = np.hypot(d[:, 0], d[:, 1])
-        mid = 0.5 * (p[self.a[s]] + p[self.b[s]])
         act = self.activation
-        inside = (np.abs(mid[:, 0]) < act.halfwidth_x_um) & (np.abs(mid[:, 1]) < act.halfwidth_y_um)
         fib = self.fibre[s] >= 0
-        who = inside if act.background else inside & fib
-        if act.background and act.along_x:
-            who &= fib | (np.abs(d[:, 0]) > SQRT3_2 * length)
+        w = self.w[s]
+        if act.material:  # the dipoles the links carry (of the material of the region)
+            who = self.wa[s]
+        else:  # every link while its midpoint is in the region
+            mid = 0.5 * (p[self.a[s]] + p[self.b[s]])
+            inside = (np.abs(mid[:, 0]) < act.halfwidth_x_um) & (
+                np.abs(mid[:, 1]) < act.halfwidth_y_um
+            )
+            who = np.where(fib, w, 1.0) * inside
+        if not act.background:
+            who = who * fib
+        elif act.along_x:
+            who = who * (fib | (np.abs(d[:, 0]) > SQRT3_2 * length))
         sigma0 = float(self.protocol.sigma_0(np.array([t]))[0])
         sigma_out = self.protocol.sigma_out_Pa if t >= 0 else 0.0
         A_f = self.params.fibre_area(self.l0_mean)
-        weight = np.where(fib, self.w[s], self.params.background_E)
+        strength = np.where(fib, 1.0, self.params.background_E)
         # a dipole fades on a link shorter than the collapse length (our choice, see the
         # module docstring): a short link whose collapse is refused must not contract to a
         # point in finite time under a force that does not depend on its length
         fade = np.minimum(1.0, length * self.S / self.l0_mean)
-        return A_f * weight * fade * (np.where(who, sigma0, 0.0) + np.where(fib, sigma_out, 0.0))
+        return A_f * fade * (strength * who * sigma0 + np.where(fib, w * sigma_out, 0.0))
 
     def link_forces(self, t: float):
         """(slots, unit vectors a->b, lengths, elastic forces, total forces)."""

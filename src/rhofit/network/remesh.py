@@ -110,8 +110,11 @@ def _rank(net: CableNetwork, v: int) -> tuple[int, int]:
 
 
 def _new_background_link(net: CableNetwork, e) -> None:
+    """A new background link at rest; its dipole (material activation) is the share of its
+    reference segment in the region: the material it now spans."""
     length = net.mesh.length(e)
-    net.add_link(e, net.params.k(False), net.params.H(False, length), length)
+    wa = float(net.share(np.array([e[0]]), np.array([e[1]]))[0])
+    net.add_link(e, net.params.k(False), net.params.H(False, length), length, wa=wa)
 
 
 # --- split ------------------------------------------------------------------------------------
@@ -128,12 +131,14 @@ def split_edge(net: CableNetwork, e, frac: float = 0.5) -> int | None:
         return None
     point = m.pos[p] + frac * (m.pos[q] - m.pos[p])
     s = net.remove_link(key)
-    k, H, l0, fib, w = net.k[s], net.H[s], net.l0[s], int(net.fibre[s]), net.w[s]
+    k, H, l0, fib, w, wa = net.k[s], net.H[s], net.l0[s], int(net.fibre[s]), net.w[s], net.wa[s]
     new = m.add_vertex(point)
     net.grow_vertices()
+    net.ref[new] = net.ref[p] + frac * (net.ref[q] - net.ref[p])
     net.fibre_vertex[new] = fib
-    net.add_link((p, new), k / frac, H, l0 * frac, fib, w)
-    net.add_link((new, q), k / (1.0 - frac), H, l0 * (1.0 - frac), fib, w)
+    # in series, both halves carry the link's force: its dipole too
+    net.add_link((p, new), k / frac, H, l0 * frac, fib, w, wa)
+    net.add_link((new, q), k / (1.0 - frac), H, l0 * (1.0 - frac), fib, w, wa)
     for t in list(m.et[key]):
         x, y, r = _oriented(m.tris[t], p, q)
         m.remove_triangle(t)
@@ -146,7 +151,8 @@ def split_edge(net: CableNetwork, e, frac: float = 0.5) -> int | None:
 
 # --- collapse ---------------------------------------------------------------------------------
 def _collapse_plan(net: CableNetwork, p: int, q: int):
-    """(keep, gone, target) or None when the seed's priorities forbid the collapse."""
+    """(keep, gone, target, reference position of the merged vertex) or None when the seed's
+    priorities forbid the collapse."""
     m = net.mesh
     rp, rq = _rank(net, p), _rank(net, q)
     key = edge_key(p, q)
@@ -157,9 +163,9 @@ def _collapse_plan(net: CableNetwork, p: int, q: int):
             return None  # two corners or two fixed vertices
         if rp[1] and net.fibre[net.slot[key]] < 0:
             return None  # two fibre vertices not joined along a fibre
-        return p, q, 0.5 * (m.pos[p] + m.pos[q])
+        return p, q, 0.5 * (m.pos[p] + m.pos[q]), 0.5 * (net.ref[p] + net.ref[q])
     keep, gone = (p, q) if rp > rq else (q, p)
-    return keep, gone, m.pos[keep].copy()
+    return keep, gone, m.pos[keep].copy(), net.ref[keep].copy()
 
 
 def collapse_edge(net: CableNetwork, e) -> bool:
@@ -175,7 +181,7 @@ def collapse_edge(net: CableNetwork, e) -> bool:
     if plan is None:
         _refuse(net, "structure", ("collapse", key))
         return False
-    keep, gone, target = plan
+    keep, gone, target, ref = plan
     doomed = set(m.et[key])
     opp = {m.opposite(key, t) for t in doomed}
     if (m.neighbours(p) & m.neighbours(q)) != opp:
@@ -208,6 +214,7 @@ def collapse_edge(net: CableNetwork, e) -> bool:
         m.remove_triangle(t)
         m.add_triangle(*tri)
     m.set_position(keep, target)
+    net.ref[keep] = ref
     cable = net.params.links == "cable"
     for x in {x for (_, x) in old}:
         parts = [old[(v, x)] for v in (p, q) if (v, x) in old]
@@ -220,7 +227,7 @@ def collapse_edge(net: CableNetwork, e) -> bool:
             s, l_old, fe = parts[0]
             k, H = net.k[s], net.H[s]
             l0 = length - fe / k if fe > 0 or not cable else net.l0[s] + (length - l_old)
-            fib, w = int(net.fibre[s]), net.w[s]
+            fib, w, wa = int(net.fibre[s]), net.w[s], net.wa[s]
         else:
             ext = [s for s, _, fe in parts if fe > 0 or not cable] or slots
             k = float(np.sum(net.k[ext]))
@@ -232,7 +239,8 @@ def collapse_edge(net: CableNetwork, e) -> bool:
                 l0 = length - float(np.mean([lo - net.l0[s] for s, lo, _ in parts]))
             fib = int(max(net.fibre[slots]))
             w = float(np.sum(net.w[slots]))
-        net.add_link((keep, x), k, H, max(l0, 1e-3 * length), fib, w)
+            wa = float(np.sum(net.wa[slots]))  # "the new edge will carry the summed force"
+        net.add_link((keep, x), k, H, max(l0, 1e-3 * length), fib, w, wa)
     net.fibre_vertex[keep] = max(net.fibre_vertex[p], net.fibre_vertex[q])
     net.fixed[keep] = net.fixed[p] or net.fixed[q]
     net.fixed[gone] = False
