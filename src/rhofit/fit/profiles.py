@@ -8,7 +8,7 @@ optimum), warm-started from the previous point of the walk moved along the Hessi
 prediction; linear coordinates and nuisances are solved inside the objective. The 95 %
 interval is where :math:`\Delta f` stays below the threshold of :func:`interval_threshold`
 (3.84, the asymptotic :math:`\chi^2_1(0.95)`, made exact for linear least squares with the
-noise estimated from the residuals: 4.45 for 130 marks and 17 fitted values). The walk starts
+noise estimated from the residuals: 4.44 for 130 marks and 17 fitted values). The walk starts
 with steps of
 half the Wald standard error (from a finite-difference Hessian), lengthens them where the
 profile is flat, and stops past the threshold or at the parameter's bound.
@@ -73,7 +73,7 @@ def interval_threshold(level: float, n: int, p: int) -> float:
     .. math:: \Delta f \le n \log\left(1 + \frac{F_{1,\,n-p}(\text{level})}{n-p}\right),
 
     which tends to :math:`\chi^2_1(\text{level})` as n grows (3.84 at 95 %). For n = 130
-    marks and p = 7 + 10 (a kymograph cell of 10 paths) it is 4.45: intervals 8 % wider.
+    marks and p = 7 + 10 (a kymograph cell of 10 paths) it is 4.44: intervals 8 % wider.
     """
     dof = n - p
     if dof < 1:
