@@ -30,6 +30,7 @@ from rhofit.fit.cell import fit_cell
 from rhofit.fit.output import fit_options
 from rhofit.fit.parameters import read_parameter_table
 from rhofit.io.sheet import read_cell_sheet
+from rhofit.pool import overall_coverage, recovery
 from rhofit.synth import CohortSpec, make_cohort
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,30 +67,26 @@ def main() -> None:
         on=["cell_id", "parameter"],
     )
     res.to_parquet(out / "intervals.parquet")
-    res["error"] = (res.value / res.truth - 1).abs()
-    res["cover"] = (res.ci_low <= res.truth) & (res.truth <= res.ci_high)
     closed = res[np.isfinite(res.ci_high) & (res.ci_low > 0)].copy()
     half = np.log(closed.ci_high / closed.ci_low) / 2
     closed["z"] = np.log(closed.value / closed.truth) / (half / 1.96)
-    ident = res[res.identifiability == "identifiable"]
+    closed["cover"] = (closed.ci_low <= closed.truth) & (closed.truth <= closed.ci_high)
     print(f"cohort seed {args.seed}, {len(cells)} cells under {out}, threshold as configured\n")
     print("| condition | quantity | identifiable in | median rel. error | coverage |")
     print("|---|---|---|---|---|")
-    for (cond, q), g in res.groupby(["condition", "parameter"]):
-        h = ident[(ident.condition == cond) & (ident.parameter == q)]
-        if h.empty:
-            continue
-        n_cells = g.cell_id.nunique()
+    table = recovery(res).sort_values(["condition", "parameter"])
+    for r in table[table.n_cells > 0].itertuples():
         print(
-            f"| {cond} | `{q}` | {len(h)}/{n_cells} | {h.error.median():.1%} "
-            f"| {h.cover.mean():.0%} |"
+            f"| {r.condition} | `{r.parameter}` | {r.n_cells}/{r.n_total} "
+            f"| {r.median_rel_error:.1%} | {r.coverage:.0%} |"
         )
     print()
     for cond, g in closed.groupby("condition"):
-        i = ident[ident.condition == cond]
+        ident = res[(res.condition == cond) & (res.identifiability == "identifiable")]
         gi = g[g.identifiability == "identifiable"]
         print(
-            f"{cond}: identifiable pairs {len(i)}, coverage {i.cover.mean():.1%}, "
+            f"{cond}: identifiable pairs {len(ident)}, "
+            f"coverage {overall_coverage(res[res.condition == cond]):.1%}, "
             f"median |z| {np.median(np.abs(gi.z)):.2f}; all closed intervals {len(g)}, "
             f"coverage {g.cover.mean():.1%}, median |z| {np.median(np.abs(g.z)):.2f} "
             "(calibrated: 0.67)"
