@@ -184,6 +184,15 @@ def test_landing_on_a_bound_is_flagged(tmp_path):
     assert fit.meta["status"] == "at_bound"
 
 
+def test_too_few_points_for_the_fitted_values_is_a_status_with_open_intervals(tmp_path):
+    # 3 paths x 3 points = 9 marks for 7 coordinates and 3 reference positions
+    cell = _kymograph_cell(tmp_path, np.random.default_rng(3), n_paths=3, n_points=3)
+    fit = fit_cell(cell, TABLE, FitOptions(n_starts=1, profile_max_steps=2))
+    assert "9 points for 10 fitted values: intervals open" in fit.meta["status"]
+    assert fit.meta["interval_threshold"] == np.inf
+    assert "identifiable" not in set(fit.parameters.identifiability)
+
+
 def test_non_finite_objective_names_cell_and_parameters(tmp_path, monkeypatch):
     cell = _kymograph_cell(tmp_path, np.random.default_rng(6), n_paths=4, n_points=8)
     import rhofit.fit.kymograph as kym

@@ -139,7 +139,11 @@ def fit_cell(
 
     t_prof = time.perf_counter()
     n_par = len(coords.names) + obj.n_nuisance
-    threshold = interval_threshold(options.level, obj.n, n_par)
+    if obj.n > n_par:
+        threshold = interval_threshold(options.level, obj.n, n_par)
+    else:  # no residual degrees of freedom: the data bound nothing, every interval is open
+        threshold = math.inf
+        status += f"; {obj.n} points for {n_par} fitted values: intervals open"
     profiles = {}
     cov = np.full((theta.size, theta.size), np.nan)
     if options.profiles:
