@@ -221,7 +221,7 @@ class CableNetwork:
         self.fixed = np.zeros(n, dtype=bool) if fixed is None else np.asarray(fixed, bool).copy()
         self.fibre_vertex = np.full(n, -1, dtype=int)
         #: reference (t = 0) position of every vertex, for the material activation region
-        self.ref = np.array(mesh.pos[:n], dtype=float).copy()
+        self.ref = np.array(mesh.pos[:n], dtype=float)
         fibre_edges: dict[tuple[int, int], int] = {}
         for fid, chain in enumerate(fibres or []):
             for a, b in zip(chain, chain[1:], strict=False):

@@ -113,7 +113,7 @@ def _new_background_link(net: CableNetwork, e) -> None:
     """A new background link at rest; its dipole (material activation) is the share of its
     reference segment in the region: the material it now spans."""
     length = net.mesh.length(e)
-    wa = float(net.share(np.array([e[0]]), np.array([e[1]]))[0])
+    wa = float(net.share(np.array([e[0]]), np.array([e[1]]))[0]) if net.activation.material else 0.0
     net.add_link(e, net.params.k(False), net.params.H(False, length), length, wa=wa)
 
 
