@@ -73,6 +73,51 @@ def test_simulate_glass(tmp_path):
     assert meta["solver"] == "exact" and meta["scene"] == "glass"
 
 
+@pytest.mark.parametrize("history", ["inf", ".inf"])
+def test_simulate_glass_after_infinite_history_flows_steadily(tmp_path, history):
+    """history_s: inf gives the steady pre-light flow, v = Sigma_x/gamma with
+    Sigma = sigma_out (1 - cosh(x/ell)/cosh(L/ell)), the same at every time before the light."""
+    p = _write(tmp_path, GLASS + f"history_s: {history}\n")
+    out = tmp_path / "u.parquet"
+    args = ["simulate", "glass", "--params", str(p), "--x-um", "5,10,20"]
+    rc = main(args + ["--t-s", "0,100,299", "--out", str(out), "--velocity"])
+    assert rc == 0
+    df = pd.read_parquet(out).pivot(index="t_s", columns="x_um", values="v_um_per_s")
+    ell = np.sqrt(5.5 * 6.8e6 / 3e4)
+    x = df.columns.to_numpy()
+    v = -300 * np.sinh(x / ell) / (ell * np.cosh(30 / ell)) / 3e4
+    assert np.allclose(df.to_numpy(), v[None, :], rtol=1e-6)
+
+
+def test_simulate_with_no_history_is_unchanged(tmp_path):
+    a, b = _write(tmp_path, GLASS, "a.yaml"), _write(tmp_path, GLASS + "history_s: 0\n", "b.yaml")
+    outs = []
+    for i, p in enumerate((a, b)):
+        out = tmp_path / f"u{i}.parquet"
+        assert main(["simulate", "glass", "--params", str(p), "--x-um", "3,10", "--t-s",
+                     "0,100,600,1800", "--out", str(out)]) == 0  # fmt: skip
+        outs.append(pd.read_parquet(out))
+    pd.testing.assert_frame_equal(outs[0], outs[1])
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        (GLASS + "history_s: -5\n", "P.yaml:10: history_s must be >= 0"),
+        (GLASS + "history_s: forever\n", "P.yaml:10: history_s must be a number"),
+        (SUBSTRATE + "history_s: inf\n", "P.yaml:11: history_s = inf asks for the steady"),
+    ],
+)
+def test_bad_history_names_file_and_line(tmp_path, capsys, text, expected):
+    p = _write(tmp_path, text)
+    scene = "substrate" if "lp_um" in text else "glass"
+    rc = main(["simulate", scene, "--params", str(p), "--t-s", "100", "--out",
+               str(tmp_path / "o.parquet"), "--x-um", "3"])  # fmt: skip
+    assert rc != 0
+    assert expected in capsys.readouterr().err
+    assert not (tmp_path / "o.parquet").exists()
+
+
 @pytest.mark.parametrize("solver", ["exact", "fe-bdf2", "fe-bdf1", "seed"])
 def test_simulate_substrate_all_solvers_agree(tmp_path, solver):
     p = _write(tmp_path, SUBSTRATE)

@@ -1,12 +1,13 @@
 r"""Active stress protocol: the motor stress :math:`\sigma_m(x, t)` of the 1D model.
 
-The motor stress is a uniform background :math:`\sigma_{out}` switched on at :math:`t = 0`
-plus, inside the activation region :math:`|x| < l_0`, the activation stress
+The motor stress is a uniform background :math:`\sigma_{out}`, on since :math:`t = -t_h`
+(the history ``history_s``; 0, the seed's start from rest, by default), plus, inside the
+activation region :math:`|x| < l_0`, the activation stress
 :math:`\sigma_0(t) = \sum_i f_i(t)` of the light pulses (seed, Suppl. Note Fig. 1B and 2):
 
 .. math::
 
-    \sigma_m(x, t) = \sigma_{out} H(t) + \sigma_0(t)\, H(l_0 - |x|),
+    \sigma_m(x, t) = \sigma_{out} H(t + t_h) + \sigma_0(t)\, H(l_0 - |x|),
 
     f_i(t) = \begin{cases}
         0 & t < t_{on,i} \\
@@ -18,6 +19,15 @@ plus, inside the activation region :math:`|x| < l_0`, the activation stress
 ("exponential plateauing of the active stress with activation and relaxation time constants",
 seed Suppl. Note Fig. 2). Stresses in Pa, times in s. Pulses add up (the model is linear);
 they must not overlap.
+
+The history: the seed starts its simulations from rest ("At the beginning of the simulation,
+we assume that the displacement and the strain in the cell is zero", eq. 1.15–1.16), so a
+record would begin with the transient of the background stress switching on. Real records
+start with the cell long adhered. ``history_s`` = :math:`t_h` says how long the background
+has acted before the record's t = 0: 0 is the seed's start, ``inf`` the steady state of the
+background stress where one exists (see :func:`rhofit.solvers.base.check_history`). Times of
+the pulses and of the record are counted from the record's start either way, and so are the
+displacements (marks are positions in the record).
 """
 
 from __future__ import annotations
@@ -127,15 +137,28 @@ class Segment:
 
 @dataclass(frozen=True)
 class StressProtocol:
-    """Background stress ``sigma_out_Pa`` (uniform, switched on at t = 0) and light pulses."""
+    """Background stress ``sigma_out_Pa`` (uniform) and light pulses.
+
+    ``history_s``: how long the background stress has acted before t = 0 (s, >= 0 or
+    ``inf``; 0: switched on at t = 0, the seed's start from rest).
+    """
 
     sigma_out_Pa: float = 0.0
     pulses: tuple[Pulse, ...] = field(default_factory=tuple)
+    history_s: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(
             self, "sigma_out_Pa", require_nonnegative("sigma_out_Pa", self.sigma_out_Pa, "Pa")
         )
+        history = float(self.history_s)
+        if not (history >= 0.0):  # also NaN
+            msg = (
+                f"history_s must be >= 0 s (how long the background stress has acted before "
+                f"t = 0) or inf (its steady state), got {self.history_s!r}"
+            )
+            raise ValueError(msg)
+        object.__setattr__(self, "history_s", history)
         pulses = tuple(self.pulses)
         for i, p in enumerate(pulses):
             if not isinstance(p, Pulse):
@@ -154,9 +177,14 @@ class StressProtocol:
 
     # --- time functions -------------------------------------------------------------
     def sigma_out(self, t: np.ndarray) -> np.ndarray:
-        """Background stress at times ``t`` (0 before t = 0, the value at 0+ at t = 0)."""
+        """Background stress at times ``t`` (0 before -history_s, the value at 0+ at t = 0)."""
         t = np.asarray(t, dtype=float)
-        return np.where(t >= 0.0, self.sigma_out_Pa, 0.0)
+        return np.where(t >= -self.history_s, self.sigma_out_Pa, 0.0)
+
+    @property
+    def starts_at_rest(self) -> bool:
+        """True when the background switches on at t = 0 (no history, the seed's start)."""
+        return self.history_s == 0.0
 
     def sigma_0(self, t: np.ndarray) -> np.ndarray:
         """Activation stress :math:`\\sigma_0(t)` in Pa."""

@@ -13,7 +13,9 @@ Example::
     width_um: 20          # cell width (substrate, full: strain energy)
     height_um: 1          # cell height (substrate, full; default 1)
     end: free             # free | fixed
-    sigma_out_Pa: 300     # background stress, on from t = 0
+    sigma_out_Pa: 300     # background stress
+    history_s: .inf       # how long it has acted before t = 0: 0 (default, the seed's start
+                          # from rest), seconds, or .inf / inf (steady state; glass, full)
     pulses:
       - {t_on_s: 300, t_off_s: 1200, sigma_act_Pa: 3000, tau_act_s: 60, tau_rel_s: 120,
          sigma_rel_Pa: 150}
@@ -27,6 +29,7 @@ from rhofit.io.errors import InputError
 from rhofit.io.yamlfile import load_yaml
 from rhofit.model import MaxwellBar
 from rhofit.protocol import Pulse, StressProtocol
+from rhofit.solvers.base import check_history
 
 __all__ = ["read_parameters", "BAR_KEYS", "PULSE_KEYS"]
 
@@ -66,7 +69,7 @@ def read_parameters(path: str | Path, scene: str) -> tuple[MaxwellBar, StressPro
     data, lines = load_yaml(path)
     if not isinstance(data, dict):
         raise InputError(path, "expected a mapping of parameter names to values")
-    known = set(BAR_KEYS) | {"sigma_out_Pa", "pulses"}
+    known = set(BAR_KEYS) | {"sigma_out_Pa", "history_s", "pulses"}
     for key in data:
         if key not in known:
             msg = f"unknown key {key!r}; known keys: {', '.join(sorted(known))}"
@@ -96,9 +99,25 @@ def read_parameters(path: str | Path, scene: str) -> tuple[MaxwellBar, StressPro
             key = _named_key(str(exc), PULSE_KEYS)
             line = _line_of(lines, "pulses", i, key) if key else where
             raise InputError(path, f"pulses[{i}]: {exc}", line or where) from None
+    history = _history(path, data.get("history_s", 0.0), _line_of(lines, "history_s"))
     try:
-        protocol = StressProtocol(data.get("sigma_out_Pa", 0.0), tuple(pulses))
+        protocol = StressProtocol(data.get("sigma_out_Pa", 0.0), tuple(pulses), history)
     except (TypeError, ValueError) as exc:
-        line = _line_of(lines, "sigma_out_Pa") if "sigma_out" in str(exc) else None
+        key = _named_key(str(exc), ("sigma_out_Pa", "history_s"))
+        line = _line_of(lines, key) if key else None
         raise InputError(path, str(exc), line or _line_of(lines, "pulses")) from None
+    try:
+        check_history(bar, protocol)
+    except ValueError as exc:
+        raise InputError(path, str(exc), _line_of(lines, "history_s")) from None
     return bar, protocol
+
+
+def _history(path: Path, value: object, line: int | None) -> float:
+    """``history_s``: a number of seconds, or inf (YAML ``.inf``, or the word ``inf``)."""
+    if isinstance(value, str) and value.strip().lower() in ("inf", "infinity"):
+        return float("inf")
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        msg = f"history_s must be a number of seconds >= 0 or inf, got {value!r}"
+        raise InputError(path, msg, line)
+    return float(value)

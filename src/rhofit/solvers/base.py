@@ -14,6 +14,16 @@ so :math:`u(X) = [\tau (S - M) + \int_0^t (S - M)]/(c\eta)` with
 :math:`S = \int_0^X \Sigma\,dx` and :math:`M = \int_0^X \sigma_m\,dx` (closed form); it holds in
 every scene and needs no derivative of :math:`\Sigma`.
 
+With a history (``StressProtocol.history_s`` > 0) the bar is not at rest at t = 0; the
+displacement is then counted from the record's start, the state just before t = 0,
+
+.. math::
+
+    c\eta\,[u(X, t) - u(X, 0)] = \tau\,[(S - M)(t) - (S - M)(0)] + \int_0^t (S - M)\,dt',
+
+which for no history (the seed's start from rest, :math:`S = M = 0` before t = 0) is the
+formula above.
+
 At a break point of the protocol the velocity is the left derivative, the limit from before
 (on glass the velocity is continuous in time; with substrate springs it jumps with the motor
 stress rate).
@@ -36,6 +46,7 @@ __all__ = [
     "SolverOptions",
     "NonFiniteSolutionError",
     "motor_stress_integrals",
+    "check_history",
 ]
 
 
@@ -211,3 +222,23 @@ def motor_stress_integrals(
     im = s_out * t[:, None] * x[None, :] + isig0 * xin
     mt = dsig0 * xin
     return m, im, mt
+
+
+def check_history(bar: MaxwellBar, protocol: StressProtocol) -> None:
+    r"""Refuse a history that has no state to start from.
+
+    ``history_s = inf`` asks for the steady state of the background stress. On glass and in
+    the full scene it exists (friction: :math:`\ell^2\Sigma_{xx} = \Sigma - \sigma_{out}`,
+    e.g. :math:`\Sigma = \sigma_{out}(1 - \cosh(x/\ell)/\cosh(L/\ell))` with a free end).
+    In the substrate scene there is none: a Maxwell fluid on springs creeps for ever, the stress
+    tends to :math:`\sigma_{out}` with ever thinner layers at the free end and W grows like
+    :math:`\sqrt{t/\tau}` (docs/model.md), so a finite history is needed.
+    """
+    if math.isinf(protocol.history_s) and not bar.has_friction:
+        msg = (
+            "history_s = inf asks for the steady state of the background stress, but the "
+            f"{bar.scene} scene has none (a Maxwell fluid on springs creeps for ever: the "
+            "strain energy keeps growing); give a finite history_s in s, e.g. the time the "
+            "cell has been adhered before the record"
+        )
+        raise ValueError(msg)

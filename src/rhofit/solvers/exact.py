@@ -16,9 +16,10 @@ with :math:`s_n(t) = p_n \sigma_{out} + q_n \sigma_0(t)` the projection of the m
 .. math::
 
     z_n' = -\lambda_n z_n + (1 - \lambda_n\tau)\, s_n, \qquad \lambda_n = A_n/B_n,
-    \qquad z_n(0) = 0,
 
-and :math:`z_n` stays continuous when :math:`\sigma_{out}` is switched on at t = 0. Between
+with :math:`z_n(0) = 0` from rest, or the state after the protocol's history of the
+background stress (:func:`rhofit.solvers.modal.initial_state`; ``inf``: its steady state);
+:math:`z_n` stays continuous when :math:`\sigma_{out}` is switched on. Between
 break points :math:`s_n` is a constant plus exponentials, so :math:`z_n`, its time integral
 and the integral of :math:`s_n` are exact convolutions, written with the stable functions
 :math:`h(x) = (1 - e^{-x})/x` and the simplex integral
@@ -31,7 +32,8 @@ exponential). Observables:
     S = \int_0^x \Sigma = \sum a_n \frac{\sin k_n x}{k_n},\quad
     W = \frac{w h}{kN}\sum_n a_n^2 k_n^2 \int_0^L \sin^2 k_n x\,dx,
 
-and :math:`u = [\tau(S - M) + \int_0^t (S - M)]/(c\eta)` (see :mod:`rhofit.solvers.base`).
+and :math:`u = [\tau(S - M) + \int_0^t (S - M)]/(c\eta)` (see :mod:`rhofit.solvers.base`;
+after a history, less :math:`\tau (S - M)(0)/(c\eta)`: displacements since the record's start).
 
 Truncation rule: the series is evaluated with N modes and with its first N/2; N is accepted
 when, for every requested observable, the two differ by at most ``tol`` times the largest
@@ -48,7 +50,13 @@ import numpy as np
 
 from rhofit.model import PJ_PER_PA_UM3, MaxwellBar
 from rhofit.protocol import StressProtocol
-from rhofit.solvers.base import Request, Solution, SolverOptions, motor_stress_integrals
+from rhofit.solvers.base import (
+    Request,
+    Solution,
+    SolverOptions,
+    check_history,
+    motor_stress_integrals,
+)
 from rhofit.solvers.elastic import ElasticShapes
 from rhofit.solvers.modal import Modes, Timeline, coefficients
 
@@ -193,7 +201,7 @@ def _observables(
             gram = sh.gradient_gram
             we = np.einsum("ti,ij,tj->t", elastic.g, gram, elastic.g)
             raw["W"] = raw["W"] + bar.energy_factor() * PJ_PER_PA_UM3 * we
-    at0 = (t == 0.0) if bar.scene == "glass" else np.zeros(t.size, dtype=bool)
+    at0 = _at_rest_start(bar, tl.protocol, t)
     if "stress" in raw:
         out["stress"] = raw["stress"]
         if np.any(at0):
@@ -210,7 +218,8 @@ def _observables(
             tl.protocol, bar.l0_um, xs, t, left=True, samples=(tl.sig0, tl.isig0, tl.dsig0)
         )
         ceta = bar.c * bar.eta_Pa_s
-        u = (bar.tau_s * (raw["S"] - m) + (raw["IS"] - im)) / ceta
+        ref = _reference(tl.protocol, t, raw["S"] - m)
+        u = (bar.tau_s * (raw["S"] - m - ref) + (raw["IS"] - im)) / ceta
         u[at0] = 0.0  # glass at 0+: no instantaneous displacement without springs
         out["u"] = sign * u
         if "St" in raw:
@@ -221,6 +230,30 @@ def _observables(
     if "W" in raw:
         out["W"] = raw["W"]
     return out
+
+
+def _at_rest_start(bar: MaxwellBar, protocol: StressProtocol, t: np.ndarray) -> np.ndarray:
+    """Rows set exactly: glass at 0+ when starting from rest (the series converges only in L2)."""
+    if bar.scene == "glass" and protocol.starts_at_rest:
+        return t == 0.0
+    return np.zeros(t.size, dtype=bool)
+
+
+def _with_start(protocol: StressProtocol, t: np.ndarray) -> tuple[np.ndarray, int]:
+    """The sorted times with t = 0 added after a history (the displacements' reference)."""
+    if protocol.starts_at_rest or (t.size and t[0] == 0.0):
+        return t, 0
+    return np.concatenate([[0.0], t]), 1
+
+
+def _reference(protocol: StressProtocol, t: np.ndarray, s_minus_m: np.ndarray) -> np.ndarray:
+    """(S - M) just before the record's start: 0 from rest, the row at t = 0 otherwise."""
+    if protocol.starts_at_rest:
+        return np.zeros((1, s_minus_m.shape[1]))
+    if t[0] != 0.0:
+        msg = "internal: a solve after a history must include t = 0"
+        raise RuntimeError(msg)
+    return s_minus_m[:1]
 
 
 class _Converged:
@@ -240,7 +273,7 @@ def _converge(
     keep: bool = False,
 ) -> _Converged:
     """Double the number of modes until N and N/2 agree to ``options.tol`` (module doc)."""
-    later = (t > 0) if bar.scene == "glass" else np.ones(t.size, dtype=bool)
+    later = ~_at_rest_start(bar, protocol, t) if bar.scene == "glass" else np.ones(t.size, bool)
     # first pass: the first modes (and the closed-form part's time functions) at once; with
     # springs the remainder series falls like k^-5 and a quarter as many suffice to start
     n = _N0 // 4 if bar.has_springs else _N0
@@ -289,7 +322,10 @@ def solve_exact(
     """Evaluate the modal solution on ``request`` to the tolerance ``options.tol``."""
     options = options or SolverOptions()
     request.check_against(bar)
+    check_history(bar, protocol)
     t, inv = np.unique(request.t_s, return_inverse=True)
+    t, shift = _with_start(protocol, t)
+    inv = inv + shift
     res = _converge(bar, protocol, request, t, options)
     full = res.full
     info = {"modes": res.n, "estimated_error": res.worst, "resolution": f"{res.n} modes"}
@@ -335,8 +371,11 @@ class ModalField:
             raise ValueError(msg)
         request = Request(t_s=self.t, x_um=probe_x_um)
         request.check_against(bar)
+        check_history(bar, protocol)
         self.bar, self.protocol = bar, protocol
-        res = _converge(bar, protocol, request, self.t, options, keep=True)
+        t_all, self._shift = _with_start(protocol, self.t)
+        self._t_all = t_all
+        res = _converge(bar, protocol, request, t_all, options, keep=True)
         self.modes = res.n
         self.estimated_error = res.worst
         self._tl, self._el = res.tl, res.elastic
@@ -404,15 +443,16 @@ class ModalField:
             S, IS = S + el.g @ shape, IS + el.ig @ shape
         inside = (xs < bar.l0_um)[None, :]
         xin = np.minimum(xs, bar.l0_um)[None, :]
-        t = self.t[:, None]
+        t = self._t_all[:, None]
         m = tl.sigma_out * xs[None, :] + tl.sig0[:, None] * xin
         im = tl.sigma_out * t * xs[None, :] + tl.isig0[:, None] * xin
         ceta = bar.c * bar.eta_Pa_s
-        u = (bar.tau_s * (S - m) + (IS - im)) / ceta
-        at0 = self.t == 0.0
-        if bar.scene == "glass":
-            u[at0] = 0.0
+        prot, keep = self.protocol, slice(self._shift, None)
+        u = (bar.tau_s * (S - m - _reference(prot, self._t_all, S - m)) + (IS - im)) / ceta
+        at0 = _at_rest_start(bar, prot, self._t_all)
+        u[at0] = 0.0
         u *= np.where(x_um < 0, -1.0, 1.0)[None, :]
+        u = u[keep]
         if not strain:
             return u, None
         C, IC = self._a @ ck, self._ia @ ck
@@ -421,7 +461,6 @@ class ModalField:
             C, IC = C + el.g @ shape, IC + el.ig @ shape
         sm = tl.sigma_out + tl.sig0[:, None] * inside
         ism = tl.sigma_out * t + tl.isig0[:, None] * inside
-        e = (bar.tau_s * (C - sm) + (IC - ism)) / ceta
-        if bar.scene == "glass":
-            e[at0] = 0.0
-        return u, e
+        e = (bar.tau_s * (C - sm - _reference(prot, self._t_all, C - sm)) + (IC - ism)) / ceta
+        e[at0] = 0.0
+        return u, e[keep]

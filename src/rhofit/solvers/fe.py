@@ -10,6 +10,17 @@ node at :math:`l_0`),
 
     \tau\, \frac{d}{dt} Z = b - A\Sigma, \qquad Z = C\Sigma - b, \qquad Z(0) = 0 .
 
+After a history :math:`t_h` of the background stress alone (``StressProtocol.history_s``),
+the run starts instead from the semi-discrete state it reaches, exactly in time: with the
+generalised eigenpairs :math:`A v_j = w_j C v_j` (:math:`V^T C V = I`),
+
+.. math::
+
+    \Sigma(0) = \Sigma_\infty + V e^{-W t_h/\tau} V^T C\,(C^{-1} b_{out} - \Sigma_\infty),
+    \qquad A\,\Sigma_\infty = b_{out},
+
+(:math:`\Sigma_\infty` alone for ``inf``), and the displacements are counted from it.
+
 Writing the time derivative on :math:`Z` (not on :math:`\Sigma`) keeps the source's
 derivative :math:`\tau\partial_t\sigma_m` out of the scheme, so the stress step of
 :math:`\sigma_{out}` at t = 0 and step-like activations need no special treatment. Each step
@@ -31,7 +42,7 @@ time.
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import lapack
+from scipy.linalg import eigh, lapack, solve
 
 from rhofit.model import PJ_PER_PA_UM3, MaxwellBar
 from rhofit.protocol import StressProtocol
@@ -40,6 +51,7 @@ from rhofit.solvers.base import (
     Request,
     Solution,
     SolverOptions,
+    check_history,
     motor_stress_integrals,
 )
 from rhofit.solvers.grid import (
@@ -77,6 +89,21 @@ class _Factor:
         return x
 
 
+def _dense(m: Tridiagonal) -> np.ndarray:
+    return np.diag(m.d) + np.diag(m.e, 1) + np.diag(m.e, -1)
+
+
+def _background_state(C: Tridiagonal, A: Tridiagonal, b_out: np.ndarray, tau: float, history):
+    """Sigma(0) after ``history`` s of the background load alone (module docstring)."""
+    Cd, Ad = _dense(C), _dense(A)
+    steady = solve(Ad, b_out, assume_a="pos")
+    if np.isinf(history):
+        return steady
+    w, V = eigh(Ad, Cd)
+    start = solve(Cd, b_out, assume_a="pos") - steady  # elastic response at -history+
+    return steady + V @ (np.exp(-w * history / tau) * (V.T @ (Cd @ start)))
+
+
 def solve_fe(
     bar: MaxwellBar,
     protocol: StressProtocol,
@@ -87,6 +114,7 @@ def solve_fe(
     """Solve with P1 elements and BDF of ``order`` 1 or 2; see the module docstring."""
     options = options or SolverOptions()
     request.check_against(bar)
+    check_history(bar, protocol)
     if order not in (1, 2):
         msg = f"order must be 1 or 2, got {order!r}"
         raise ValueError(msg)
@@ -133,11 +161,16 @@ def solve_fe(
     int_store = np.zeros((len(row_of), nfree))
 
     Cf = _Factor(C)
-    sig = Cf.solve(load(0)[:, None])[:, 0]  # elastic response at 0+: C Sigma = b(0+)
+    if protocol.starts_at_rest:
+        sig = Cf.solve(load(0)[:, None])[:, 0]  # elastic response at 0+: C Sigma = b(0+)
+        z1 = np.zeros(nfree)  # Z is continuous through t = 0 (Z(0-) = 0)
+    else:
+        sig = _background_state(C, A, s_out * f_out, tau, protocol.history_s)
+        z1 = C @ sig - load(0)
+    sig_start = sig.copy()
     integ = np.zeros(nfree)
     if 0 in row_of:
         sig_store[row_of[0]] = sig
-    z1 = np.zeros(nfree)  # Z is continuous through t = 0 (Z(0-) = 0)
     z2 = np.zeros(nfree)
     h_prev = None
     check_every = 64
@@ -193,8 +226,11 @@ def solve_fe(
         IS = pad(int_out) @ Q.T
         m, im, mt = motor_stress_integrals(protocol, bar.l0_um, xs, t_out, left=True)
         ceta = bar.c * bar.eta_Pa_s
-        u = (tau * (S - m) + (IS - im)) / ceta
-        if bar.scene == "glass":
+        ref = 0.0  # (S - M) just before the record's start: 0 from rest
+        if not protocol.starts_at_rest:
+            ref = pad(sig_start[None, :]) @ Q.T - s_out * xs[None, :]
+        u = (tau * (S - m - ref) + (IS - im)) / ceta
+        if bar.scene == "glass" and protocol.starts_at_rest:
             u[t_out == 0.0] = 0.0  # exact: no instantaneous displacement without springs
         res["u"] = sign * u
         if request.velocity:

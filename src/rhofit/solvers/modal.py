@@ -1,10 +1,18 @@
 r"""Mode coefficients of the modal solution (used by :mod:`rhofit.solvers.exact`).
 
 For every mode n, :math:`a_n(t) = (\tau_n s_n + z_n)/B_n` with
-:math:`z_n' = -\lambda_n z_n + (1 - \lambda_n\tau) s_n`, :math:`z_n(0) = 0`, evaluated in
-closed form over the piecewise-exponential protocol (see :mod:`rhofit.solvers.exact` for the
-model and the notation). :func:`coefficients` returns :math:`a_n`, :math:`a_n'` and
-:math:`\int_0^t a_n` at the output times.
+:math:`z_n' = -\lambda_n z_n + (1 - \lambda_n\tau) s_n`, evaluated in closed form over the
+piecewise-exponential protocol (see :mod:`rhofit.solvers.exact` for the model and the
+notation). From rest :math:`z_n(0) = 0`; after a history :math:`t_h` of the background stress
+alone (:func:`initial_state`)
+
+.. math::
+
+    z_n(0) = (1 - \lambda_n\tau)\, p_n \sigma_{out}\, \frac{1 - e^{-\lambda_n t_h}}{\lambda_n},
+
+which for :math:`t_h \to \infty` is the steady state :math:`a_n = p_n\sigma_{out}/A_n`.
+:func:`coefficients` returns :math:`a_n`, :math:`a_n'` and :math:`\int_0^t a_n` at the
+output times.
 """
 
 from __future__ import annotations
@@ -16,7 +24,7 @@ import numpy as np
 from rhofit.model import MaxwellBar
 from rhofit.protocol import StressProtocol
 
-__all__ = ["Timeline", "Modes", "coefficients"]
+__all__ = ["Timeline", "Modes", "coefficients", "initial_state"]
 
 _SMALL = 0.1  # below this argument the direct formulas lose digits: use the stable ones
 
@@ -94,6 +102,7 @@ class Timeline:
         self.t = t
         self.protocol = protocol
         self.sigma_out = protocol.sigma_out_Pa
+        self.history = protocol.history_s
         self.segs = protocol.segments(t_end) if t_end > 0 else protocol.segments(1.0)[:1]
         self.rates = np.array(sorted({r for sg in self.segs for r in sg.rates}))
         self.sig0 = protocol.sigma_0(t)
@@ -153,6 +162,22 @@ class Modes:
         k = self.k[cols, None]
         kk = np.where(k > 0, k, 1.0)
         return np.where(k > 0, np.sin(k * x[None, :]) / kk, x[None, :])
+
+
+def initial_state(modes: Modes, tl: Timeline) -> np.ndarray:
+    """:math:`z_n(0)` after the history of the background stress (module docstring), (n,)."""
+    lam, hist = modes.lam, tl.history
+    if hist == 0.0 or tl.sigma_out == 0.0:
+        return np.zeros(lam.size)
+    pos = lam > 0
+    if math.isinf(hist):
+        if not np.all(pos):
+            msg = "history_s = inf needs a steady state: every mode must relax (lambda > 0)"
+            raise ValueError(msg)
+        phi = 1.0 / lam
+    else:
+        phi = np.where(pos, -np.expm1(-lam * hist) / np.where(pos, lam, 1.0), hist)
+    return modes.beta * modes.p * tl.sigma_out * phi
 
 
 def coefficients(
@@ -248,6 +273,7 @@ def coefficients_fast(
     m = t.size
     n = lam.shape[1]
     Z = np.zeros((nseg, n))
+    Z[0] = initial_state(modes, tl)
     IZ = np.zeros((nseg, n))
     for k in range(nseg - 1):
         e = m + k
@@ -290,7 +316,7 @@ def coefficients_general(modes: Modes, tl: Timeline, need_integral: bool) -> dic
     a = np.empty((t.size, n))
     da = np.empty((t.size, n))
     Ia = np.empty((t.size, n)) if need_integral else None
-    z0 = np.zeros((1, n))
+    z0 = initial_state(modes, tl)[None, :]
     Is0 = np.zeros((1, n))
     Iz0 = np.zeros((1, n))
     for k, seg in enumerate(segs):

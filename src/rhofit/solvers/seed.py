@@ -68,6 +68,12 @@ def solve_seed(
     """Run the seed's semi-explicit scheme; see the module docstring."""
     options = options or SolverOptions()
     request.check_against(bar)
+    if not protocol.starts_at_rest:
+        msg = (
+            "the seed's scheme starts from rest (seed eq. 1.15-1.16) and takes no history; "
+            f"history_s = {protocol.history_s:g} s needs the exact, fe-bdf1 or fe-bdf2 solver"
+        )
+        raise ValueError(msg)
     t_out = request.t_s
     t_end = float(t_out.max())
     h_max, h_min, dt_def = default_resolution(bar, protocol, t_end)
