@@ -47,6 +47,16 @@ fit:
   # penetration length of the strain-energy scene: fixed (lp_um of the parameter table) or
   # banerjee_marchetti (from E with seed eq. 1.26-1.27; then E is no longer a scale choice)
   lp: fixed
+  # how long the background stress has acted before a record's t = 0 (s; .inf: its steady
+  # state, which exists on glass but not on a substrate, where a Maxwell fluid on springs
+  # creeps for ever), unless the sheet's history_s column says otherwise; 0 is the seed's
+  # start from rest. Defaults: kymograph cells long adhered on glass; strain-energy cells
+  # 6 h on the gel before the record (about 4 Maxwell times of the seed's fit)
+  history_s: {kymograph: .inf, strain_energy: 21600}
+  # what the strain-energy trace measures: coupling (the energy of the whole coupling
+  # spring kN, adhesion in series with the substrate) or substrate (the substrate's share,
+  # what traction-force microscopy sees: W l_sub^2 / l_p^2 with seed eq. 1.26-1.27)
+  strain_energy: coupling
 
 verification:
   # true: a coarse sweep of resolutions (seconds); false: the full sweep of the report (~1 min)

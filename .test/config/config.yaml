@@ -48,6 +48,10 @@ fit:
   # penetration length of the strain-energy scene: fixed (lp_um of the parameter table) or
   # banerjee_marchetti (from E with seed eq. 1.26-1.27; then E is no longer a scale choice)
   lp: fixed
+  # background stress's history before t = 0 (s; .inf: steady state; config/config.yaml)
+  history_s: {kymograph: .inf, strain_energy: 21600}
+  # what the strain-energy trace measures: coupling | substrate (config/config.yaml)
+  strain_energy: coupling
 
 verification:
   # true: a coarse sweep of resolutions (seconds); false: the full sweep of the report (~1 min)

@@ -124,6 +124,25 @@ class BanerjeeMarchetti:
         inv = 1.0 / (self.h_s_um * 2.0 * math.pi * (1.0 + self.nu_s)) + 1.0 / self.L_c_um
         return 1.0 / inv
 
+    def substrate_share(self) -> float:
+        r"""The substrate's share of the coupling spring's energy, :math:`l_{sub}^2 / l_p^2`.
+
+        The coupling spring kN of the 1D model is the adhesion in series with the substrate
+        (eq. 1.26: :math:`l_p^2 = l_{adh}^2 + l_{sub}^2`, compliances add); the energy of
+        springs in series splits as their compliances, so the substrate, which is what
+        traction-force microscopy measures, holds
+
+        .. math::
+
+            \frac{l_{sub}^2}{l_p^2} = \frac{h_{eff}/(\pi E_s)}
+                {L_c l_{sarc}/k_a + h_{eff}/(\pi E_s)},
+
+        independent of the cell's :math:`E_c` and :math:`h_c` (1.8 % with the defaults).
+        """
+        sub = self.h_eff_um() / (math.pi * self.E_s_Pa)
+        adh = self.L_c_um * self.l_sarc_um / self.k_a_Pa_um
+        return sub / (adh + sub)
+
     def penetration_length_um(self, E_c_Pa: float) -> float:
         """:math:`l_p` in µm for a cell of Young's modulus ``E_c_Pa``."""
         E = require_positive("E_Pa", E_c_Pa, "Pa")

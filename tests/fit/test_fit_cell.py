@@ -22,7 +22,7 @@ TRUTH = dict(
     eta_Pa_s=6.8e6,
     gamma_Pa_s_per_um2=3e4,
     sigma_act_Pa=5000.0,
-    sigma_rel_Pa=500.0,
+    sigma_rel_Pa=0.0,  # the default model: the active stress relaxes to the background
     sigma_out_Pa=500.0,
     tau_act_s=60.0,
     tau_rel_s=120.0,
@@ -129,7 +129,7 @@ def test_the_scale_direction_is_found_flat_from_the_data(kymo_fit):
     (vec,) = meta["null_directions"]["vectors"]
     pids = meta["null_directions"]["parameters"]
     vec = np.asarray(vec) * np.sign(vec[0])
-    scale = ("E_Pa", "eta_Pa_s", "gamma_Pa_s_per_um2", "sigma_act_Pa", "sigma_rel_Pa")
+    scale = ("E_Pa", "eta_Pa_s", "gamma_Pa_s_per_um2", "sigma_act_Pa")  # sigma_rel fixed at 0
     expected = np.array([1.0 if p in (*scale, "sigma_out_Pa") else 0.0 for p in pids])
     np.testing.assert_allclose(vec, expected / np.linalg.norm(expected), atol=1e-3)
     for pid in ("E_Pa", "eta_Pa_s", "gamma_Pa_s_per_um2", "sigma_act_Pa"):
@@ -185,10 +185,10 @@ def test_landing_on_a_bound_is_flagged(tmp_path):
 
 
 def test_too_few_points_for_the_fitted_values_is_a_status_with_open_intervals(tmp_path):
-    # 3 paths x 3 points = 9 marks for 7 coordinates and 3 reference positions
+    # 3 paths x 3 points = 9 marks for 6 coordinates (sigma_rel fixed) and 3 reference positions
     cell = _kymograph_cell(tmp_path, np.random.default_rng(3), n_paths=3, n_points=3)
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=1, profile_max_steps=2))
-    assert "9 points for 10 fitted values: intervals open" in fit.meta["status"]
+    assert "9 points for 9 fitted values: intervals open" in fit.meta["status"]
     assert fit.meta["interval_threshold"] == np.inf
     assert "identifiable" not in set(fit.parameters.identifiability)
 
@@ -221,3 +221,27 @@ def test_strain_energy_recovers_tau_and_stress_ratios(tmp_path):
     assert p.loc["tau_rel_s_2", "value"] == pytest.approx(200.0, rel=0.15)
     assert p.loc["E_Pa", "identifiability"] == "structurally_non_identifiable"
     assert p.loc["E_Pa", "value"] == pytest.approx(2300.0)  # the scale choice
+
+
+def test_sigma_rel_is_fixed_at_zero_by_default(kymo_fit):
+    """The seed's 7 parameters: sigma_rel and sigma_out are one quantity (the active stress
+    relaxes back to the background); no sigma_rel combination is reported."""
+    value, lo, hi, ident = _value(kymo_fit, "sigma_rel_Pa")
+    assert (value, lo, hi, ident) == (0.0, 0.0, 0.0, "fixed")
+    assert not kymo_fit.parameters.parameter.str.startswith("sigma_rel_over").any()
+
+
+def test_the_fit_uses_the_cells_history(tmp_path):
+    from rhofit.fit.cell import _objective, cell_history
+
+    cell = _kymograph_cell(tmp_path, np.random.default_rng(5), n_paths=3, n_points=6)
+    opts = FitOptions(history_s={"kymograph": np.inf, "strain_energy": 100.0})
+    assert cell_history(cell, opts) == np.inf  # the config's default for its scene
+    sheet = tmp_path / "cells2.tsv"
+    header = SHEET_HEADER.rstrip("\n") + "\thistory_s\n"
+    sheet.write_text(header + "k1\t3T3\tkymograph\tpaths.csv\t25\t2.5\t600:1500\t\t3600\n")
+    (own,) = read_cell_sheet(sheet, root=tmp_path)
+    assert cell_history(own, opts) == 3600.0  # the sheet's column wins
+    obj, _ = _objective(own, TABLE, opts)
+    bar, prot = obj.model(obj.coords.to_physical(np.array([c.nominal for c in obj.coords.coords])))
+    assert prot.history_s == 3600.0

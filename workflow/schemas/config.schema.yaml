@@ -40,6 +40,14 @@ properties:
               value: {type: number, exclusiveMinimum: 0}
             required: [parameter, value]
       lp: {enum: [fixed, banerjee_marchetti]}
+      history_s:
+        type: object
+        description: background stress's history before t = 0 per scene (s, or .inf)
+        properties:
+          kymograph: {type: number, minimum: 0}
+          strain_energy: {type: number, minimum: 0}
+        additionalProperties: false
+      strain_energy: {enum: [coupling, substrate]}
     additionalProperties: false
   verification:
     type: object

@@ -82,15 +82,27 @@ class CellFit:
     meta: dict
 
 
+def cell_history(cell: Cell, options: FitOptions) -> float:
+    """The cell's history_s: its sheet column, or the config's default for its scene."""
+    if cell.history_s is not None:
+        return cell.history_s
+    return float(options.history_s.get(cell.scene, 0.0))
+
+
 def _objective(cell: Cell, specs: dict, options: FitOptions):
     data = read_cell_data(cell)
+    history = cell_history(cell, options)
     if cell.scene == "kymograph":
         coords = KymographCoords(specs["kymograph"], options.scale["kymograph"])
-        return KymographObjective(cell, data.table, coords, options.solver_tol), data
+        obj = KymographObjective(cell, data.table, coords, options.solver_tol, history)
+        return obj, data
     coords = EnergyCoords(
         specs["strain_energy"], options.scale["strain_energy"], len(cell.pulses), lp=options.lp
     )
-    return EnergyObjective(cell, data.table, coords, options.solver_tol), data
+    obj = EnergyObjective(
+        cell, data.table, coords, options.solver_tol, history, options.strain_energy
+    )
+    return obj, data
 
 
 def _base(pid: str) -> str:

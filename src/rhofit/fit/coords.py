@@ -155,10 +155,12 @@ class KymographCoords:
         """Every identifiable combination (including those of fixed parameters)."""
         g, eta = phys["gamma_Pa_s_per_um2"], phys["eta_Pa_s"]
         out = {"tau_s": eta / phys["E_Pa"], "ell_um": math.sqrt(self.c * eta / g)}
-        for s in STRESSES:
+        # a stress fixed at 0 (sigma_rel by default) has no combination to report
+        stresses = [s for s in STRESSES if self.specs[s].estimate or phys[s] != 0.0]
+        for s in stresses:
             out[friction_name(s)] = phys[s] / g
         out["diffusivity_um2_per_s"] = self.c * phys["E_Pa"] / g
-        for s in STRESSES:
+        for s in stresses:
             out[rate_name(s)] = phys[s] / (self.c * eta)
         out["tau_act_s"], out["tau_rel_s"] = phys["tau_act_s"], phys["tau_rel_s"]
         return out

@@ -5,9 +5,12 @@ r"""The strain-energy objective (substrate scene).
     r_i = W_i - W(t_i), \qquad f = n \log(\mathrm{RSS}/n) \quad (\mathrm{RSS\ in\ pJ}^2),
 
 with W from the modal solution (:func:`rhofit.solvers.simulate`, ``exact``) for the physical
-parameters of the coordinates (:class:`~rhofit.fit.coords.EnergyCoords`). Every coordinate is
-a Nelder–Mead dimension. :math:`f` is :math:`-2\log` of the Gaussian likelihood with the
-noise variance profiled out (up to a constant).
+parameters of the coordinates (:class:`~rhofit.fit.coords.EnergyCoords`), after the cell's
+history of the background stress. ``observable="substrate"`` compares the data with the
+substrate's share of W (what traction-force microscopy measures,
+:meth:`rhofit.model.BanerjeeMarchetti.substrate_share`), ``"coupling"`` with all of it.
+Every coordinate is a Nelder–Mead dimension. :math:`f` is :math:`-2\log` of the Gaussian
+likelihood with the noise variance profiled out (up to a constant).
 """
 
 from __future__ import annotations
@@ -20,20 +23,35 @@ import pandas as pd
 from rhofit.fit.coords import EnergyCoords
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.io.sheet import Cell
-from rhofit.model import MaxwellBar
+from rhofit.model import BanerjeeMarchetti, MaxwellBar
 from rhofit.protocol import Pulse, StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
 
-__all__ = ["EnergyObjective"]
+__all__ = ["EnergyObjective", "OBSERVABLES"]
+
+#: what a strain-energy trace measures: the whole coupling spring, or the substrate's share
+OBSERVABLES = ("coupling", "substrate")
 
 
 class EnergyObjective:
     """A strain-energy trace of one cell against the substrate scene."""
 
     def __init__(
-        self, cell: Cell, trace: pd.DataFrame, coords: EnergyCoords, tol: float = 1e-5
+        self,
+        cell: Cell,
+        trace: pd.DataFrame,
+        coords: EnergyCoords,
+        tol: float = 1e-5,
+        history_s: float = 0.0,
+        observable: str = "coupling",
     ) -> None:
         self.cell, self.coords, self.tol = cell, coords, tol
+        self.history_s = history_s  # of the background stress before t = 0 (s)
+        if observable not in OBSERVABLES:
+            msg = f"observable must be one of {', '.join(OBSERVABLES)}, got {observable!r}"
+            raise ValueError(msg)
+        self.observable = observable
+        self.share = BanerjeeMarchetti().substrate_share() if observable == "substrate" else 1.0
         self.t = trace["t_s"].to_numpy()
         self.w = trace["strain_energy_pJ"].to_numpy()
         self.n = self.t.size
@@ -66,7 +84,7 @@ class EnergyObjective:
             )
             for i, (a, b) in enumerate(c.pulses, start=1)
         )
-        return bar, StressProtocol(phys["sigma_out_Pa"], pulses)
+        return bar, StressProtocol(phys["sigma_out_Pa"], pulses, self.history_s)
 
     def predict(self, phys: dict[str, float], t: np.ndarray | None = None) -> np.ndarray:
         bar, prot = self.model(phys)
@@ -78,7 +96,7 @@ class EnergyObjective:
             "exact",
             SolverOptions(tol=self.tol, max_modes=4096, strict=False),
         )
-        return sol.strain_energy_pJ
+        return self.share * sol.strain_energy_pJ
 
     def evaluate(self, theta: np.ndarray, fixed: dict | None = None) -> Evaluation:
         self.nevals += 1

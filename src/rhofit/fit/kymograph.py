@@ -43,9 +43,15 @@ class KymographObjective:
     """Marked paths of one kymograph cell against the glass scene."""
 
     def __init__(
-        self, cell: Cell, paths: pd.DataFrame, coords: KymographCoords, tol: float = 1e-5
+        self,
+        cell: Cell,
+        paths: pd.DataFrame,
+        coords: KymographCoords,
+        tol: float = 1e-5,
+        history_s: float = 0.0,
     ) -> None:
         self.cell, self.coords, self.tol = cell, coords, tol
+        self.history_s = history_s  # of the background stress before t = 0 (s, or inf)
         self.path_ids = list(dict.fromkeys(paths["path_id"]))
         self.t = np.unique(paths["t_s"].to_numpy())
         index = {pid: j for j, pid in enumerate(self.path_ids)}
@@ -92,7 +98,7 @@ class KymographObjective:
         ta, tr = v["tau_act_s"], v["tau_rel_s"]
         pulses = self.cell.pulses
         protocols = {
-            friction_name("sigma_out_Pa"): StressProtocol(1.0),
+            friction_name("sigma_out_Pa"): StressProtocol(1.0, history_s=self.history_s),
             friction_name("sigma_act_Pa"): StressProtocol(
                 0.0, tuple(Pulse(a, b, 1.0, ta, tr, 0.0) for a, b in pulses)
             ),
@@ -268,7 +274,7 @@ class KymographObjective:
             )
             for a, b in c.pulses
         )
-        return bar, StressProtocol(phys["sigma_out_Pa"], pulses)
+        return bar, StressProtocol(phys["sigma_out_Pa"], pulses, self.history_s)
 
     def curves(self, ev: Evaluation, dt: float = 10.0) -> pd.DataFrame:
         """Fitted material paths on a regular time grid, one row per path and time."""

@@ -46,6 +46,12 @@ class FitOptions:
         }
     )
     lp: str = "fixed"
+    # how long the background stress has acted before t = 0, per scene (s or inf), for
+    # cells whose sheet row gives none; 0: the seed's start from rest
+    history_s: dict = field(default_factory=lambda: {"kymograph": 0.0, "strain_energy": 0.0})
+    # what a strain-energy trace measures: "coupling" (the whole coupling spring) or
+    # "substrate" (its substrate share, what traction-force microscopy measures)
+    strain_energy: str = "coupling"
 
 
 @dataclass(frozen=True)

@@ -56,6 +56,7 @@ def fit_options(cfg: dict | None) -> FitOptions:
         "lp": "lp",
         "profile_max_steps": "profile_max_steps",
         "identifiable_max_ratio": "identifiable_max_ratio",
+        "strain_energy": "strain_energy",
     }
     for key, attr in simple.items():
         if key in cfg:
@@ -63,5 +64,9 @@ def fit_options(cfg: dict | None) -> FitOptions:
     if "scale" in cfg:
         kw["scale"] = {
             scene: (v["parameter"], float(v["value"])) for scene, v in cfg["scale"].items()
+        }
+    if "history_s" in cfg:
+        kw["history_s"] = {"kymograph": 0.0, "strain_energy": 0.0} | {
+            scene: float(v) for scene, v in cfg["history_s"].items()
         }
     return FitOptions(**kw)

@@ -2,7 +2,9 @@
 
 Columns (documented in ``config/README.md``): ``cell_id, condition, scene, data, L_um, l0_um,
 pulses`` always; ``width_um`` for strain energy; ``pixel_size_um, frame_interval_s,
-coord_units, center_x`` for ImageJ inputs (``.roi``, ``.zip``, ``.txt``); ``notes`` free text.
+coord_units, center_x`` for ImageJ inputs (``.roi``, ``.zip``, ``.txt``); ``history_s``
+(optional: how long the background stress has acted before the record, s or ``inf``; empty:
+the config's default); ``notes`` free text.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ OPTIONAL = (
     "coord_units",
     "center_x",
     "image",
+    "history_s",
     "notes",
 )
 COLUMNS = REQUIRED + OPTIONAL
@@ -64,6 +67,7 @@ class Cell:
     coord_units: str | None = None
     center_x: float | None = None
     image: Path | None = None
+    history_s: float | None = None
     notes: str = ""
     extra: dict = field(default_factory=dict)
 
@@ -97,6 +101,7 @@ class Cell:
             "frame_interval_s": self.frame_interval_s,
             "coord_units": self.coord_units,
             "center_x": self.center_x,
+            "history_s": self.history_s,
             "notes": self.notes or None,
         }
 
@@ -217,6 +222,17 @@ def read_cell_sheet(
     return cells
 
 
+def _history(path: Path, line: int, text: str) -> float:
+    """Column history_s: seconds >= 0, or inf (the steady state of the background stress)."""
+    if text.strip().lower() in ("inf", "infinity"):
+        return math.inf
+    value = _number(path, line, "history_s", text, positive=False)
+    if value < 0:
+        msg = f"column history_s: must be >= 0 s or inf, got {text}"
+        raise InputError(path, msg, line)
+    return value
+
+
 def _parse_row(
     path: Path, line: int, rec: dict, conditions: tuple[str, ...], root: Path, seen: dict
 ) -> Cell:
@@ -259,6 +275,8 @@ def _parse_row(
     except ValueError as exc:
         raise InputError(path, f"column pulses: {exc}", line) from None
     opt: dict = {}
+    if rec.get("history_s"):
+        opt["history_s"] = _history(path, line, rec["history_s"])
     if rec.get("image"):
         image = Path(rec["image"])
         opt["image"] = image if image.is_absolute() else root / image

@@ -97,7 +97,7 @@ def boxplots(
     palette = dict(zip(conditions, sns.color_palette("deep", len(conditions)), strict=False))
     for ax, name in zip(axes.flat, names, strict=False):
         d = df[df.parameter == name]
-        d = d[d.condition.isin(conditions)]
+        d = d[d.condition.isin(conditions) & (d.value > 0)]  # a stress fixed at 0: no panel
         if not len(d):
             ax.set_visible(False)
             continue
