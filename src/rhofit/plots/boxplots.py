@@ -37,7 +37,7 @@ COMBINATIONS = (
     "tau_rel_s",
 )
 LABELS = {
-    "E_Pa": "E (Pa)",
+    "E_Pa": "E = 2G (Pa)",  # the seed's modulus (docs/model.md, item 15)
     "eta_Pa_s": "eta (Pa s)",
     "gamma_Pa_s_per_um2": "gamma (Pa s/um^2)",
     "sigma_act_Pa": "sigma_act (Pa)",
