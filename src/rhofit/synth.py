@@ -66,7 +66,9 @@ class ConditionTruth:
     gamma_Pa_s_per_um2: LogNormal
     sigma_act_Pa: LogNormal = LogNormal(5000.0, 0.15)
     sigma_out_fraction: LogNormal = LogNormal(0.1, 0.2)  # of sigma_act
-    sigma_rel_fraction: LogNormal = LogNormal(0.1, 0.3)  # of sigma_act
+    # of sigma_act; None: sigma_rel = 0, the default model (the active stress relaxes back to
+    # the background, the seed's 7 parameters)
+    sigma_rel_fraction: LogNormal | None = None
     tau_act_s: LogNormal = LogNormal(60.0, 0.25)
     tau_rel_s: LogNormal = LogNormal(120.0, 0.25)
 
@@ -121,6 +123,11 @@ class CohortSpec:
     energy_noise: float = 0.02  # of the largest energy of the trace
     width_range_um: tuple[float, float] = (20.0, 40.0)
     area_fraction: tuple[float, float] = (0.08, 0.15)
+    # how long the background stress has acted before each record (s; written to the sheet):
+    # kymograph cells long adhered on glass (its steady state), strain-energy cells 6 h on
+    # the gel (about 4 Maxwell times of the seed's fit; a substrate has no steady state)
+    kymograph_history_s: float = math.inf
+    energy_history_s: float = 21600.0
 
 
 def _mark_frames(spec: CohortSpec, frames: np.ndarray) -> np.ndarray:
@@ -146,6 +153,10 @@ def _mark_frames(spec: CohortSpec, frames: np.ndarray) -> np.ndarray:
     return np.interp(q, cdf, np.arange(n, dtype=float))
 
 
+def _history_text(history_s: float) -> str:
+    return "inf" if math.isinf(history_s) else f"{history_s:g}"
+
+
 def combinations(p: dict, c: float) -> dict:
     """Identifiable combinations of the glass kinematics, named as in the fit tables."""
     out = {
@@ -154,6 +165,8 @@ def combinations(p: dict, c: float) -> dict:
         "diffusivity_um2_per_s": c * p["E_Pa"] / p["gamma_Pa_s_per_um2"],
     }
     for key in ("sigma_act_Pa", "sigma_rel_Pa", "sigma_out_Pa"):
+        if p[key] == 0.0:  # fixed at 0: no combination (as in the fit tables)
+            continue
         out[key.replace("_Pa", "_over_gamma_um2_per_s")] = p[key] / p["gamma_Pa_s_per_um2"]
         out[key.replace("_Pa", "_over_c_eta_per_s")] = p[key] / (c * p["eta_Pa_s"])
     return out
@@ -213,7 +226,8 @@ def _kymograph_cell(
         "tau_rel_s": truth.tau_rel_s.draw(rng),
     }
     p["sigma_out_Pa"] = p["sigma_act_Pa"] * truth.sigma_out_fraction.draw(rng)
-    p["sigma_rel_Pa"] = p["sigma_act_Pa"] * truth.sigma_rel_fraction.draw(rng)
+    rel = truth.sigma_rel_fraction
+    p["sigma_rel_Pa"] = 0.0 if rel is None else p["sigma_act_Pa"] * rel.draw(rng)
     L = float(np.round(rng.uniform(*spec.L_range_um), 1))
     l0 = spec.l0_um
     bar = MaxwellBar(
@@ -228,6 +242,7 @@ def _kymograph_cell(
     prot = StressProtocol(
         p["sigma_out_Pa"],
         (Pulse(t_on, t_off, p["sigma_act_Pa"], p["tau_act_s"], p["tau_rel_s"], p["sigma_rel_Pa"]),),
+        spec.kymograph_history_s,
     )
     # material points: the marked ones stratified on both sides, the others anywhere
     half = spec.n_paths // 2
@@ -301,6 +316,7 @@ def _kymograph_cell(
         coord_units="pixel",
         center_x=center_px,
         image=str(cell_dir / "kymograph.tif"),
+        history_s=_history_text(spec.kymograph_history_s),
         notes="synthetic; tidy copy in paths.csv",
     )
     truth_vals = {**p, **combinations(p, bar.c), "L_um": L, "l0_um": l0}
@@ -336,7 +352,7 @@ def _energy_cell(
         L_um=L,
         l0_um=l0,
     )
-    prot = StressProtocol(p["sigma_out_Pa"], tuple(pulses))
+    prot = StressProtocol(p["sigma_out_Pa"], tuple(pulses), spec.energy_history_s)
     t = np.arange(spec.energy_dt_s, spec.energy_record_s + spec.energy_dt_s / 2, spec.energy_dt_s)
     sol = simulate(bar, prot, Request(t_s=t, strain_energy=True), "exact", SolverOptions(tol=1e-9))
     w = sol.strain_energy_pJ
@@ -359,6 +375,7 @@ def _energy_cell(
         coord_units="",
         center_x="",
         image="",
+        history_s=_history_text(spec.energy_history_s),
         notes="synthetic",
     )
     truth_vals = {**p, "tau_s": tau, "L_um": L, "l0_um": l0, "width_um": width}
@@ -442,6 +459,12 @@ listed in `config/cells.tsv`, truth in `truth.parquet` (one row per cell and par
   as ImageJ segmented lines, in pixels; the sheet's `data`), `paths.csv` (the same paths as
   a tidy table in µm and s).
 * `3T3_sNN/strain_energy.csv`: a strain-energy trace (substrate scene, three pulses).
+
+The cells' records start after a history of the background stress (the sheet's
+`history_s`): the kymograph cells in its steady state (`inf`, long adhered on glass), the
+strain-energy cells after 6 h on the gel (21600 s, about 4 Maxwell times; a Maxwell fluid
+on springs has no steady state). The activation stress relaxes back to the background
+(sigma_rel = 0, the default model).
 
 This directory's files are regenerated bit for bit by `rhofit synth` (from the repository
 root; the TIFF header records the tifffile version that wrote it).

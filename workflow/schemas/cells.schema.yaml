@@ -17,6 +17,7 @@ properties:
   coord_units: {type: [string, "null"], enum: [pixel, calibrated, null]}
   center_x: {type: [number, "null"]}
   image: {type: [string, "null"]}
+  history_s: {type: [number, "null"], minimum: 0}
   notes: {type: [string, "null"]}
 required: [cell_id, condition, scene, data, L_um, l0_um, pulses]
 additionalProperties: false
