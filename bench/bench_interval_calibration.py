@@ -85,7 +85,9 @@ def main() -> None:
         ident = res[(res.condition == cond) & (res.identifiability == "identifiable")]
         gi = g[g.identifiability == "identifiable"]
         print(
-            f"{cond}: identifiable pairs {len(ident)}, "
+            f"{cond}: all pairs {int((res.condition == cond).sum())}, coverage "
+            f"{overall_coverage(res[res.condition == cond], conditional=False):.1%} "
+            f"(unconditional); identifiable pairs {len(ident)}, "
             f"coverage {overall_coverage(res[res.condition == cond]):.1%}, "
             f"median |z| {np.median(np.abs(gi.z)):.2f}; all closed intervals {len(g)}, "
             f"coverage {g.cover.mean():.1%}, median |z| {np.median(np.abs(g.z)):.2f} "

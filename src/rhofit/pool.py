@@ -26,7 +26,14 @@ import pandas as pd
 
 from rhofit.io.tables import read_metadata
 
-__all__ = ["pool_parameters", "pool_meta", "recovery", "scaled_truth", "overall_coverage"]
+__all__ = [
+    "pool_parameters",
+    "pool_meta",
+    "recovery",
+    "scaled_truth",
+    "overall_coverage",
+    "coverage_by_condition",
+]
 
 #: how each physical parameter follows the scale: p -> p * k**power
 _SCALING = {
@@ -124,18 +131,27 @@ def pool_meta(paths: Iterable[str | Path]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _with_truth(parameters: pd.DataFrame) -> pd.DataFrame:
+    """Pairs with a known truth and an interval (not fixed), with rel_error and covered."""
+    df = parameters.dropna(subset=["truth"])
+    df = df[df.identifiability != "fixed"].copy()
+    df["rel_error"] = (df["value"] - df["truth"]).abs() / df["truth"].abs()
+    df["covered"] = (df["ci_low"] <= df["truth"]) & (df["truth"] <= df["ci_high"])
+    return df
+
+
 def recovery(parameters: pd.DataFrame) -> pd.DataFrame:
     """Relative error and interval coverage per condition, scene and quantity.
 
-    Only (cell, quantity) pairs the fit classified ``identifiable`` and with a known truth
-    count; ``n_cells`` is how many of a condition's cells that is, ``n_total`` how many
-    were fitted.
+    Every (cell, quantity) pair with a known truth and an interval (not ``fixed``) counts.
+    ``coverage_all``: the fraction of all of them whose 95 % interval covers the truth
+    (unconditional: open intervals of quantities the data do not bound cover trivially);
+    ``coverage``, ``median_rel_error``: over the pairs the fit classified ``identifiable``
+    (conditional on narrow intervals; ``n_cells`` of the ``n_total`` fitted).
     """
-    df = parameters.dropna(subset=["truth"]).copy()
+    df = _with_truth(parameters)
     if not len(df):
         return pd.DataFrame()
-    df["rel_error"] = (df["value"] - df["truth"]).abs() / df["truth"].abs()
-    df["covered"] = (df["ci_low"] <= df["truth"]) & (df["truth"] <= df["ci_high"])
     rows = []
     for (cond, scene, par), g in df.groupby(["condition", "scene", "parameter"], sort=False):
         ok = g[g.identifiability == "identifiable"]
@@ -149,6 +165,7 @@ def recovery(parameters: pd.DataFrame) -> pd.DataFrame:
                 "n_cells": len(ok),
                 "median_rel_error": float(ok.rel_error.median()) if len(ok) else math.nan,
                 "coverage": float(ok.covered.mean()) if len(ok) else math.nan,
+                "coverage_all": float(g.covered.mean()),
                 "median_rel_error_all": float(g.rel_error.median()),
                 "classes": ", ".join(
                     f"{k}: {v}" for k, v in g.identifiability.value_counts().sort_index().items()
@@ -158,10 +175,34 @@ def recovery(parameters: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def overall_coverage(parameters: pd.DataFrame) -> float:
-    """Fraction of identifiable (cell, quantity) pairs whose interval covers the truth."""
-    df = parameters.dropna(subset=["truth"])
-    df = df[df.identifiability == "identifiable"]
+def overall_coverage(parameters: pd.DataFrame, conditional: bool = True) -> float:
+    """Fraction of (cell, quantity) pairs whose interval covers the truth.
+
+    ``conditional``: over the pairs classified identifiable; else over every pair with a
+    known truth and an interval (unconditional coverage).
+    """
+    df = _with_truth(parameters)
+    if conditional:
+        df = df[df.identifiability == "identifiable"]
     if not len(df):
         return math.nan
-    return float(((df.ci_low <= df.truth) & (df.truth <= df.ci_high)).mean())
+    return float(df.covered.mean())
+
+
+def coverage_by_condition(parameters: pd.DataFrame) -> pd.DataFrame:
+    """Per condition and scene: unconditional and conditional coverage, with the counts."""
+    df = _with_truth(parameters)
+    rows = []
+    for (cond, scene), g in df.groupby(["condition", "scene"], sort=False):
+        ok = g[g.identifiability == "identifiable"]
+        rows.append(
+            {
+                "condition": cond,
+                "scene": scene,
+                "n_pairs": len(g),
+                "coverage_all": float(g.covered.mean()),
+                "n_identifiable": len(ok),
+                "coverage_identifiable": float(ok.covered.mean()) if len(ok) else math.nan,
+            }
+        )
+    return pd.DataFrame(rows)

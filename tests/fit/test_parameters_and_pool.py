@@ -5,7 +5,8 @@ from test_fit_cell import ROOT
 
 from rhofit.fit.parameters import read_parameter_table
 from rhofit.io.errors import InputError
-from rhofit.pool import overall_coverage, recovery, scaled_truth
+from rhofit.pool import coverage_by_condition, overall_coverage, recovery, scaled_truth
+from rhofit.report_text import recovery_markdown
 
 
 def test_shipped_table():
@@ -82,19 +83,28 @@ def _row(cell_id, value, lo, hi, ident):
     )
 
 
-def test_recovery_counts_only_identifiable_pairs():
+def test_recovery_reports_conditional_and_unconditional_coverage():
     df = pd.DataFrame(
         [
             _row("a", 110.0, 90.0, 130.0, "identifiable"),
             _row("b", 150.0, 140.0, 160.0, "identifiable"),
             _row("c", 900.0, 50.0, np.inf, "practically_non_identifiable"),
+            _row("d", 300.0, 200.0, 400.0, "practically_non_identifiable"),
+            _row("e", 100.0, 100.0, 100.0, "fixed"),  # no interval: not counted
         ]
     )
     rec = recovery(df).iloc[0]
-    assert rec.n_cells == 2 and rec.n_total == 3
+    assert rec.n_cells == 2 and rec.n_total == 4
     assert rec.median_rel_error == pytest.approx(0.3)
-    assert rec.coverage == pytest.approx(0.5)
+    assert rec.coverage == pytest.approx(0.5)  # a covers, b does not
+    assert rec.coverage_all == pytest.approx(0.5)  # a and c cover, b and d do not
     assert overall_coverage(df) == pytest.approx(0.5)
+    assert overall_coverage(df, conditional=False) == pytest.approx(0.5)
+    by = coverage_by_condition(df).iloc[0]
+    assert (by.n_pairs, by.n_identifiable) == (4, 2)
+    assert by.coverage_all == pytest.approx(0.5)
+    text = recovery_markdown(recovery(df), 0.5, 0.5, coverage_by_condition(df))
+    assert "50.0% of all (cell, quantity) pairs" in text and "| kymograph | c | 4 |" in text
 
 
 def test_substrate_observable_is_the_substrates_share_of_the_coupling_energy():

@@ -3,7 +3,7 @@
 import pandas as pd
 
 from rhofit.io.tables import write_parquet, write_text
-from rhofit.pool import overall_coverage, recovery
+from rhofit.pool import coverage_by_condition, overall_coverage, recovery
 from rhofit.report_text import recovery_markdown
 from rhofit.scripting import logged
 
@@ -12,6 +12,9 @@ snakemake = globals()["snakemake"]  # injected by Snakemake
 with logged(snakemake.log[0]):
     params = pd.read_parquet(snakemake.input.parameters)
     rec = recovery(params)
-    write_parquet(rec, snakemake.output.table, {"coverage": overall_coverage(params)})
-    write_text(snakemake.output.text, recovery_markdown(rec, overall_coverage(params)))
+    cond, uncond = overall_coverage(params), overall_coverage(params, conditional=False)
+    by_condition = coverage_by_condition(params)
+    meta = {"coverage": cond, "coverage_all": uncond}
+    write_parquet(rec, snakemake.output.table, meta)
+    write_text(snakemake.output.text, recovery_markdown(rec, cond, uncond, by_condition))
     print(rec.to_string())
