@@ -72,11 +72,11 @@ def _kymograph_cell(tmp_path, rng, noise=0.05, n_paths=6, n_points=10, truth=TRU
     return cell
 
 
-def _energy_cell(tmp_path, rng, noise=0.005):
+def _energy_cell(tmp_path, rng, noise=0.005, tau_s=5454.0):
     bar = MaxwellBar(
         "substrate",
         E_Pa=2300.0,
-        eta_Pa_s=2300.0 * 5454.0,
+        eta_Pa_s=2300.0 * tau_s,
         lp_um=13.6,
         width_um=30.0,
         L_um=25.0,
@@ -245,3 +245,39 @@ def test_the_fit_uses_the_cells_history(tmp_path):
     obj, _ = _objective(own, TABLE, opts)
     bar, prot = obj.model(obj.coords.to_physical(np.array([c.nominal for c in obj.coords.coords])))
     assert prot.history_s == 3600.0
+
+
+def test_a_trace_without_creep_puts_tau_at_its_bound_and_never_calls_it_identifiable(tmp_path):
+    """No creep over the record (tau = 1e9 s >> record): tau is bounded from below only. With
+    E the scale choice, eta's table bound (1e12 Pa s) bounds tau at 1e12/2300 s."""
+    cell = _energy_cell(tmp_path, np.random.default_rng(8), tau_s=1e9)
+    fit = fit_cell(cell, TABLE, FitOptions(n_starts=2))
+    params = fit.parameters.set_index("parameter")
+    spec = TABLE["strain_energy"]
+    for pid in ("E_Pa", "eta_Pa_s"):  # no reported parameter outside its table bounds
+        assert spec[pid].lower <= params.loc[pid, "value"] <= spec[pid].upper * (1 + 1e-9)
+    tau = params.loc["tau_s"]
+    assert tau.bound == "upper" and fit.meta["status"].startswith("at_bound")
+    assert tau.ci_high == np.inf and tau.identifiability != "identifiable"
+    prof = fit.profiles[fit.profiles.parameter == "tau_s"]
+    below = prof[prof.value < tau.value / 100]
+    assert len(below) and (below.delta_f < 1.0).all()  # flat for decades: no creep is seen
+    assert fit.meta["bounds_hit"]["tau_s"] == "upper"
+
+
+def test_a_fit_ends_within_its_time_budget_with_its_best_point(tmp_path):
+    cell = _kymograph_cell(tmp_path, np.random.default_rng(4), n_paths=4, n_points=8)
+    fit = fit_cell(cell, TABLE, FitOptions(n_starts=4, time_budget_s=0.5))
+    assert fit.meta["status"].startswith("time_limit") and "fit.time_budget_s" in fit.meta["status"]
+    assert fit.meta["time_total_s"] < 5.0
+    assert np.isfinite(fit.meta["f"]) and len(fit.parameters) > 0
+    combos = fit.parameters[fit.parameters.kind == "combination"]
+    assert (combos.identifiability == "not_profiled").all()
+    assert (combos.ci_high == np.inf).all()
+
+
+def test_one_slow_evaluation_ends_the_fit(tmp_path):
+    cell = _kymograph_cell(tmp_path, np.random.default_rng(4), n_paths=4, n_points=8)
+    fit = fit_cell(cell, TABLE, FitOptions(n_starts=2, evaluation_budget_s=1e-6))
+    assert "fit.evaluation_budget_s" in fit.meta["status"]
+    assert fit.meta["nfev"] <= 3

@@ -4,7 +4,7 @@ Tables of a cell fit (:class:`CellFit`):
 
 * ``parameters``: one row per physical parameter and identifiable combination:
   ``cell_id, condition, scene, parameter, kind, value, ci_low, ci_high, identifiability,
-  unit``. Physical parameters are named as the keys of ``rhofit simulate``'s P.yaml
+  unit, bound``. Physical parameters are named as the keys of ``rhofit simulate``'s P.yaml
   (pulse-numbered in the strain-energy scene, e.g. ``tau_act_s_2``); combinations as
   ``tau_s``, ``ell_um``, ``sigma_act_over_gamma_um2_per_s``, ``sigma_act_sq_over_E_Pa_1``...;
   values in the unit of the name. Intervals: 95 % profile-likelihood intervals for the
@@ -16,6 +16,19 @@ Tables of a cell fit (:class:`CellFit`):
 * ``starts``: the multistart waterfall (``start, f, delta_f, nfev, status``).
 * ``profiles``: ``parameter, value, delta_f`` of every profile point.
 * ``meta``: objective, noise, evaluations, status, seed, run times, scale choice.
+
+Bounds: an estimate within ``fit.bound_margin`` decades of a bound (of its coordinate's box,
+or a physical parameter of its table bounds) is at the bound: the row's ``bound`` says which
+(``lower``/``upper``), the cell's status is ``at_bound``, the interval of every quantity the
+bound stops is open on that side (0 or inf) and none of them is ``identifiable``. The
+data then bound the quantity from one side only (e.g. no creep over the record: tau is
+bounded from below).
+
+Statuses: ``converged``; ``at_bound``; ``max_evaluations`` (Nelder–Mead ran out of
+evaluations); ``time_limit (...)`` (the fit's or one evaluation's time budget ran out,
+``fit.time_budget_s``/``fit.evaluation_budget_s``: the best point seen is reported, and
+quantities not profiled in time are ``not_profiled`` with open intervals); notes after a
+semicolon (too few points, a better optimum found by a profile).
 """
 
 from __future__ import annotations
@@ -28,10 +41,11 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
 from rhofit.fit.coords import EnergyCoords, KymographCoords
 from rhofit.fit.energy import EnergyObjective
 from rhofit.fit.kymograph import KymographObjective
-from rhofit.fit.optimize import FitOptions, cell_seed, multistart
+from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart
 from rhofit.fit.parameters import PULSE_IDS, ParameterSpec
 from rhofit.fit.profiles import (
     flat_profile,
@@ -125,7 +139,9 @@ def fit_cell(
     """Fit one cell of the sheet (see the module docstring for what is returned)."""
     options = options or FitOptions()
     t_start = time.perf_counter()
-    obj, _ = _objective(cell, specs, options)
+    raw, _ = _objective(cell, specs, options)
+    budget = Budget(options.time_budget_s, options.evaluation_budget_s, progress)
+    obj = Budgeted(raw, budget)
     coords = obj.coords
     scene_specs = specs[cell.scene]
     allc = coords.coords
@@ -138,11 +154,21 @@ def fit_cell(
     def f_nl(theta_nl):
         return obj.evaluate(theta_nl).f
 
-    starts, best, t_fit = multistart(f_nl, nom[nl], lo[nl], hi[nl], options, seed, progress)
-    ev = obj.evaluate(best.x)
+    try:
+        starts, best, t_fit = multistart(f_nl, nom[nl], lo[nl], hi[nl], options, seed, progress)
+    except FitTimeLimit as exc:  # not one evaluation ended in time: report the nominal point
+        starts, t_fit = [], budget.elapsed()
+        best = StartResult(
+            0, nom[nl], nom[nl], math.nan, budget.evaluations, "time_limit", str(exc)
+        )
+    ev = raw.evaluate(best.x)  # outside the budget: the reported point is always evaluated
     theta = ev.theta
     status = best.status
-    if np.any((theta - lo < 1e-3) | (hi - theta < 1e-3)) and status == "converged":
+    if status == "time_limit":
+        status = f"time_limit ({budget.exceeded})"
+    margin = options.bound_margin
+    at_lo, at_hi = theta - lo < margin, hi - theta < margin
+    if np.any(at_lo | at_hi) and status == "converged":
         status = "at_bound"
 
     def res_full(th):
@@ -158,30 +184,34 @@ def fit_cell(
         status += f"; {obj.n} points for {n_par} fitted values: intervals open"
     profiles = {}
     cov = np.full((theta.size, theta.size), np.nan)
-    if options.profiles:
-        if progress:
-            progress("Gauss-Newton Hessian of the coordinates")
-        H = gauss_newton_hessian(res_full, np.clip(theta, lo + 1e-3, hi - 1e-3))
-        cov = 2.0 * np.linalg.pinv(0.5 * (H + H.T))
-        # every coordinate and every combination of them that the tables report
-        targets = {name: np.eye(theta.size)[i] for i, name in enumerate(coords.names)}
-        for name in coords.combinations(coords.to_physical(theta)):
-            if name in targets or name in coords.physical_ids:
-                continue
-            grad = _log_gradient(
-                lambda th, name=name: coords.combinations(coords.to_physical(th))[name], theta
-            )
-            if grad is not None:
-                targets[name] = grad
-        for i, (name, a) in enumerate(targets.items()):
+    # every coordinate and every combination of them that the tables report
+    targets = {name: np.eye(theta.size)[i] for i, name in enumerate(coords.names)}
+    for name in coords.combinations(coords.to_physical(theta)):
+        if name in targets or name in coords.physical_ids:
+            continue
+        grad = _log_gradient(
+            lambda th, name=name: coords.combinations(coords.to_physical(th))[name], theta
+        )
+        if grad is not None:
+            targets[name] = grad
+    timed_out = status.startswith("time_limit")
+    if options.profiles and not timed_out:
+        try:
             if progress:
-                progress(f"profile {i + 1}/{len(targets)}: {name}")
-            prof = _profile_combination(obj, a, name, theta, ev.f, lo, hi, cov, options, threshold)
-            on_bound = (a != 0) & ((theta - lo < 1e-3) | (hi - theta < 1e-3))
-            if np.any(on_bound):
-                # an optimum on a bound is no interior estimate: the interval is open there
-                prof.identifiability = "practically_non_identifiable"
-            profiles[name] = prof
+                progress("Gauss-Newton Hessian of the coordinates")
+            H = gauss_newton_hessian(res_full, np.clip(theta, lo + 1e-3, hi - 1e-3))
+            cov = 2.0 * np.linalg.pinv(0.5 * (H + H.T))
+            for i, (name, a) in enumerate(targets.items()):
+                if progress:
+                    progress(f"profile {i + 1}/{len(targets)}: {name}")
+                prof = _profile_combination(
+                    obj, a, name, theta, ev.f, lo, hi, cov, options, threshold
+                )
+                _open_at_bounds(prof, a, at_lo, at_hi)
+                profiles[name] = prof
+        except FitTimeLimit as exc:
+            timed_out = True
+            status = f"time_limit (profiles: {exc})"
     better = min((p.better for p in profiles.values()), default=0.0)
     if better < -0.05:
         status += f"; a profile found a better optimum (delta f = {better:.3g})"
@@ -190,7 +220,7 @@ def fit_cell(
     pspecs = _physical_specs(obj, scene_specs)
     pids = list(pspecs)
     structural, flat, null = set(), {}, np.zeros((len(pids), 0))
-    if options.profiles:
+    if options.profiles and not timed_out:
         if progress:
             progress("null directions of the physical parameters")
         psi = np.log10([phys[p] for p in pids])
@@ -204,17 +234,32 @@ def fit_cell(
             r = res_phys(x)
             return r.size * math.log(max(float(r @ r), 1e-300) / r.size)
 
-        Hp = gauss_newton_hessian(res_phys, psi)
-        null = null_directions(Hp)
-        for k in range(null.shape[1]):
-            v = null[:, k]
-            for j in np.flatnonzero(np.abs(v) > 0.1):
-                pts = flat_profile(f_phys, psi, ev.f, j, v, plo - 3, phi + 3)
-                flat[pids[j]] = pts
-                if pts and max(abs(d) for _, d in pts) < 0.05:
-                    structural.add(pids[j])
+        try:
+            Hp = gauss_newton_hessian(res_phys, psi)
+            null = null_directions(Hp)
+            for k in range(null.shape[1]):
+                v = null[:, k]
+                for j in np.flatnonzero(np.abs(v) > 0.1):
+                    pts = flat_profile(f_phys, psi, ev.f, j, v, plo - 3, phi + 3)
+                    flat[pids[j]] = pts
+                    if pts and max(abs(d) for _, d in pts) < 0.05:
+                        structural.add(pids[j])
+        except FitTimeLimit as exc:
+            status = f"time_limit (null directions: {exc})"
+            structural, flat, null = set(), {}, np.zeros((len(pids), 0))
+    bounds_hit = _physical_bounds_hit(phys, pspecs, margin)
+    sides = np.where(at_hi, "upper", np.where(at_lo, "lower", ""))
+    bounds_hit |= {name: str(side) for name, side in zip(coords.names, sides, strict=True) if side}
+    if bounds_hit and status == "converged":
+        status = "at_bound"
     t_end = time.perf_counter()
-    rows = _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, threshold)
+    rows = _rows(
+        cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, threshold, targets
+    )
+    for row in rows:
+        row["bound"] = bounds_hit.get(row["parameter"], "")
+        if row["bound"] and row["identifiability"] == "identifiable":
+            row["identifiability"] = "practically_non_identifiable"
     prof_rows = [
         dict(parameter=name, value=10.0**v, delta_f=d)
         for name, p in profiles.items()
@@ -236,6 +281,8 @@ def fit_cell(
         "interval_threshold": threshold,
         "status": status,
         "nfev": obj.nevals,
+        "time_budget_s": options.time_budget_s,
+        "bounds_hit": bounds_hit,
         "seed": {"entropy": options.seed, "spawn_key": list(seed.spawn_key)},
         "time_fit_s": t_fit,
         "time_profiles_s": t_end - t_prof,
@@ -256,6 +303,35 @@ def fit_cell(
     return CellFit(
         cell, pd.DataFrame(rows), obj.curves(ev), starts_df, pd.DataFrame(prof_rows), meta
     )
+
+
+def _open_at_bounds(prof, a: np.ndarray, at_lo: np.ndarray, at_hi: np.ndarray) -> None:
+    """An optimum on a coordinate's bound is no interior estimate: open the interval there.
+
+    The side of the quantity c = a . theta that the bound stops is set to -inf/+inf (log10;
+    0 and inf in the tables), and the quantity is not identifiable.
+    """
+    up = ((a > 0) & at_hi) | ((a < 0) & at_lo)  # c cannot grow: the bound stops it above
+    down = ((a > 0) & at_lo) | ((a < 0) & at_hi)
+    if not (np.any(up) or np.any(down)):
+        return
+    low, high = prof.ci
+    prof.ci = (-np.inf if np.any(down) else low, np.inf if np.any(up) else high)
+    prof.identifiability = "practically_non_identifiable"
+
+
+def _physical_bounds_hit(phys: dict, pspecs: dict, margin: float) -> dict[str, str]:
+    """Physical parameters within ``margin`` decades of (or beyond) their table bounds."""
+    hit = {}
+    for pid, spec in pspecs.items():
+        v = phys[pid]
+        if spec.scale != "log10" or not v > 0:
+            continue
+        if math.log10(v) > math.log10(spec.upper) - margin:
+            hit[pid] = "upper"
+        elif math.log10(v) < math.log10(spec.lower) + margin:
+            hit[pid] = "lower"
+    return hit
 
 
 def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options, threshold):
@@ -324,7 +400,9 @@ def _wald(value: float, grad: np.ndarray, cov: np.ndarray, z: float) -> tuple[fl
     return value * 10.0**-half, value * 10.0**half
 
 
-def _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, threshold):
+def _rows(
+    cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, threshold, targets
+):
     # Wald intervals at the profiles' level: for a quadratic f the profile rises by
     # (x - x_best)^2 / var, so the same threshold is sqrt(threshold) standard errors
     z = math.sqrt(threshold)
@@ -354,7 +432,6 @@ def _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural
             return phys[pid], phys[pid]
         return _wald(phys[pid], grad, cov, z)
 
-    names = coords.names
     # physical parameters, in table order (pulse parameters numbered)
     ids = []
     for pid in scene_specs:
@@ -388,6 +465,8 @@ def _rows(cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural
         if name in profiles:
             p = profiles[name]
             add(name, "combination", value, 10.0 ** p.ci[0], 10.0 ** p.ci[1], p.identifiability)
-        elif name not in names:
+        elif name in targets:  # depends on fitted coordinates, but was not profiled
+            add(name, "combination", value, 0.0, math.inf, "not_profiled")
+        else:
             add(name, "combination", value, value, value, "fixed")
     return rows

@@ -72,6 +72,11 @@ class Coordinate:
     nominal: float
 
 
+def _clipped(name: str, unit: str, lo: float, hi: float, nominal: float) -> Coordinate:
+    """A coordinate with its nominal value moved inside [lo, hi]."""
+    return Coordinate(name, unit, lo, hi, min(max(nominal, lo), hi))
+
+
 def _spec_log(spec: ParameterSpec) -> tuple[float, float, float]:
     return _L10(spec.lower), _L10(spec.upper), _L10(spec.nominal)
 
@@ -205,7 +210,18 @@ class EnergyCoords:
                 f"fit.scale.strain_energy: {self.scale_id!r} must be E_Pa, eta_Pa_s or sigma_out_Pa"
             )
             raise ValueError(msg)
-        coords.append(Coordinate("tau_s", "s", eta[0] - E[1], eta[1] - E[0], eta[2] - E[2]))
+        # with E (or eta) the scale choice, the table's bounds of eta (or E) bound tau, and
+        # those of the stresses bound q = sigma^2/E: so no reported parameter leaves its bounds
+        e_fixed = None
+        if lp != "banerjee_marchetti" and self.scale_id == "E_Pa":
+            e_fixed = _L10(self.scale_value)
+            t_lo, t_hi = max(eta[0] - E[1], eta[0] - e_fixed), min(eta[1] - E[0], eta[1] - e_fixed)
+        elif lp != "banerjee_marchetti" and self.scale_id == "eta_Pa_s":
+            v = _L10(self.scale_value)
+            t_lo, t_hi = max(eta[0] - E[1], v - E[1]), min(eta[1] - E[0], v - E[0])
+        else:
+            t_lo, t_hi = eta[0] - E[1], eta[1] - E[0]
+        coords.append(_clipped("tau_s", "s", t_lo, t_hi, eta[2] - E[2]))
         self.stress_ids = ["sigma_out_Pa"] + [f"sigma_act_Pa_{i}" for i in range(1, n_pulses + 1)]
         for sid in self.stress_ids:
             base = "sigma_out_Pa" if sid == "sigma_out_Pa" else "sigma_act_Pa"
@@ -217,7 +233,10 @@ class EnergyCoords:
                 coords.append(Coordinate(sid, "Pa", lo, hi, nom))
             else:
                 name = sid.replace("_Pa", "_sq_over_E_Pa")
-                coords.append(Coordinate(name, "Pa", 2 * lo - E[1], 2 * hi - E[0], 2 * nom - E[2]))
+                q_lo, q_hi = 2 * lo - E[1], 2 * hi - E[0]
+                if e_fixed is not None:
+                    q_lo, q_hi = max(q_lo, 2 * lo - e_fixed), min(q_hi, 2 * hi - e_fixed)
+                coords.append(_clipped(name, "Pa", q_lo, q_hi, 2 * nom - E[2]))
         for base in ("tau_act_s", "tau_rel_s"):
             if specs[base].estimate:
                 lo, hi, nom = _spec_log(specs[base])

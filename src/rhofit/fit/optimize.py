@@ -7,6 +7,9 @@ coefficients (Gao and Han, better in several dimensions), an explicit initial si
 restarted once from a fresh simplex, the usual cure for a collapsed simplex. Starts: the
 nominal point, then points drawn uniformly within ``start_spread`` decades of it (clipped to
 the bounds) from the cell's own :class:`numpy.random.SeedSequence` child.
+
+A :class:`~rhofit.fit.budget.FitTimeLimit` raised by the objective ends the multistart: the
+start it interrupts keeps the best point it had seen, with the status ``time_limit``.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import minimize
+
+from rhofit.fit.budget import FitTimeLimit
 
 __all__ = ["FitOptions", "StartResult", "multistart", "nelder_mead", "cell_seed"]
 
@@ -46,6 +51,13 @@ class FitOptions:
         }
     )
     lp: str = "fixed"
+    # every fit ends: wall-time budget of a fit and of one objective evaluation (s); a fit
+    # that hits either ends with status time_limit and its best point
+    time_budget_s: float = 300.0
+    evaluation_budget_s: float = 30.0
+    # an estimate within this many decades of a bound (of its coordinate, or of a physical
+    # parameter in the table) is at the bound: status at_bound, interval open on that side
+    bound_margin: float = 0.01
     # how long the background stress has acted before t = 0, per scene (s or inf), for
     # cells whose sheet row gives none; 0: the seed's start from rest
     history_s: dict = field(default_factory=lambda: {"kymograph": 0.0, "strain_energy": 0.0})
@@ -135,21 +147,60 @@ def multistart(
         b = np.minimum(hi, nominal + options.start_spread)
         starts.append(rng.uniform(a, b))
     results = []
+    seen = {"x": None, "f": np.inf, "nfev": 0}
+
+    def tracked(x):
+        f = fun(x)
+        seen["nfev"] += 1
+        if f < seen["f"]:
+            seen["x"], seen["f"] = np.array(x, dtype=float), float(f)
+        return f
+
     for i, x0 in enumerate(starts):
-        x, f, nfev, status, msg = nelder_mead(fun, x0, lo, hi, options)
+        seen.update(x=np.array(x0, dtype=float), f=np.inf, nfev=0)
+        try:
+            x, f, nfev, status, msg = nelder_mead(tracked, x0, lo, hi, options)
+        except FitTimeLimit as exc:
+            if np.isfinite(seen["f"]):
+                results.append(
+                    StartResult(i, x0, seen["x"], seen["f"], seen["nfev"], "time_limit", str(exc))
+                )
+            if progress:
+                progress(f"start {i + 1}/{len(starts)}: stopped, {exc}")
+            break
         results.append(StartResult(i, x0, x, f, nfev, status, msg))
         if progress:
             progress(f"start {i + 1}/{len(starts)}: f = {f:.4f} ({status}, {nfev} evaluations)")
+    if not results:  # not one evaluation finished within the budget
+        msg = "the time budget ran out before the first evaluation of the first start ended"
+        raise FitTimeLimit(msg)
     results.sort(key=lambda r: r.f)
     best = results[0]
-    x, f, nfev, status, msg = nelder_mead(
-        fun, best.x, lo, hi, options, step=0.5 * options.simplex_step
-    )
+    if any(r.status == "time_limit" for r in results):
+        best = StartResult(
+            best.index, best.x0, best.x, best.f, best.nfev, "time_limit", results[-1].message
+        )
+        if progress:
+            progress(f"best: f = {best.f:.4f} (time_limit)")
+        return results, best, time.perf_counter() - t0
+    seen.update(x=np.array(best.x, dtype=float), f=best.f, nfev=0)
+    try:
+        x, f, nfev, status, msg = nelder_mead(
+            tracked, best.x, lo, hi, options, step=0.5 * options.simplex_step
+        )
+    except FitTimeLimit as exc:
+        x, f, nfev, status, msg = seen["x"], seen["f"], seen["nfev"], "time_limit", str(exc)
     if f <= best.f:
         best = StartResult(best.index, best.x0, x, f, best.nfev + nfev, status, msg)
     else:
         best = StartResult(
-            best.index, best.x0, best.x, best.f, best.nfev + nfev, best.status, best.message
+            best.index,
+            best.x0,
+            best.x,
+            best.f,
+            best.nfev + nfev,
+            "time_limit" if status == "time_limit" else best.status,
+            best.message,
         )
     if progress:
         progress(f"best: f = {best.f:.4f} ({best.status})")
