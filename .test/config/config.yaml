@@ -36,6 +36,13 @@ fit:
   # bound) and spans at most this factor; wider, the data bound the quantity but do not
   # measure it (practically non-identifiable, interval kept)
   identifiable_max_ratio: 2.0
+  # an estimate within this many decades of a bound (its coordinate's, or a physical
+  # parameter's in the table) is at the bound: status at_bound, open interval on that side
+  bound_margin: 0.01
+  # every fit ends: wall-time budget of one fit and of one objective evaluation (s); a fit
+  # that hits either ends with status time_limit and the best point it had seen
+  time_budget_s: 300
+  evaluation_budget_s: 30
   # The data fix only combinations of the parameters (docs/model.md): kymographs see
   # tau = eta/E, ell = sqrt(c eta/gamma), sigma/gamma and the time constants; strain
   # energy (lp fixed) sees tau and sigma^2/E. One parameter per scene sets the absolute

@@ -48,6 +48,9 @@ properties:
           strain_energy: {type: number, minimum: 0}
         additionalProperties: false
       strain_energy: {enum: [coupling, substrate]}
+      bound_margin: {type: number, minimum: 0}
+      time_budget_s: {type: number, exclusiveMinimum: 0}
+      evaluation_budget_s: {type: number, exclusiveMinimum: 0}
     additionalProperties: false
   verification:
     type: object

@@ -57,6 +57,9 @@ def fit_options(cfg: dict | None) -> FitOptions:
         "profile_max_steps": "profile_max_steps",
         "identifiable_max_ratio": "identifiable_max_ratio",
         "strain_energy": "strain_energy",
+        "bound_margin": "bound_margin",
+        "time_budget_s": "time_budget_s",
+        "evaluation_budget_s": "evaluation_budget_s",
     }
     for key, attr in simple.items():
         if key in cfg:
