@@ -15,22 +15,36 @@ into the activation region is "lost" as in a cable network:
     \epsilon = \tfrac12(\nabla u + \nabla u^T) \quad \text{(eq. 1.30)},
 
 with :math:`\tau = \eta/E`, λ = ν/(1 − 2ν), μ = 1/2 (dimensionless, as in 1D). Force balance
-with friction (eq. 1.3 in 2D; eq. 1.31–1.32 after eliminating σ):
+with friction (eq. 1.3 in 2D; eq. 1.31–1.32 after eliminating σ), the active stress a body
+force as in the seed's weak form (eq. 1.38, the term :math:`\int\nabla\sigma_0\cdot v`):
 
 .. math::
 
-    \nabla\cdot(\sigma + \sigma_a\, e_x \otimes e_x) = \gamma\,\dot u ,
+    \nabla\cdot\sigma + \nabla\sigma_a = \gamma\,\dot u ,
+    \qquad \nabla\sigma_a = \partial_x\sigma_a\, e_x ,
 
 where the active stress :math:`\sigma_a(x, t) = \sigma_{out}(t) + \sigma_0(t)\,[x < l_0]`
-acts along x (Suppl. Note Fig. 6; the seed's 2D runs have :math:`\sigma_{out} = 0`). Initial
+acts along x (Suppl. Note Fig. 6; the seed's 2D runs have :math:`\sigma_{out} = 0`); its
+gradient is a line force :math:`-\sigma_0 e_x` on the edge x = l0 of the region. Initial
 state at rest (eq. 1.33–1.34). Boundaries: fixed at :math:`x = L_x` (eq. 1.35) and at
-:math:`y = \pm L_y` (eq. 1.36); the left boundary x = 0 is open (traction free: material
-leaves through it, the seed's half cell).
+:math:`y = \pm L_y` (eq. 1.36); the left boundary x = 0 is the open cut of the half cell
+("Material can 'vanish' through this unspecified boundary"): ``cut="passive"`` (default,
+the seed's natural condition) makes the passive traction vanish there, σn = 0;
+``cut="total"`` (rhofit's condition before issue 14, kept for comparison) makes the total
+traction :math:`(\sigma + \sigma_a e_x\otimes e_x)n` vanish, which adds a line force
+:math:`\sigma_a(0, t)` pulling the cut into the cell. See :mod:`rhofit.twod.solver` for the
+weak form and docs/twod.md.
 
-Two options beyond the seed, for checks and comparisons: ``activation="maxwell"`` makes the
-activation region Maxwell too, and ``left="symmetric"`` (u_x = 0 at x = 0, a mirrored full
-cell) with ``sides="slip"`` (only u_y = 0 at y = ±L_y) gives a y-independent solution that
-is exactly the 1D glass bar of :mod:`rhofit.model` with a fixed end (c = λ + 2μ).
+Options beyond the seed, for checks and comparisons (besides ``cut="total"``):
+``activation="maxwell"`` makes the activation region Maxwell too, and ``left="symmetric"``
+(u_x = 0 at x = 0, a mirrored full cell) with ``sides="slip"`` (only u_y = 0 at
+y = ±L_y) gives a y-independent solution that is exactly the 1D glass bar of
+:mod:`rhofit.model` with a fixed end (c = λ + 2μ). With the open cut (``cut="passive"``),
+a Maxwell activation region and sliding sides the strip is the 1D glass bar with a free
+end, turned round: :math:`u_x(x) = u_{bar}(L_x - x)` for a bar of length L_x with the
+activation region :math:`|x'| < L_x - l_0` (for :math:`\sigma_{out} = 0`: only the
+gradient of the active stress acts, and −σ0 outside the region has the gradient of σ0
+inside it).
 """
 
 from __future__ import annotations
@@ -40,17 +54,19 @@ from dataclasses import dataclass
 from rhofit._checks import require_choice, require_positive
 from rhofit.model import MaxwellMaterial, lame_factor
 
-__all__ = ["HalfCell2D", "ACTIVATION", "LEFT", "SIDES"]
+__all__ = ["HalfCell2D", "ACTIVATION", "LEFT", "SIDES", "CUT"]
 
 ACTIVATION = ("newtonian", "maxwell")
 LEFT = ("open", "symmetric")
 SIDES = ("fixed", "slip")
+CUT = ("passive", "total")
 
 
 @dataclass(frozen=True)
 class HalfCell2D(MaxwellMaterial):
     """Parameters of the 2D half cell (µm, s, Pa; γ in Pa·s/µm²); ``c``, ``lam``, ``tau_s``
-    as for the 1D bar."""
+    as for the 1D bar. ``activation``, ``left``, ``sides`` and ``cut``: see the module
+    docstring (``cut`` matters only with ``left="open"``)."""
 
     E_Pa: float
     eta_Pa_s: float
@@ -63,6 +79,7 @@ class HalfCell2D(MaxwellMaterial):
     activation: str = "newtonian"
     left: str = "open"
     sides: str = "fixed"
+    cut: str = "passive"
 
     def __post_init__(self) -> None:
         for name, unit in (
@@ -82,3 +99,4 @@ class HalfCell2D(MaxwellMaterial):
         require_choice("activation", self.activation, ACTIVATION)
         require_choice("left", self.left, LEFT)
         require_choice("sides", self.sides, SIDES)
+        require_choice("cut", self.cut, CUT)

@@ -13,15 +13,46 @@ constitutive laws (seed eq. 1.28–1.29) give the passive stress at every quadra
         - \frac{\tau}{\Delta t}(a_1\sigma^n + a_2\sigma^{n-1})\right],
     \qquad s = \frac{\Delta t}{\tau a_0 + \Delta t}
 
-(τ = 0 in the Newtonian region), and the weak force balance (seed eq. 1.38, with the
-active stress moved to the right-hand side)
+(τ = 0 in the Newtonian region).
+
+**Weak form.** The force balance is :math:`\nabla\cdot\sigma + \nabla\sigma_a = \gamma\dot u`
+with the passive stress σ of eq. 1.28–1.29 and the active stress
+:math:`\sigma_a(x, t) = \sigma_{out}(t) + \sigma_0(t)[x < l_0]` entering as the body force
+:math:`\nabla\sigma_a = \partial_x\sigma_a\,e_x` (seed eq. 1.38: the term
+:math:`\int\nabla\sigma_0\cdot v`; eq. 1.31–1.32 follow from it with eq. 1.28–1.29). Tested with
+:math:`v` (zero where u is held: x = L_x, eq. 1.35; y = ±L_y, eq. 1.36, or only
+:math:`v_y` there with ``sides="slip"``) and integrated by parts,
+
+.. math::
+
+    \int_\Omega \sigma : \epsilon(v) + \gamma\int_\Omega \dot u\cdot v
+    = \int_\Omega \partial_x\sigma_a\, v_x + \int_{x=0} (\sigma n)\cdot v\,ds
+    = -\int_\Omega \sigma_a\,\partial_x v_x - \int_{x=0}\sigma_a v_x\,ds
+      + \int_{x=0} (\sigma n)\cdot v\,ds ,
+
+with :math:`n = -e_x` at the open cut x = 0. The seed leaves the cut "unspecified" and
+writes no boundary term in eq. 1.38, so its natural condition is zero *passive* traction,
+:math:`\sigma n = 0` at x = 0 (``cut="passive"``, the default): the active stress's
+boundary term :math:`-\int_{x=0}\sigma_a v_x\,ds` stays, and with :math:`\sigma_a`
+piecewise constant on elements (node line at l0) the right-hand side is exactly the line
+force :math:`-\sigma_0\int_{x=l_0} v_x\,ds` of :math:`\nabla\sigma_0` at the edge of the
+region; a uniform :math:`\sigma_{out}` exerts no force. ``cut="total"`` (the condition
+rhofit used before, not the seed's) sets the *total* traction to zero,
+:math:`(\sigma + \sigma_a e_x\otimes e_x)n = 0`: the boundary term is dropped, which adds a
+line force :math:`+\sigma_a(0, t)` at the cut that pulls it into the cell (the passive
+stress at the cut is then :math:`-\sigma_a`). With ``left="symmetric"`` the x component is
+held at x = 0 and the two conditions coincide. Discretised (BDF, eq. 1.19 in time):
 
 .. math::
 
     \int s\frac{\eta a_0}{\Delta t} D(\epsilon(u^{n+1})) : \epsilon(v)
       + \frac{\gamma a_0}{\Delta t}\int u^{n+1}\cdot v
     = -\int (h^n + \sigma_a^{n+1} e_x\otimes e_x) : \epsilon(v)
-      - \frac{\gamma}{\Delta t}\int (a_1 u^n + a_2 u^{n-1})\cdot v .
+      - \frac{\gamma}{\Delta t}\int (a_1 u^n + a_2 u^{n-1})\cdot v
+      - \kappa\,\sigma_a^{n+1}(0)\int_{x=0} v_x\,ds ,
+
+:math:`\kappa = 1` for ``cut="passive"`` and 0 for ``cut="total"``; the cut integral is
+assembled once on a scikit-fem :class:`~skfem.FacetBasis` of the facets at x = 0.
 
 The matrix is the same at every step: it is assembled (``B^T W D B`` from the strain
 operator ``B`` at the quadrature points, and the mass matrix) and factorised once per
@@ -154,7 +185,15 @@ def simulate_2d(
     box_um: tuple[float, float, float, float] | None = None,
 ) -> Result2D:
     """Solve the half cell from rest to ``t_end_s`` (see the module docstring)."""
-    from skfem import Basis, BilinearForm, ElementTriP1, ElementTriP2, ElementVector, LinearForm
+    from skfem import (
+        Basis,
+        BilinearForm,
+        ElementTriP1,
+        ElementTriP2,
+        ElementVector,
+        FacetBasis,
+        LinearForm,
+    )
 
     options = options or Options2D()
     t_end_s = require_positive("t_end_s", t_end_s, "s")
@@ -197,6 +236,12 @@ def simulate_2d(
 
     area = (x1 - x0) * (y1 - y0)
     q_box = box_form.assemble(basis) / area
+    # the open cut: int_{x=0} v_x ds, the boundary term of the active stress (see above)
+    keep_cut_term = cell.left == "open" and cell.cut == "passive"
+    if keep_cut_term:
+        cut_facets = mesh.facets_satisfying(lambda x: np.isclose(x[0], 0.0), boundaries_only=True)
+        cut_basis = FacetBasis(mesh, basis.elem, facets=cut_facets)
+        f_cut = LinearForm(lambda v, _: v[0]).assemble(cut_basis)
     # boundary conditions
     comp = np.zeros(basis.N, dtype=int)
     comp[basis.nodal_dofs[1]] = 1
@@ -260,6 +305,8 @@ def simulate_2d(
         rhs = -(B.T @ (Wk * total.ravel())) - (cell.gamma_Pa_s_per_um2 / dt) * (
             M @ (a1 * u[0] + a2 * u[1])
         )
+        if keep_cut_term:  # sigma_a at x = 0 (inside the activation region)
+            rhs -= (protocol.sigma_out(t[n]) + protocol.sigma_0(t[n])) * f_cut
         u_new = np.zeros(basis.N)
         u_new[free] = lu.solve(rhs[free])
         if not np.all(np.isfinite(u_new)):
