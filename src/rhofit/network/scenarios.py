@@ -314,11 +314,15 @@ def flow_calibration(
     on [-Lx, Lx] x [-Ly, Ly], boundary held, dipoles on the links along x in |x| < l0 (a
     uniaxial active stress σ0 along x). Its continuum twin is :class:`HalfCell2D` with a
     Maxwell activation region, mirrored at x = 0, sides and end fixed, and ν = 1/4 with
-    the mapping factor c = 4/3, which give it the lattice's elastic constants. Flow: the
-    mean x velocity (nm/s, negative: towards the activation region) in the box
+    the mapping factor c = 4/3, which give it the lattice's elastic constants. Beside it
+    the seed's own continuum side of Fig. 3d, the half cell of Suppl. Note Fig. 5B with
+    the same constants: Newtonian activation region and the open cut at x = 0 (zero
+    passive traction, seed eq. 1.38; :mod:`rhofit.twod.solver`), sides and end fixed.
+    Flow: the mean x velocity (nm/s, negative: towards the activation region) in the box
     l0 < |x| < l0 + w, |y| < Ly/2, mirrored. Summary per network: the difference from the
-    continuum over time relative to the continuum's peak: median, 90th percentile and
-    largest (the lattice snaps now and then under the activation: short spikes).
+    twin over time relative to the twin's peak: median, 90th percentile and largest (the
+    lattice snaps now and then under the activation: short spikes); ``half_cell_*``: the
+    same against the seed's half cell.
     """
     from rhofit.twod import HalfCell2D, Options2D, simulate_2d
     from rhofit.twod.solver import default_box
@@ -332,11 +336,25 @@ def flow_calibration(
         cell, protocol, t_end_s, Options2D(h_um=h_um, dt_s=dt_s),
         box_um=default_box(cell, box_width_um),
     )  # fmt: skip
+    half_cell = HalfCell2D(
+        E_Pa, eta_Pa_s, gamma_Pa_s_per_um2, Lx_um, Ly_um, l0_um, nu=LATTICE_NU, mu=0.5,
+    )  # fmt: skip
+    half = simulate_2d(
+        half_cell, protocol, t_end_s, Options2D(h_um=h_um, dt_s=dt_s),
+        box_um=default_box(half_cell, box_width_um),
+    )  # fmt: skip
     t = np.arange(0.0, t_end_s + record_every_s / 2, record_every_s)
     cont = np.interp(t, res.t_s, res.box_flow_um_per_s) * 1e3
-    frames = [pd.DataFrame({"source": "continuum (2D twin)", "t_s": t, "flow_nm_per_s": cont})]
+    cont_half = np.interp(t, half.t_s, half.box_flow_um_per_s) * 1e3
+    frames = [
+        pd.DataFrame({"source": "continuum (2D twin)", "t_s": t, "flow_nm_per_s": cont}),
+        pd.DataFrame(
+            {"source": "continuum (seed's half cell)", "t_s": t, "flow_nm_per_s": cont_half}
+        ),
+    ]
     rows = []
     peak = float(np.abs(cont).max())
+    peak_half = float(np.abs(cont_half).max())
     for kind in LINKS:
         params = NetworkParameters(
             E_Pa, eta_Pa_s, gamma_Pa_s_per_um2, c=LATTICE_C, background_E=1.0,
@@ -350,12 +368,16 @@ def flow_calibration(
         frames.append(pd.DataFrame({"source": f"network ({kind})", "t_s": t,
                                     "flow_nm_per_s": flow}))  # fmt: skip
         diff = np.abs(flow - cont)
+        diff_half = np.abs(flow - cont_half)
         rows.append({
             "source": f"network ({kind})", "continuum_peak_nm_per_s": peak,
             "max_difference_nm_per_s": float(np.nanmax(diff)),
             "max_difference_relative": float(np.nanmax(diff)) / peak,
             "median_difference_relative": float(np.nanmedian(diff)) / peak,
             "p90_difference_relative": float(np.nanquantile(diff, 0.9)) / peak,
+            "half_cell_peak_nm_per_s": peak_half,
+            "half_cell_median_difference_relative": float(np.nanmedian(diff_half)) / peak_half,
+            "half_cell_p90_difference_relative": float(np.nanquantile(diff_half, 0.9)) / peak_half,
             "n_vertices": int(net.mesh.alive.sum()), "n_steps": run.n_steps,
             "wall_s": run.wall_s, **run.stats,
         })  # fmt: skip

@@ -16,6 +16,7 @@ __all__ = [
 
 _STYLE = {
     "continuum": dict(color="black", lw=1.0, ls="-"),
+    "continuum (seed's half cell)": dict(color="grey", lw=1.6, ls="-"),
     "network (cable)": dict(color="tab:red", lw=1.2, ls="--"),
     "network (spring)": dict(color="tab:blue", lw=1.2, ls=":"),
 }
@@ -47,18 +48,23 @@ def calibration_figure(flow: pd.DataFrame, summary: pd.DataFrame, pulse, title: 
 
     sm = summary.set_index("source")
     rel = {
-        src: f"off the continuum by {r.median_difference_relative:.0%} of its peak (median), "
+        src: f"off the twin by {r.median_difference_relative:.0%} of its peak (median), "
         f"< {r.p90_difference_relative:.0%} 90 % of the time"
         for src, r in sm.iterrows()
     }
-    fig, ax = plt.subplots(figsize=(7.0, 3.8))
+    if "half_cell_p90_difference_relative" in sm:
+        for src, r in sm.iterrows():
+            rel[src] += (f"; off the half cell by {r.half_cell_median_difference_relative:.0%}"
+                         f", < {r.half_cell_p90_difference_relative:.0%}")  # fmt: skip
+    fig, ax = plt.subplots(figsize=(7.0, 4.8))
     ax.axvspan(*pulse, color="tab:blue", alpha=0.08, lw=0, label="activation")
     for src, g in flow.groupby("source", sort=False):
         label = src if src not in rel else f"{src}: {rel[src]}"
-        ax.plot(g.t_s, g.flow_nm_per_s, label=label, **_STYLE.get(src.split(" (2D")[0], {}))
+        style = _STYLE.get(src, _STYLE.get(src.split(" (2D")[0], {}))
+        ax.plot(g.t_s, g.flow_nm_per_s, label=label, **style)
     ax.axhline(0.0, color="grey", lw=0.6)
     ax.set(xlabel="time (s)", ylabel="mean x velocity in the box (nm/s)", title=title)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.16))
     fig.tight_layout()
     return fig
 

@@ -8,7 +8,10 @@ import pandas as pd
 __all__ = ["flow_figure", "work_precision_2d_figure"]
 
 _STYLE = {
-    "2d": dict(color="tab:blue", lw=1.8, label="2D half cell (seed: Newtonian activation region)"),
+    "2d": dict(
+        color="tab:blue", lw=1.8, label="2D half cell (seed: Newtonian activation region, open cut)"
+    ),
+    "2d slip sides": dict(color="tab:green", lw=1.0, ls="-.", label="2D half cell, sliding sides"),
     "2d strip": dict(color="tab:orange", lw=1.2, ls="--", label="2D strip (y-independent)"),
     "1d": dict(color="black", lw=0.9, ls=":", label="1D glass bar (exact)"),
 }

@@ -5,6 +5,7 @@ solver's error against run time for the verification report."""
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -41,19 +42,19 @@ def flow_comparison(
 ) -> pd.DataFrame:
     """Mean x velocity (nm/s; negative: towards the activation region) in the flow box.
 
-    Sources: ``2d`` (the seed's half cell as given), ``2d strip`` (the same cell with a
-    Maxwell activation region, mirrored at x = 0 and sliding sides: y-independent) and
-    ``1d`` (the glass bar with a fixed end, exact solver, averaged over the box's x range).
-    The strip and the bar are the same problem, so their curves must coincide; the
+    Sources: ``2d`` (the seed's half cell as given: with its defaults, Newtonian
+    activation region, open cut with zero passive traction, fixed sides), ``2d slip sides``
+    (the same with sliding sides: what holding the sides does), ``2d strip`` (the same cell
+    with a Maxwell activation region, mirrored at x = 0 and sliding sides: y-independent)
+    and ``1d`` (the glass bar with a fixed end, exact solver, averaged over the box's x
+    range). The strip and the bar are the same problem, so their curves must coincide; the
     difference between ``2d`` and ``1d`` is what the seed's modifications (Newtonian
-    activation region, open left side, fixed sides) change.
+    activation region, open cut, fixed sides) change.
     """
     box = default_box(cell, box_width_um)
     seed = simulate_2d(cell, protocol, t_end_s, options, box_um=box)
-    strip_cell = HalfCell2D(
-        cell.E_Pa, cell.eta_Pa_s, cell.gamma_Pa_s_per_um2, cell.Lx_um, cell.Ly_um, cell.l0_um,
-        cell.nu, cell.mu, activation="maxwell", left="symmetric", sides="slip",
-    )  # fmt: skip
+    slip = simulate_2d(replace(cell, sides="slip"), protocol, t_end_s, options, box_um=box)
+    strip_cell = replace(cell, activation="maxwell", left="symmetric", sides="slip")
     strip = simulate_2d(strip_cell, protocol, t_end_s, options, box_um=box)
     t = seed.t_s
     x = np.linspace(box[0], box[1], 16)
@@ -69,6 +70,7 @@ def flow_comparison(
         pd.DataFrame({"source": name, "t_s": t, "flow_nm_per_s": 1e3 * v})
         for name, v in (
             ("2d", seed.box_flow_um_per_s),
+            ("2d slip sides", slip.box_flow_um_per_s),
             ("2d strip", strip.box_flow_um_per_s),
             ("1d", v1),
         )
