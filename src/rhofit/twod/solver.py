@@ -242,19 +242,15 @@ def simulate_2d(
         cut_facets = mesh.facets_satisfying(lambda x: np.isclose(x[0], 0.0), boundaries_only=True)
         cut_basis = FacetBasis(mesh, basis.elem, facets=cut_facets)
         f_cut = LinearForm(lambda v, _: v[0]).assemble(cut_basis)
-    # boundary conditions
-    comp = np.zeros(basis.N, dtype=int)
-    comp[basis.nodal_dofs[1]] = 1
-    if basis.facet_dofs.size:
-        comp[basis.facet_dofs[1]] = 1
-    X, Y = basis.doflocs
+    # held unknowns (u^1 = u_x, u^2 = u_y): far end (eq. 1.35), sides (eq. 1.36 or slip),
+    # u_x at a mirrored left side; the open cut is natural (see the module docstring)
     tol = 1e-9 * max(cell.Lx_um, cell.Ly_um)
-    fixed = np.isclose(X, cell.Lx_um, atol=tol)
-    side = np.isclose(np.abs(Y), cell.Ly_um, atol=tol)
-    fixed |= side if cell.sides == "fixed" else side & (comp == 1)
+    end = basis.get_dofs(lambda x: np.isclose(x[0], cell.Lx_um, atol=tol))
+    sides = basis.get_dofs(lambda x: np.isclose(np.abs(x[1]), cell.Ly_um, atol=tol))
+    held = [end.all(), sides.all() if cell.sides == "fixed" else sides.all("u^2")]
     if cell.left == "symmetric":
-        fixed |= np.isclose(X, 0.0, atol=tol) & (comp == 0)
-    free = np.flatnonzero(~fixed)
+        held.append(basis.get_dofs(lambda x: np.isclose(x[0], 0.0, atol=tol)).all("u^1"))
+    free = np.setdiff1d(np.arange(basis.N), np.concatenate(held))
     t_setup = time.perf_counter()
 
     def system(order):
