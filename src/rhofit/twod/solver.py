@@ -41,7 +41,7 @@ rhofit used before, not the seed's) sets the *total* traction to zero,
 :math:`(\sigma + \sigma_a e_x\otimes e_x)n = 0`: the boundary term is dropped, which adds a
 line force :math:`+\sigma_a(0, t)` at the cut that pulls it into the cell (the passive
 stress at the cut is then :math:`-\sigma_a`). With ``left="symmetric"`` the x component is
-held at x = 0 and the two conditions coincide. Discretised (BDF, eq. 1.19 in time):
+held at x = 0 and the two conditions coincide. Discretised (BDF on the time grid of eq. 1.19):
 
 .. math::
 
