@@ -43,6 +43,14 @@ fit:
   # that hits either ends with status time_limit and the best point it had seen
   time_budget_s: 300
   evaluation_budget_s: 30
+  # error model: ar1 (AR(1) errors along each marked path and in time along a strain-energy
+  # trace, rho estimated from the residuals, generalised least squares) or iid
+  error_model: ar1
+  # a fit that does not beat the model without motion (kymograph) or without a light
+  # response (strain energy) at this level is no_signal; whitened residuals whose lag-1
+  # correlation or runs test are significant at this level mark a misfit
+  signal_alpha: 0.01
+  misfit_alpha: 0.01
   # The data fix only combinations of the parameters (docs/model.md): kymographs see
   # tau = eta/E, ell = sqrt(c eta/gamma), sigma/gamma and the time constants; strain
   # energy (lp fixed) sees tau and sigma^2/E. One parameter per scene sets the absolute

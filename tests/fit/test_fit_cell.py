@@ -30,7 +30,18 @@ TRUTH = dict(
 SHEET_HEADER = "cell_id\tcondition\tscene\tdata\tL_um\tl0_um\tpulses\twidth_um\n"
 
 
-def _kymograph_cell(tmp_path, rng, noise=0.05, n_paths=6, n_points=10, truth=TRUTH):
+def _marking_errors(rng, n, sd, rho):
+    """AR(1) errors along a path (rho = 0: independent)."""
+    e = np.empty(n)
+    e[0] = rng.normal(0, sd)
+    for k in range(1, n):
+        e[k] = rho * e[k - 1] + np.sqrt(1 - rho**2) * rng.normal(0, sd)
+    return e
+
+
+def _kymograph_cell(
+    tmp_path, rng, noise=0.05, n_paths=6, n_points=10, truth=TRUTH, rho=0.0, motion=True
+):
     bar = MaxwellBar(
         "glass",
         E_Pa=truth["E_Pa"],
@@ -60,7 +71,9 @@ def _kymograph_cell(tmp_path, rng, noise=0.05, n_paths=6, n_points=10, truth=TRU
             {
                 "path_id": f"p{j}",
                 "t_s": t,
-                "x_um": X[j] + u.displacement_um[:, j] + rng.normal(0, noise, t.size),
+                "x_um": X[j]
+                + (u.displacement_um[:, j] if motion else 0.0)
+                + _marking_errors(rng, t.size, noise, rho),
             }
         )
         for j in range(X.size)
@@ -72,7 +85,7 @@ def _kymograph_cell(tmp_path, rng, noise=0.05, n_paths=6, n_points=10, truth=TRU
     return cell
 
 
-def _energy_cell(tmp_path, rng, noise=0.005, tau_s=5454.0):
+def _energy_cell(tmp_path, rng, noise=0.005, tau_s=5454.0, drift=0.0, scale=1.0, offset=0.0):
     bar = MaxwellBar(
         "substrate",
         E_Pa=2300.0,
@@ -86,6 +99,7 @@ def _energy_cell(tmp_path, rng, noise=0.005, tau_s=5454.0):
     prot = StressProtocol(3000.0, pulses)
     t = np.arange(10.0, 2700.0, 10.0)
     w = simulate(bar, prot, Request(t_s=t, strain_energy=True), "exact").strain_energy_pJ
+    w = offset + scale * w * (1.0 + drift * np.sin(np.pi * t / t[-1]))  # a drift the model lacks
     pd.DataFrame({"t_s": t, "strain_energy_pJ": w + rng.normal(0, noise, t.size)}).to_csv(
         tmp_path / "w.csv", index=False
     )
@@ -281,3 +295,37 @@ def test_one_slow_evaluation_ends_the_fit(tmp_path):
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=2, evaluation_budget_s=1e-6))
     assert "fit.evaluation_budget_s" in fit.meta["status"]
     assert fit.meta["nfev"] <= 3
+
+
+def test_correlated_marking_errors_are_estimated_and_not_a_misfit(tmp_path):
+    cell = _kymograph_cell(tmp_path, np.random.default_rng(21), n_points=13, rho=0.7)
+    fit = fit_cell(cell, TABLE, FitOptions(n_starts=2))
+    assert fit.meta["error_model"] == "ar1"
+    assert 0.4 < fit.meta["rho"] < 0.9
+    assert fit.meta["noise_sd"] == pytest.approx(0.05, rel=0.4)
+    assert not fit.meta["misfit"] and "misfit" not in fit.meta["status"]
+    iid = fit_cell(cell, TABLE, FitOptions(n_starts=2, error_model="iid", profiles=False))
+    assert iid.meta["rho"] == 0.0
+
+
+def test_a_drift_the_model_does_not_have_is_a_misfit(tmp_path):
+    cell = _energy_cell(tmp_path, np.random.default_rng(22), drift=0.15)
+    fit = fit_cell(cell, TABLE, FitOptions(n_starts=1, profiles=False))
+    assert fit.meta["misfit"] and "misfit" in fit.meta["status"]
+    assert fit.meta["misfit_p"] < 0.01 and fit.meta["rho"] > 0.3  # AR(1) alone cannot hide it
+
+
+def test_a_flat_trace_has_no_signal_and_nothing_identifiable(tmp_path):
+    cell = _energy_cell(tmp_path, np.random.default_rng(23), scale=0.0, offset=0.1)
+    fit = fit_cell(cell, TABLE, FitOptions(n_starts=2, time_budget_s=60))
+    assert fit.meta["status"].startswith("no_signal")
+    assert not (fit.parameters.identifiability == "identifiable").any()
+    assert fit.meta["time_total_s"] < 60
+
+
+def test_a_motionless_kymograph_has_no_signal_within_a_minute(tmp_path):
+    cell = _kymograph_cell(tmp_path, np.random.default_rng(24), n_points=13, motion=False)
+    fit = fit_cell(cell, TABLE, FitOptions(n_starts=4, time_budget_s=60))
+    assert "no_signal" in fit.meta["status"] or "time_limit" in fit.meta["status"]
+    assert not (fit.parameters.identifiability == "identifiable").any()
+    assert fit.meta["time_total_s"] < 65

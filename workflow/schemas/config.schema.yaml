@@ -51,6 +51,9 @@ properties:
       bound_margin: {type: number, minimum: 0}
       time_budget_s: {type: number, exclusiveMinimum: 0}
       evaluation_budget_s: {type: number, exclusiveMinimum: 0}
+      error_model: {enum: [ar1, iid]}
+      signal_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
     additionalProperties: false
   verification:
     type: object

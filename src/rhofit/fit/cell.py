@@ -40,12 +40,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from scipy.stats import f as f_dist
 
 from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
 from rhofit.fit.coords import EnergyCoords, KymographCoords
 from rhofit.fit.energy import EnergyObjective
 from rhofit.fit.kymograph import KymographObjective
-from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart
+from rhofit.fit.noise import AR1, diagnostics
+from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart, nelder_mead
 from rhofit.fit.parameters import PULSE_IDS, ParameterSpec
 from rhofit.fit.profiles import (
     flat_profile,
@@ -162,10 +164,23 @@ def fit_cell(
             0, nom[nl], nom[nl], math.nan, budget.evaluations, "time_limit", str(exc)
         )
     ev = raw.evaluate(best.x)  # outside the budget: the reported point is always evaluated
-    theta = ev.theta
     status = best.status
+    signal_p = _signal_p(raw, ev, len(coords.names) + raw.n_nuisance)
+    rho = 0.0
+    if options.error_model == "ar1" and status != "time_limit":
+        best, ev, status = _refit_ar1(raw, obj, best, ev, lo[nl], hi[nl], options, progress)
+        rho = raw.noise.rho
+    elif options.error_model not in ("ar1", "iid"):
+        msg = f"fit.error_model must be ar1 or iid, got {options.error_model!r}"
+        raise ValueError(msg)
+    theta = ev.theta
     if status == "time_limit":
         status = f"time_limit ({budget.exceeded})"
+    no_signal = signal_p > options.signal_alpha
+    if no_signal:
+        status = "no_signal" if status == "converged" else f"no_signal; {status}"
+    adequacy = diagnostics(raw.noise, ev.residuals)
+    misfit = adequacy["misfit_p"] < options.misfit_alpha
     margin = options.bound_margin
     at_lo, at_hi = theta - lo < margin, hi - theta < margin
     if np.any(at_lo | at_hi) and status == "converged":
@@ -194,8 +209,8 @@ def fit_cell(
         )
         if grad is not None:
             targets[name] = grad
-    timed_out = status.startswith("time_limit")
-    if options.profiles and not timed_out:
+    timed_out = "time_limit" in status
+    if options.profiles and not timed_out and not no_signal:
         try:
             if progress:
                 progress("Gauss-Newton Hessian of the coordinates")
@@ -220,7 +235,7 @@ def fit_cell(
     pspecs = _physical_specs(obj, scene_specs)
     pids = list(pspecs)
     structural, flat, null = set(), {}, np.zeros((len(pids), 0))
-    if options.profiles and not timed_out:
+    if options.profiles and not timed_out and not no_signal:
         if progress:
             progress("null directions of the physical parameters")
         psi = np.log10([phys[p] for p in pids])
@@ -252,13 +267,15 @@ def fit_cell(
     bounds_hit |= {name: str(side) for name, side in zip(coords.names, sides, strict=True) if side}
     if bounds_hit and status == "converged":
         status = "at_bound"
+    if misfit:
+        status = "misfit" if status == "converged" else f"{status}; misfit"
     t_end = time.perf_counter()
     rows = _rows(
         cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, threshold, targets
     )
     for row in rows:
         row["bound"] = bounds_hit.get(row["parameter"], "")
-        if row["bound"] and row["identifiability"] == "identifiable":
+        if (row["bound"] or no_signal) and row["identifiability"] == "identifiable":
             row["identifiability"] = "practically_non_identifiable"
     prof_rows = [
         dict(parameter=name, value=10.0**v, delta_f=d)
@@ -277,7 +294,17 @@ def fit_cell(
         "rss": ev.rss,
         "n_points": obj.n,
         "n_parameters": n_par,
-        "noise_sd": math.sqrt(ev.rss / max(obj.n - n_par, 1)),
+        # the marginal sd of the errors (the whitened residuals are the innovations)
+        "noise_sd": math.sqrt(ev.rss / max(obj.n - n_par, 1) / (1.0 - rho**2)),
+        "error_model": options.error_model,
+        "rho": rho,
+        "loglik": _loglik(ev, obj.n, raw.noise),
+        "signal_p": signal_p,
+        "residual_lag1": adequacy["lag1"],
+        "runs_p": adequacy["runs_p"],
+        "lag1_p": adequacy["lag1_p"],
+        "misfit_p": adequacy["misfit_p"],
+        "misfit": bool(misfit),
         "interval_threshold": threshold,
         "status": status,
         "nfev": obj.nevals,
@@ -303,6 +330,48 @@ def fit_cell(
     return CellFit(
         cell, pd.DataFrame(rows), obj.curves(ev), starts_df, pd.DataFrame(prof_rows), meta
     )
+
+
+def _signal_p(obj, ev, n_par: int) -> float:
+    """F test of the fit against the model without motion (or without a light response).
+
+    p-value of (RSS0 - RSS) / (p - p0) over RSS / (n - p), with the independent-error RSS of
+    the first fit; 1 when the model explains nothing (or there is nothing to explain).
+    """
+    rss0, p0 = obj.null_rss()
+    rss, n = ev.rss, obj.n
+    if not (rss0 > 1e-300) or rss >= rss0 or n <= n_par or n_par <= p0:
+        return 1.0
+    if rss <= 1e-300:
+        return 0.0
+    F = ((rss0 - rss) / (n_par - p0)) / (rss / (n - n_par))
+    return float(f_dist.sf(F, n_par - p0, n - n_par))
+
+
+def _loglik(ev, n: int, noise: AR1) -> float:
+    """Gaussian log-likelihood at the estimate, the noise variance profiled out."""
+    return -0.5 * (n * math.log(max(ev.rss, 1e-300) / n) + n * (1 + math.log(2 * math.pi))) + (
+        -0.5 * noise.log_term()
+    )
+
+
+def _refit_ar1(raw, obj, best, ev, lo, hi, options, progress):
+    """Feasible GLS: rho from the independent-error fit, then the optimum refined under it."""
+    rho = raw.noise.estimate(ev.residuals)
+    if rho == 0.0:
+        return best, ev, best.status
+    raw.noise.rho = rho
+    if progress:
+        progress(f"error model: AR(1) with rho = {rho:.3f}; refining")
+    try:
+        x, f, nfev, status, msg = nelder_mead(
+            lambda x: obj.evaluate(x).f, best.x, lo, hi, options, step=0.5 * options.simplex_step
+        )
+    except FitTimeLimit as exc:
+        x, status, msg, nfev = best.x, "time_limit", str(exc), 0
+    ev = raw.evaluate(x)
+    best = StartResult(best.index, best.x0, x, ev.f, best.nfev + nfev, status, msg)
+    return best, ev, status
 
 
 def _open_at_bounds(prof, a: np.ndarray, at_lo: np.ndarray, at_hi: np.ndarray) -> None:

@@ -2,7 +2,7 @@ r"""The strain-energy objective (substrate scene).
 
 .. math::
 
-    r_i = W_i - W(t_i), \qquad f = n \log(\mathrm{RSS}/n) \quad (\mathrm{RSS\ in\ pJ}^2),
+    r_i = W_i - W(t_i), \qquad f = n \log(\lVert A r\rVert^2/n) \quad (\mathrm{pJ}^2),
 
 with W from the modal solution (:func:`rhofit.solvers.simulate`, ``exact``) for the physical
 parameters of the coordinates (:class:`~rhofit.fit.coords.EnergyCoords`), after the cell's
@@ -10,7 +10,9 @@ history of the background stress. ``observable="substrate"`` compares the data w
 substrate's share of W (what traction-force microscopy measures,
 :meth:`rhofit.model.BanerjeeMarchetti.substrate_share`), ``"coupling"`` with all of it.
 Every coordinate is a Nelder–Mead dimension. :math:`f` is :math:`-2\log` of the Gaussian
-likelihood with the noise variance profiled out (up to a constant).
+likelihood with the noise variance profiled out (up to a constant); A is the Prais–Winsten
+transform of the AR(1) error model in time (:mod:`rhofit.fit.noise`; the identity while its
+rho is 0).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import pandas as pd
 
 from rhofit.fit.coords import EnergyCoords
 from rhofit.fit.evaluation import Evaluation, check_finite
+from rhofit.fit.noise import AR1
 from rhofit.io.sheet import Cell
 from rhofit.model import BanerjeeMarchetti, MaxwellBar
 from rhofit.protocol import Pulse, StressProtocol
@@ -55,6 +58,7 @@ class EnergyObjective:
         self.t = trace["t_s"].to_numpy()
         self.w = trace["strain_energy_pJ"].to_numpy()
         self.n = self.t.size
+        self.noise = AR1(np.zeros(self.n, dtype=int), self.t)  # AR(1) in time; rho = 0: iid
         self.n_nuisance = 0
         self.nonlinear = list(coords.names)
         self.linear: list[str] = []
@@ -102,16 +106,21 @@ class EnergyObjective:
         self.nevals += 1
         theta = np.asarray(theta, dtype=float)
         phys = self.coords.to_physical(theta)
-        res = self.w - self.predict(phys)
+        res = self.noise.whiten(self.w - self.predict(phys))
         rss = float(res @ res)
         check_finite(rss, self.cell, phys)
         f = self.n * math.log(max(rss, 1e-300) / self.n)
         return Evaluation(f, rss, theta, res, {})
 
+    def null_rss(self) -> tuple[float, int]:
+        """RSS and fitted values of the model without a light response: a constant."""
+        r = self.w - self.w.mean()
+        return float(r @ r), 1
+
     def evaluate_physical(self, phys: dict[str, float]) -> np.ndarray:
         """Residuals at physical parameters, computed with them directly."""
         self.nevals += 1
-        res = self.w - self.predict(phys)
+        res = self.noise.whiten(self.w - self.predict(phys))
         check_finite(float(res @ res), self.cell, phys)
         return res
 

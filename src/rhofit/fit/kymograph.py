@@ -5,7 +5,10 @@ through the reference position :math:`X_p`:
 
 .. math::
 
-    r_{pi} = x_{pi} - X_p - u(X_p, t_{pi}), \qquad f = n \log(\mathrm{RSS}/n).
+    r_{pi} = x_{pi} - X_p - u(X_p, t_{pi}), \qquad f = n \log(\lVert W r\rVert^2/n),
+
+with W the Prais–Winsten transform of the AR(1) error model along each path
+(:mod:`rhofit.fit.noise`; the identity while its rho is 0, the independent-error fit).
 
 On glass u is linear in the stresses divided by the friction,
 :math:`s_j = \sigma_j/\gamma` (µm²/s), :math:`u = \sum_j s_j U_j(X, t; \tau, \ell,
@@ -16,7 +19,7 @@ dimensions) and solves, for them, the reference positions :math:`X_p` and the
 Jacobian :math:`\partial r/\partial X_p = -(1 + \partial_X u)`,
 :math:`\partial r/\partial s_j = -U_j`), the :math:`s_j` kept within their bounds,
 warm-started from the previous evaluation. Any :math:`s_j` can be held fixed instead (for
-its profile).
+its profile). The Gauss–Newton steps solve the whitened problem (W J, W r).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import pandas as pd
 
 from rhofit.fit.coords import STRESSES, KymographCoords, friction_name
 from rhofit.fit.evaluation import Evaluation, check_finite
+from rhofit.fit.noise import AR1
 from rhofit.io.sheet import Cell
 from rhofit.model import MaxwellBar
 from rhofit.protocol import Pulse, StressProtocol
@@ -62,6 +66,8 @@ class KymographObjective:
         first = paths.groupby("path_id", sort=False)["x_um"].first()
         self.X0 = first.reindex(self.path_ids).to_numpy()
         self.n_nuisance = len(self.path_ids)
+        # the error model: AR(1) along each path in the order of its marks (rho = 0: iid)
+        self.noise = AR1(self.p_idx, paths["t_s"].to_numpy())
         names = coords.names
         self.linear = [n for n in names if n in LINEAR]
         self.nonlinear = [n for n in names if n not in LINEAR]
@@ -191,7 +197,8 @@ class KymographObjective:
             J = np.zeros((n, m + len(free)))
             J[rows, p] = dudx
             J[:, m:] = A
-            delta, *_ = np.linalg.lstsq(J, r, rcond=None)
+            w = self.noise
+            delta, *_ = np.linalg.lstsq(w.whiten(J), w.whiten(r), rcond=None)
             X_new = np.clip(X + delta[:m], -L, L)
             s_new = np.clip(s + delta[m:], lo, hi) if free else s
             # Gauss-Newton converges quadratically here: after a step below 1e-5 um (and 1e-5
@@ -213,7 +220,7 @@ class KymographObjective:
             svals[name] = w * svals[base]
         svals |= const
         model = sum(svals[name] * U[name] for name in U)
-        res = self.x_obs - X[p] - model
+        res = self.noise.whiten(self.x_obs - X[p] - model)
         rss = float(res @ res)
         theta = np.empty(len(self.coords.names))
         theta[self.nl_pos] = theta_nl
@@ -225,6 +232,13 @@ class KymographObjective:
         return Evaluation(
             f, rss, theta, res, {"X_um": X, "iterations": iterations, "truncation": trunc}
         )
+
+    def null_rss(self) -> tuple[float, int]:
+        """RSS and fitted values of the model without motion: each path at its mean."""
+        m = len(self.path_ids)
+        means = np.bincount(self.p_idx, self.x_obs, m) / np.bincount(self.p_idx, minlength=m)
+        r = self.x_obs - means[self.p_idx]
+        return float(r @ r), m
 
     def evaluate_physical(self, phys: dict[str, float]) -> np.ndarray:
         """Residuals at physical parameters, computed with them directly (X solved only).
@@ -240,15 +254,16 @@ class KymographObjective:
         L = self.cell.L_um
         X = np.clip(self.X0.copy(), -L, L)
         p, ti, m = self.p_idx, self.t_idx, X.size
+        w = self.noise
         for _ in range(30):
             u, e = fld.displacement_and_strain(X)
-            r = self.x_obs - X[p] - u[ti, p]
-            d = 1.0 + e[ti, p]
+            r = w.whiten(self.x_obs - X[p] - u[ti, p])
+            d = w.whiten(1.0 + e[ti, p])  # W keeps each path's column within its path
             step = np.bincount(p, r * d, minlength=m) / np.bincount(p, d * d, minlength=m)
             X = np.clip(X + step, -L, L)
             if np.max(np.abs(step)) < 1e-5:
                 break
-        res = self.x_obs - X[p] - fld.displacement(X)[ti, p]
+        res = w.whiten(self.x_obs - X[p] - fld.displacement(X)[ti, p])
         check_finite(float(res @ res), self.cell, phys)
         return res
 

@@ -58,6 +58,14 @@ class FitOptions:
     # an estimate within this many decades of a bound (of its coordinate, or of a physical
     # parameter in the table) is at the bound: status at_bound, interval open on that side
     bound_margin: float = 0.01
+    # error model of the data: "ar1" (AR(1) along each path / the trace, rho estimated
+    # from the residuals, generalised least squares) or "iid" (independent errors)
+    error_model: str = "ar1"
+    # significance levels: a fit that does not beat the model without motion / without a
+    # light response (F test) is no_signal; residual runs fewer than chance (runs test, after
+    # the error model) mark a misfit
+    signal_alpha: float = 0.01
+    misfit_alpha: float = 0.01
     # how long the background stress has acted before t = 0, per scene (s or inf), for
     # cells whose sheet row gives none; 0: the seed's start from rest
     history_s: dict = field(default_factory=lambda: {"kymograph": 0.0, "strain_energy": 0.0})

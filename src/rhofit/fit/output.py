@@ -60,6 +60,9 @@ def fit_options(cfg: dict | None) -> FitOptions:
         "bound_margin": "bound_margin",
         "time_budget_s": "time_budget_s",
         "evaluation_budget_s": "evaluation_budget_s",
+        "error_model": "error_model",
+        "signal_alpha": "signal_alpha",
+        "misfit_alpha": "misfit_alpha",
     }
     for key, attr in simple.items():
         if key in cfg:

@@ -1,0 +1,146 @@
+r"""The error model of the data, and the diagnostics of the residuals it leaves.
+
+Hand-marked paths do not have independent errors: a person clicking along a fibre drifts
+to one side of it for several marks, and a strain-energy trace carries slow drifts of its
+own. rhofit models this as an AR(1) process along each series (a kymograph path in time
+order; the whole strain-energy trace),
+
+.. math::
+
+    e_1 \sim N(0, \sigma^2), \qquad e_k = \rho\, e_{k-1} + \sqrt{1 - \rho^2}\,\epsilon_k,
+
+in the order of the marks (not of their times: marks are clicked in order, and the
+correlation is that of the hand). A constant offset per path is absorbed by the path's
+reference position. The likelihood is that of generalised least squares, with the
+Prais–Winsten transform :math:`W` (per series :math:`(We)_1 = \sqrt{1-\rho^2}\,e_1`,
+:math:`(We)_k = e_k - \rho e_{k-1}`), which makes the errors independent:
+
+.. math::
+
+    f = n \log(\mathrm{RSS}_W / n) - m \log(1 - \rho^2),
+    \qquad \mathrm{RSS}_W = \lVert W r \rVert^2,
+
+(:math:`-2\log L` with the noise variance profiled out, m series). :math:`\rho` is
+estimated from the residuals of the independent-error fit (feasible GLS, Cochrane–Orcutt's
+two steps): the pooled lag-1 autocorrelation, corrected for the bias of short series whose
+mean was fitted (:math:`E\hat\rho \approx \rho - (1 + 3\rho)/n_s`, Marriott and Pope 1954),
+clipped to [0, ``RHO_MAX``]; the fit is then refined under it and the profiles are walked
+on the GLS likelihood.
+
+Diagnostics (:func:`diagnostics`): on the whitened residuals, which are independent when
+the model and its error model describe the record, (i) the pooled lag-1 autocorrelation,
+two-sided, :math:`z = (r_1 + 1/n_s)\sqrt{n}` (corrected for the series means); (ii) the
+Wald–Wolfowitz runs test of their signs, series by series and combined, one-sided (too few
+runs: long stretches of one sign). Their Bonferroni-combined p-value ``misfit_p`` below
+``fit.misfit_alpha`` marks a misfit: structure the error model does not explain, so the
+model does not describe the record. A slow drift shows in both ways: unwhitened it gives
+long runs; the AR(1) fit then takes a large rho, and the whitened residuals are
+anti-correlated (over-differenced).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.stats import norm
+
+__all__ = ["AR1", "RHO_MAX", "diagnostics", "runs_test"]
+
+#: largest correlation the error model accepts; beyond it the residuals are structure
+RHO_MAX = 0.9
+
+
+class AR1:
+    """AR(1) errors along series (``groups``, in the given ``order`` within each)."""
+
+    def __init__(self, groups: np.ndarray, order: np.ndarray) -> None:
+        groups = np.asarray(groups)
+        idx = np.lexsort((np.asarray(order, dtype=float), groups))
+        prev = np.full(groups.size, -1)
+        same = groups[idx[1:]] == groups[idx[:-1]]
+        prev[idx[1:][same]] = idx[:-1][same]
+        self.prev = prev
+        self.first = prev < 0
+        self.n_series = int(np.count_nonzero(self.first))
+        self.n = groups.size
+        self.rho = 0.0
+        self._idx = idx
+
+    def whiten(self, v: np.ndarray) -> np.ndarray:
+        """W v (v of shape (n,) or (n, k)), the Prais–Winsten transform; v itself if rho = 0."""
+        if self.rho == 0.0:
+            return v
+        v = np.asarray(v, dtype=float)
+        out = v.copy()
+        rest = ~self.first
+        out[rest] = v[rest] - self.rho * v[self.prev[rest]]
+        out[self.first] = math.sqrt(1.0 - self.rho**2) * v[self.first]
+        return out
+
+    def log_term(self) -> float:
+        """:math:`-m\\log(1 - \\rho^2)`, the determinant's part of -2 log L."""
+        return -self.n_series * math.log(1.0 - self.rho**2) if self.rho else 0.0
+
+    def lag1(self, r: np.ndarray) -> float:
+        """Pooled lag-1 autocorrelation of ``r`` within the series (series means removed)."""
+        r = np.asarray(r, dtype=float)
+        groups = np.cumsum(self.first[self._idx]) - 1  # series label in sorted order
+        rs = r[self._idx]
+        means = np.bincount(groups, rs) / np.bincount(groups)
+        c = rs - means[groups]
+        same = groups[1:] == groups[:-1]
+        den = float(c @ c)
+        return float(np.sum(c[1:][same] * c[:-1][same]) / den) if den > 0 else 0.0
+
+    def estimate(self, r: np.ndarray) -> float:
+        """Bias-corrected rho from residuals, clipped to [0, RHO_MAX] (module docstring)."""
+        raw = self.lag1(r)
+        n_s = self.n / max(self.n_series, 1)
+        if n_s <= 3:
+            return 0.0
+        corrected = (raw * n_s + 1.0) / (n_s - 3.0)
+        return float(min(max(corrected, 0.0), RHO_MAX))
+
+
+def runs_test(signs_by_series: list[np.ndarray]) -> tuple[int, float, float]:
+    """Wald–Wolfowitz runs of signs, combined over series: (runs, z, one-sided p).
+
+    p is the probability of as few runs or fewer under independence (normal
+    approximation of the summed counts); small p: long stretches of one sign.
+    """
+    runs, mean, var = 0, 0.0, 0.0
+    for s in signs_by_series:
+        s = s[s != 0]
+        n1, n2 = int(np.sum(s > 0)), int(np.sum(s < 0))
+        n = n1 + n2
+        if n1 == 0 or n2 == 0 or n < 2:
+            continue
+        runs += 1 + int(np.count_nonzero(s[1:] != s[:-1]))
+        mean += 2.0 * n1 * n2 / n + 1.0
+        var += 2.0 * n1 * n2 * (2.0 * n1 * n2 - n) / (n**2 * (n - 1.0))
+    if var <= 0:
+        return runs, 0.0, 1.0
+    z = (runs - mean) / math.sqrt(var)
+    return runs, float(z), float(norm.cdf(z))
+
+
+def diagnostics(model: AR1, residuals: np.ndarray) -> dict[str, float]:
+    """Lag-1 autocorrelation and runs test of whitened residuals (module docstring)."""
+    w = np.asarray(residuals, dtype=float)
+    groups = np.cumsum(model.first[model._idx]) - 1
+    ws = w[model._idx]
+    series = [ws[groups == g] for g in np.unique(groups)]
+    runs, z, p_runs = runs_test([np.sign(s) for s in series])
+    lag1 = model.lag1(w)
+    n_s = model.n / max(model.n_series, 1)
+    z1 = (lag1 + 1.0 / n_s) * math.sqrt(model.n)
+    p_lag = float(2.0 * norm.sf(abs(z1)))
+    return {
+        "lag1": lag1,
+        "lag1_p": p_lag,
+        "runs": runs,
+        "runs_z": z,
+        "runs_p": p_runs,
+        "misfit_p": min(1.0, 2.0 * min(p_lag, p_runs)),
+    }
