@@ -18,6 +18,7 @@ profiles (``rhofit.fit.profiles.interval_threshold``) was checked.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import tempfile
 from multiprocessing import Pool
 from pathlib import Path
@@ -36,9 +37,10 @@ from rhofit.synth import CohortSpec, make_cohort
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _fit(args: tuple) -> pd.DataFrame:
+def _fit(args: tuple) -> tuple[pd.DataFrame, dict]:
     cell, table, options = args
-    return fit_cell(cell, table, options).parameters
+    fit = fit_cell(cell, table, options)
+    return fit.parameters, fit.meta
 
 
 def main() -> None:
@@ -48,20 +50,30 @@ def main() -> None:
     ap.add_argument("--conditions", default="3T3,zyxin_null,rescue")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--marking-rho", type=float, default=0.0, help="AR(1) marking errors")
+    ap.add_argument("--marking-offset-px", type=float, default=0.0, help="per-path offset sd")
+    ap.add_argument("--error-model", choices=["ar1", "iid"], default=None, help="override")
     args = ap.parse_args()
     out = args.out or Path(tempfile.mkdtemp(prefix="rhofit-calibration-"))
     conditions = args.conditions.split(",")
     spec = CohortSpec(
-        seed=args.seed, kymograph_cells={c: args.cells for c in conditions}, strain_energy_cells=0
+        seed=args.seed,
+        kymograph_cells={c: args.cells for c in conditions},
+        strain_energy_cells=0,
+        marking_rho=args.marking_rho,
+        marking_offset_px=args.marking_offset_px,
     )
     truth = make_cohort(out / "data", out / "cells.tsv", spec, root="/")
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     options = fit_options(cfg["fit"])
+    if args.error_model:
+        options = dataclasses.replace(options, error_model=args.error_model)
     table = read_parameter_table(ROOT / "config" / "parameters.tsv")
     cells = read_cell_sheet(out / "cells.tsv", tuple(cfg["conditions"]), root="/")
     with Pool(args.jobs) as pool:
         fits = pool.map(_fit, [(c, table, options) for c in cells], chunksize=1)
-    res = pd.concat(fits, ignore_index=True)
+    res = pd.concat([p for p, _ in fits], ignore_index=True)
+    metas = pd.DataFrame([m for _, m in fits])
     res = res[res.kind == "combination"].merge(
         truth[["cell_id", "parameter", "value"]].rename(columns={"value": "truth"}),
         on=["cell_id", "parameter"],
@@ -71,7 +83,11 @@ def main() -> None:
     half = np.log(closed.ci_high / closed.ci_low) / 2
     closed["z"] = np.log(closed.value / closed.truth) / (half / 1.96)
     closed["cover"] = (closed.ci_low <= closed.truth) & (closed.truth <= closed.ci_high)
-    print(f"cohort seed {args.seed}, {len(cells)} cells under {out}, threshold as configured\n")
+    print(
+        f"cohort seed {args.seed}, {len(cells)} cells under {out}, marking rho "
+        f"{args.marking_rho:g}, offset {args.marking_offset_px:g} px, error model "
+        f"{options.error_model}\n"
+    )
     print("| condition | quantity | identifiable in | median rel. error | coverage |")
     print("|---|---|---|---|---|")
     table = recovery(res).sort_values(["condition", "parameter"])
@@ -93,6 +109,12 @@ def main() -> None:
             f"coverage {g.cover.mean():.1%}, median |z| {np.median(np.abs(g.z)):.2f} "
             "(calibrated: 0.67)"
         )
+    print(
+        f"\nrho: median {metas.rho.median():.2f} (10-90 %: {metas.rho.quantile(0.1):.2f}-"
+        f"{metas.rho.quantile(0.9):.2f}); misfit in {int(metas.misfit.sum())}/{len(metas)} "
+        f"cells; statuses: {metas.status.str.split(';').str[0].value_counts().to_dict()}; "
+        f"fit time median {metas.time_total_s.median():.1f} s"
+    )
 
 
 if __name__ == "__main__":

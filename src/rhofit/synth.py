@@ -115,6 +115,10 @@ class CohortSpec:
     l0_um: float = 2.5
     L_range_um: tuple[float, float] = (20.0, 30.0)
     marking_noise_px: float = 1.0
+    # realistic marking (0: independent errors, the shipped cohort): AR(1) correlation of
+    # the errors along a path, in the order of its marks, and the sd of a per-path offset
+    marking_rho: float = 0.0
+    marking_offset_px: float = 0.0
     features: int = 30
     energy: EnergyTruth = EnergyTruth()
     energy_pulses: tuple = ((300.0, 600.0), (1500.0, 1800.0), (2700.0, 3000.0))
@@ -151,6 +155,23 @@ def _mark_frames(spec: CohortSpec, frames: np.ndarray) -> np.ndarray:
     cdf = np.concatenate([[0.0], np.cumsum(0.5 * (dens[1:] + dens[:-1]) * np.diff(t))])
     q = (np.arange(spec.n_points) + 0.5) / spec.n_points * cdf[-1]
     return np.interp(q, cdf, np.arange(n, dtype=float))
+
+
+def _marking_errors(spec: CohortSpec, rng: np.random.Generator, n: int) -> np.ndarray:
+    """Errors of n marks along a path (pixels): AR(1) with a per-path offset, as a hand marks.
+
+    e_1 ~ N(0, s^2), e_k = rho e_(k-1) + sqrt(1 - rho^2) N(0, s^2), plus one offset
+    N(0, offset^2) for the whole path; independent N(0, s^2) when both are 0.
+    """
+    sd, rho = spec.marking_noise_px, spec.marking_rho
+    if rho == 0.0 and spec.marking_offset_px == 0.0:
+        return rng.normal(0.0, sd, n)
+    eps = rng.normal(0.0, sd, n)
+    e = np.empty(n)
+    e[0] = eps[0]
+    for k in range(1, n):
+        e[k] = rho * e[k - 1] + math.sqrt(1.0 - rho**2) * eps[k]
+    return e + rng.normal(0.0, spec.marking_offset_px)
 
 
 def _history_text(history_s: float) -> str:
@@ -265,7 +286,7 @@ def _kymograph_cell(
     for j in range(spec.n_paths):
         idx = np.clip(np.round(base + rng.uniform(-3, 3, base.size)), 0, n_frames - 1)
         idx = np.unique(idx.astype(int))
-        x_mark = paths[idx, j] + rng.normal(0.0, spec.marking_noise_px * px, idx.size)
+        x_mark = paths[idx, j] + _marking_errors(spec, rng, idx.size) * px
         pid = f"path_{j + 1:02d}"
         rows.append(pd.DataFrame({"path_id": pid, "t_s": frames[idx], "x_um": x_mark}))
         pts = np.column_stack([x_mark / px + center_px, idx.astype(float)])
