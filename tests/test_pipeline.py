@@ -193,7 +193,8 @@ def test_a_bad_cell_fails_alone_and_names_its_file(tiny_run, tmp_path):
     row = sheet[4].split("\t")
     row[cols.index("cell_id")] = "bad_k01"
     row[cols.index("data")] = str(bad)
-    for key in ("coord_units", "center_x", "pixel_size_um", "frame_interval_s", "image"):
+    keys = ("coord_units", "center_x", "time_axis", "pixel_size_um", "frame_interval_s", "image")
+    for key in keys:
         row[cols.index(key)] = ""
     (work / "config/cells.tsv").write_text("\n".join(sheet + ["\t".join(row)]) + "\n")
     proc = _run(

@@ -90,6 +90,7 @@ def _check_inputs(args: argparse.Namespace) -> int:
     for exc in sheet_errors:
         print(f"FAIL {exc}")
     failed = len(sheet_errors)
+    warned = 0
     for cell in cells:
         try:
             data = read_cell_data(cell)
@@ -97,9 +98,11 @@ def _check_inputs(args: argparse.Namespace) -> int:
             failed += 1
             print(f"FAIL {cell.cell_id}: {exc}")
             continue
+        warned += bool(data.warnings)
         print(f"ok   {describe(data)}")
     total = len(cells) + len(sheet_errors)
-    print(f"{total - failed} of {total} cells passed")
+    with_warnings = f" ({warned} with warnings: read them)" if warned else ""
+    print(f"{total - failed} of {total} cells passed{with_warnings}")
     return 1 if failed else 0
 
 

@@ -300,6 +300,7 @@ def _kymograph_cell(
         frame_interval_s=dt,
         coord_units="pixel",
         center_x=center_px,
+        time_axis="y",  # one row per frame: the ROIs are (x = position, y = frame)
         image=str(cell_dir / "kymograph.tif"),
         notes="synthetic; tidy copy in paths.csv",
     )
@@ -358,6 +359,7 @@ def _energy_cell(
         frame_interval_s="",
         coord_units="",
         center_x="",
+        time_axis="",
         image="",
         notes="synthetic",
     )

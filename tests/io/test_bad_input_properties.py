@@ -165,7 +165,13 @@ def _reader(kind):
         return lambda p: read_paths(p, L_um=25.0)
     if kind in ("roi", "zip", "txt"):
         return lambda p: read_paths(
-            p, L_um=25.0, units="pixel", center_x=100.0, pixel_size_um=0.1, frame_interval_s=10
+            p,
+            L_um=25.0,
+            units="pixel",
+            center_x=100.0,
+            pixel_size_um=0.1,
+            frame_interval_s=10,
+            time_axis="y",
         )
     raise AssertionError(kind)
 

@@ -25,11 +25,12 @@ HEADER = "\t".join(
         "frame_interval_s",
         "coord_units",
         "center_x",
+        "time_axis",
     ]
 )
-GOOD_K = "k1\t3T3\tkymograph\tp.csv\t25\t2.5\t600:1500\t\t\t\t\t"
-GOOD_S = "s1\t3T3\tstrain_energy\tw.csv\t25\t6\t300:600;1500:1800\t30\t\t\t\t"
-GOOD_R = "r1\trescue\tkymograph\tRoiSet.zip\t25\t2.5\t600:1500\t\t0.2\t10\tpixel\t130"
+GOOD_K = "k1\t3T3\tkymograph\tp.csv\t25\t2.5\t600:1500\t\t\t\t\t\t"
+GOOD_S = "s1\t3T3\tstrain_energy\tw.csv\t25\t6\t300:600;1500:1800\t30\t\t\t\t\t"
+GOOD_R = "r1\trescue\tkymograph\tRoiSet.zip\t25\t2.5\t600:1500\t\t0.2\t10\tpixel\t130\ty"
 
 
 def _sheet(tmp_path, *rows, header=HEADER):
@@ -98,10 +99,22 @@ def test_good_rows(tmp_path):
         ),
         (GOOD_R.replace("pixel", ""), "cells.tsv:3: column coord_units: must be one of pixel"),
         (GOOD_R.replace("\t130", "\t"), "cells.tsv:3: column center_x: required for ImageJ input"),
+        (GOOD_R.replace("\ty", "\t"), "cells.tsv:3: column time_axis: required for ImageJ input"),
+        (GOOD_R.replace("\ty", "\tt"), "cells.tsv:3: column time_axis: must be x or y"),
+        (
+            GOOD_R.replace("pixel", "calibrated"),
+            "cells.tsv:3: column coord_units: ImageJ ROI files (RoiSet.zip) store pixel",
+        ),
+        (GOOD_K.replace("\t25\t", "\t25,5\t"), "L_um: '25,5' is not a number (a decimal comma?"),
+        (GOOD_K + "\t\tx", "cells.tsv:3: field 15 holds 'x', but the header names only 13"),
+        (
+            GOOD_K.replace("\t", "  "),
+            "cells.tsv:3: expected 13 tab-separated fields, found 1 (blank",
+        ),
         (GOOD_R.replace("\t0.2\t", "\t\t"), "cells.tsv:3: column pixel_size_um: required"),
         (GOOD_K.replace("k1", "k 1"), "cells.tsv:3: column cell_id: 'k 1' is not a valid id"),
         (GOOD_K.replace("p.csv", ""), "cells.tsv:3: column data: empty"),
-        ("k1\t3T3", "cells.tsv:3: expected 12 tab-separated fields, found 2"),
+        ("k1\t3T3", "cells.tsv:3: expected 13 tab-separated fields, found 2: the required columns"),
     ],
 )
 def test_bad_rows(tmp_path, row, message):

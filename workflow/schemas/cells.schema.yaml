@@ -16,6 +16,7 @@ properties:
   frame_interval_s: {type: [number, "null"], exclusiveMinimum: 0}
   coord_units: {type: [string, "null"], enum: [pixel, calibrated, null]}
   center_x: {type: [number, "null"]}
+  time_axis: {type: [string, "null"], enum: [x, y, null]}
   image: {type: [string, "null"]}
   notes: {type: [string, "null"]}
 required: [cell_id, condition, scene, data, L_um, l0_um, pulses]

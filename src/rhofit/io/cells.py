@@ -1,4 +1,11 @@
-"""A cell's data, read according to its sheet row, with the checks that need both."""
+"""A cell's data, read according to its sheet row, with the checks that need both.
+
+Errors (:class:`InputError`): a pulse that ends after the record or before its first sample,
+an image whose own calibration or orientation contradicts the sheet, image coordinates that
+lie outside the image. Warnings (printed by ``rhofit check-inputs``, nothing refused): no
+mark before the light goes on, a path shorter than a third of the record; notes: what a
+reader skipped or how it read a file.
+"""
 
 from __future__ import annotations
 
@@ -9,18 +16,28 @@ import pandas as pd
 
 from rhofit.io.energy import read_strain_energy
 from rhofit.io.errors import InputError
-from rhofit.io.paths import read_paths
+from rhofit.io.image import TIFF_SUFFIXES, ImageCalibration, read_calibration
+from rhofit.io.paths import Conversion, read_paths
 from rhofit.io.sheet import Cell
 
-__all__ = ["CellData", "read_cell_data", "describe"]
+__all__ = ["CellData", "read_cell_data", "describe", "cell_warnings"]
+
+#: relative tolerance of a calibration cross-check (ImageJ stores 1/step as a rational)
+CALIBRATION_RTOL = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
 class CellData:
-    """The sheet row and its table: paths (``path_id, t_s, x_um``) or a strain-energy trace."""
+    """The sheet row and its table: paths (``path_id, t_s, x_um``) or a strain-energy trace.
+
+    ``notes``: what the readers skipped or detected (nothing wrong); ``warnings``: what looks
+    wrong but may be meant (see :func:`cell_warnings`).
+    """
 
     cell: Cell
     table: pd.DataFrame
+    notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     @property
     def t_range(self) -> tuple[float, float]:
@@ -28,8 +45,21 @@ class CellData:
         return float(t.min()), float(t.max())
 
 
+def _conversion(cell: Cell) -> Conversion | None:
+    if not cell.is_imagej or cell.time_axis is None:
+        return None
+    return Conversion(
+        cell.coord_units or "pixel",
+        cell.center_x or 0.0,
+        cell.pixel_size_um,
+        cell.frame_interval_s,
+        cell.time_axis,
+    )
+
+
 def read_cell_data(cell: Cell) -> CellData:
-    """Read the cell's file; pulses must lie within the record [0, last time]."""
+    """Read the cell's file and check it against its row (pulses, image calibration)."""
+    notes: list[str] = []
     if cell.scene == "kymograph":
         table = read_paths(
             cell.data,
@@ -38,37 +68,208 @@ def read_cell_data(cell: Cell) -> CellData:
             cell.center_x,
             cell.pixel_size_um,
             cell.frame_interval_s,
+            cell.time_axis,
+            notes,
         )
     else:
         table = read_strain_energy(cell.data)
-    t_end = float(table["t_s"].max())
+    dialect = table.attrs.get("dialect")
+    if dialect is not None and (dialect.sep != "," or dialect.decimal != "."):
+        notes.append(f"{cell.data.name}: read as {dialect.describe()}")
+    conv = _conversion(cell)
+    _check_pulses(cell, table, conv)
+    if cell.image is not None and cell.image.suffix.lower() in TIFF_SUFFIXES:
+        _check_image(cell, table, conv, notes)
+    data = CellData(cell, table, tuple(notes))
+    return CellData(cell, table, tuple(notes), tuple(cell_warnings(data)))
+
+
+def _unit_hint(conv: Conversion | None) -> str:
+    return conv.hint() if conv is not None else ""
+
+
+def _check_pulses(cell: Cell, table: pd.DataFrame, conv: Conversion | None) -> None:
+    t_first, t_end = float(table["t_s"].min()), float(table["t_s"].max())
     for t_on, t_off in cell.pulses:
         if t_off > t_end:
             raise InputError(
                 cell.sheet,
                 f"column pulses: pulse {t_on:g}:{t_off:g} of cell "
                 f"{cell.cell_id} ends after the record of {cell.data.name}, which "
-                f"ends at t = {t_end:g} s",
+                f"ends at t = {t_end:g} s{_unit_hint(conv)}",
                 cell.line,
             )
-    return CellData(cell, table)
+        if t_off <= t_first:
+            raise InputError(
+                cell.sheet,
+                f"column pulses: pulse {t_on:g}:{t_off:g} of cell {cell.cell_id} ends before "
+                f"the first sample of {cell.data.name} (t = {t_first:g} s): the record says "
+                f"nothing of it{_unit_hint(conv)}",
+                cell.line,
+            )
+
+
+def _close(a: float, b: float) -> bool:
+    return abs(a - b) <= CALIBRATION_RTOL * max(abs(a), abs(b))
+
+
+def _check_image(
+    cell: Cell, table: pd.DataFrame, conv: Conversion | None, notes: list[str]
+) -> None:
+    """The sheet's calibration and orientation against the TIFF's own; coordinates inside."""
+    if not cell.image.is_file():
+        raise InputError(cell.sheet, f"column image: {cell.image} not found", cell.line)
+    cal = read_calibration(cell.image)
+    name = cell.image.name
+    t_axis = cell.time_axis
+    if t_axis is None:
+        notes.append(f"{name}: no time_axis in the sheet, calibration not cross-checked")
+        return
+    p_axis = "x" if t_axis == "y" else "y"
+    pos, tim = cal.axis(p_axis), cal.axis(t_axis)
+    if (pos is not None and pos.kind == "time") or (tim is not None and tim.kind == "length"):
+        shown = ", ".join(
+            f"{a} in {c.unit}" for a, c in (("x", cal.x), ("y", cal.y)) if c is not None
+        )
+        raise InputError(
+            cell.sheet,
+            f"column time_axis: time_axis = {t_axis}, but the image {name} is calibrated "
+            f"with {shown}: time runs along {p_axis}",
+            cell.line,
+        )
+    if pos is None and tim is None and cal.frame_interval_s is None:
+        notes.append(f"{name}: the image has no calibration, nothing to cross-check")
+    if (
+        pos is not None
+        and cell.pixel_size_um is not None
+        and not _close(pos.step, cell.pixel_size_um)
+    ):
+        raise InputError(
+            cell.sheet,
+            f"column pixel_size_um: {cell.pixel_size_um:g} um, but the image {name} is "
+            f"calibrated at {pos.step:.6g} um per pixel along {p_axis} (unit {pos.unit!r})",
+            cell.line,
+        )
+    step, how = (tim.step, f"{tim.step:.6g} s per pixel along {t_axis}") if tim else (None, "")
+    if step is None and cal.frame_interval_s is not None:
+        step, how = cal.frame_interval_s, f"a frame interval of {cal.frame_interval_s:.6g} s"
+    if (
+        step is not None
+        and cell.frame_interval_s is not None
+        and not _close(step, cell.frame_interval_s)
+    ):
+        raise InputError(
+            cell.sheet,
+            f"column frame_interval_s: {cell.frame_interval_s:g} s, but the image {name} has {how}",
+            cell.line,
+        )
+    if conv is not None:
+        _check_inside(cell, table, conv, cal)
+
+
+def _check_inside(cell: Cell, table: pd.DataFrame, conv: Conversion, cal: ImageCalibration):
+    """Image coordinates (pixels, or calibrated units) must lie on the image."""
+    px = cell.pixel_size_um
+    dt = cell.frame_interval_s
+    raw = {
+        conv.position_axis: table["x_um"].to_numpy() + conv.center,
+        conv.time_axis: table["t_s"].to_numpy(),
+    }
+    if conv.units == "pixel":
+        raw[conv.position_axis] = table["x_um"].to_numpy() / px + conv.center
+        raw[conv.time_axis] = table["t_s"].to_numpy() / dt
+        scale = {"x": 1.0, "y": 1.0}
+        unit = "pixels"
+    else:
+        steps = {a: cal.axis(a).step if cal.axis(a) is not None else None for a in ("x", "y")}
+        if None in steps.values():
+            return
+        scale = steps
+        unit = "calibrated units"
+    for axis in ("x", "y"):
+        size = cal.extent(axis) * scale[axis]
+        values = raw[axis]
+        bad = np.flatnonzero((values < -scale[axis]) | (values > size + scale[axis]))
+        if bad.size:
+            i = int(bad[0])
+            other = "pixels" if conv.units == "calibrated" else "calibrated coordinates"
+            raise InputError(
+                cell.data,
+                f"{axis} = {values[i]:g} lies outside the image {cell.image.name} "
+                f"({cal.extent(axis)} pixels along {axis}, 0-{size:g} in {unit}): "
+                f"{other} declared as coord_units = {conv.units}, a wrong time_axis, or "
+                "the wrong image?",
+                table["line"].iloc[i],
+            )
+
+
+def cell_warnings(data: CellData) -> list[str]:
+    """What looks wrong but may be meant: no sample before the light, short paths."""
+    c, df = data.cell, data.table
+    t0, t1 = data.t_range
+    out = []
+    t_on = c.pulses[0][0]
+    if t0 >= t_on:
+        what = "mark" if c.scene == "kymograph" else "sample"
+        out.append(
+            f"no {what} before the light goes on at {t_on:g} s (the first at {t0:g} s): "
+            "the state before activation is not seen"
+        )
+    if c.scene == "kymograph" and t1 > t0:
+        span = df.groupby("path_id", sort=False)["t_s"].agg(["min", "max"])
+        short = span[(span["max"] - span["min"]) < (t1 - t0) / 3]
+        if len(short):
+            listed = ", ".join(
+                f"{pid} ({r['min']:g}-{r['max']:g} s)" for pid, r in short.head(5).iterrows()
+            )
+            more = f" and {len(short) - 5} more" if len(short) > 5 else ""
+            out.append(
+                f"{len(short)} path(s) shorter than a third of the record ({t0:g}-{t1:g} s): "
+                f"{listed}{more}"
+            )
+    return out
+
+
+def _pulses_text(c: Cell, t0: float, t1: float) -> str:
+    span = t1 - t0
+
+    def pct(t: float) -> str:
+        return f"{100 * (t - t0) / span:.0f} %" if span > 0 else "?"
+
+    parts = [f"{a:g}-{b:g} s (on at {pct(a)}, off at {pct(b)})" for a, b in c.pulses]
+    return "; ".join(parts) + f" of the record {t0:g}-{t1:g} s"
 
 
 def describe(data: CellData) -> str:
-    """One line for ``rhofit check-inputs``."""
+    """The summary of one cell for ``rhofit check-inputs``: a head line, then details.
+
+    Paths: how many, points per path, time and position span; a trace: samples, time and
+    energy span; the pulses relative to the record; notes and warnings.
+    """
     c, df = data.cell, data.table
     t0, t1 = data.t_range
-    pulses = ", ".join(f"{a:g}-{b:g} s" for a, b in c.pulses)
+    head = f"{c.cell_id:<16} {c.condition:<11} {c.scene:<14} {c.data.name}"
+    lines = [head]
     if c.scene == "kymograph":
-        n = df["path_id"].nunique()
-        what = (
-            f"{n} paths, {len(df)} points, |x| <= {np.abs(df['x_um']).max():.1f} um "
-            f"(L = {c.L_um:g})"
+        counts = df.groupby("path_id", sort=False).size()
+        per = (
+            f"{counts.min()}"
+            if counts.min() == counts.max()
+            else (f"{counts.min()}-{counts.max()} (median {counts.median():g})")
+        )
+        lines.append(f"paths     {counts.size}, {per} points per path, {len(df)} points")
+        lines.append(f"time      {t0:g} to {t1:g} s")
+        lines.append(
+            f"position  {df['x_um'].min():.3g} to {df['x_um'].max():.3g} um "
+            f"(L = {c.L_um:g} um, activation region +-{c.l0_um:g} um)"
         )
     else:
         w = df["strain_energy_pJ"]
-        what = f"{len(df)} samples, W {w.min():.3g}-{w.max():.3g} pJ"
-    return (
-        f"{c.cell_id:<16} {c.condition:<11} {c.scene:<14} {what}, t {t0:g}-{t1:g} s, "
-        f"pulses {pulses}"
-    )
+        step = np.median(np.diff(df["t_s"].to_numpy()))
+        lines.append(f"samples   {len(df)}, every {step:g} s (median)")
+        lines.append(f"time      {t0:g} to {t1:g} s")
+        lines.append(f"energy    {w.min():.3g} to {w.max():.3g} pJ")
+    lines.append(f"pulses    {_pulses_text(c, t0, t1)}")
+    lines += [f"note      {n}" for n in data.notes]
+    lines += [f"WARNING   {w}" for w in data.warnings]
+    return "\n       ".join(lines)

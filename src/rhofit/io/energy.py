@@ -14,10 +14,36 @@ __all__ = ["read_strain_energy", "ENERGY_COLUMNS"]
 
 ENERGY_COLUMNS = ("t_s", "strain_energy_pJ")
 MIN_SAMPLES = 3
+#: a cell's strain energy on a soft substrate is ~0.01-10 pJ; outside these bounds the trace
+#: is in another unit (J, fJ, ...), not pJ
+PLAUSIBLE_PJ = (1e-6, 1e4)
+
+
+def _check_magnitude(path: Path, df: pd.DataFrame) -> None:
+    """InputError if no energy, or any, is of a plausible size in pJ (the unit asked for)."""
+    w = df["strain_energy_pJ"].abs()
+    low, high = PLAUSIBLE_PJ
+    if (w > high).any():
+        row = df[w > high].iloc[0]
+        raise InputError(
+            path,
+            f"strain_energy_pJ = {row.strain_energy_pJ:g}: implausible for pJ (a cell's "
+            f"strain energy is ~0.01-10 pJ, none above {high:g}): in which unit was the "
+            "trace saved (fJ = 1e-3 pJ, aJ = 1e-6 pJ)? convert it to pJ",
+            row.line,
+        )
+    if (w < low).all():
+        raise InputError(
+            path,
+            f"every strain_energy_pJ is below {low:g} (largest {w.max():g}): implausible for "
+            "pJ (a cell's strain energy is ~0.01-10 pJ): in which unit was the trace saved "
+            "(J = 1e12 pJ, nJ = 1e3 pJ)? convert it to pJ",
+            df["line"].iloc[0],
+        )
 
 
 def read_strain_energy(path: str | Path) -> pd.DataFrame:
-    """Read and validate a trace: increasing times >= 0, energies >= 0 (pJ)."""
+    """Read and validate a trace: increasing times >= 0, energies >= 0 and plausible in pJ."""
     path = Path(path)
     df = read_csv_checked(path, {"t_s": float, "strain_energy_pJ": float})
     if len(df) < MIN_SAMPLES:
@@ -42,4 +68,5 @@ def read_strain_energy(path: str | Path) -> pd.DataFrame:
             "(a strain energy is >= 0; do not subtract a baseline)",
             row.line,
         )
+    _check_magnitude(path, df)
     return df.reset_index(drop=True)

@@ -1,8 +1,14 @@
 """The cell sheet (``config/cells.tsv``): one row per cell, validated with file and line.
 
-Columns (documented in ``config/README.md``): ``cell_id, condition, scene, data, L_um, l0_um,
-pulses`` always; ``width_um`` for strain energy; ``pixel_size_um, frame_interval_s,
-coord_units, center_x`` for ImageJ inputs (``.roi``, ``.zip``, ``.txt``); ``notes`` free text.
+Columns (documented in ``config/README.md`` and ``docs/inputs.md``): ``cell_id, condition,
+scene, data, L_um, l0_um, pulses`` always; ``width_um`` for strain energy; ``pixel_size_um,
+frame_interval_s, coord_units, center_x, time_axis`` for ImageJ inputs (``.roi``, ``.zip``,
+``.txt``); ``image`` and ``notes`` optional.
+
+The sheet is tab-separated; lines starting with ``#`` are comments anywhere (a cell id cannot
+start with ``#``, so commenting a row out is how a cell is left out). Optional cells at the
+end of a row may be omitted (as spreadsheets save them); a column appears once; a new optional
+column is one entry of :data:`OPTIONAL` and one field of :class:`Cell`.
 """
 
 from __future__ import annotations
@@ -13,8 +19,9 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from rhofit.io.delimited import SEPARATOR_NAMES, check_header, numbered_lines, split_fields
 from rhofit.io.errors import InputError
-from rhofit.io.tables import csv_rows, read_text_checked
+from rhofit.io.tables import read_text_checked
 
 __all__ = [
     "Cell",
@@ -36,12 +43,15 @@ OPTIONAL = (
     "frame_interval_s",
     "coord_units",
     "center_x",
+    "time_axis",
     "image",
     "notes",
 )
 COLUMNS = REQUIRED + OPTIONAL
 COORD_UNITS = ("pixel", "calibrated")
+TIME_AXES = ("x", "y")
 IMAGEJ_SUFFIXES = (".roi", ".zip", ".txt")
+ROI_SUFFIXES = (".roi", ".zip")
 _ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
@@ -63,6 +73,7 @@ class Cell:
     frame_interval_s: float | None = None
     coord_units: str | None = None
     center_x: float | None = None
+    time_axis: str | None = None
     image: Path | None = None
     notes: str = ""
     extra: dict = field(default_factory=dict)
@@ -97,6 +108,7 @@ class Cell:
             "frame_interval_s": self.frame_interval_s,
             "coord_units": self.coord_units,
             "center_x": self.center_x,
+            "time_axis": self.time_axis,
             "notes": self.notes or None,
         }
 
@@ -160,7 +172,10 @@ def _number(path: Path, line: int, column: str, text: str, positive: bool = True
     try:
         value = float(text)
     except ValueError:
-        raise InputError(path, f"column {column}: {text!r} is not a number", line) from None
+        hint = ""
+        if re.fullmatch(r"[+-]?\d*,\d+", text):
+            hint = " (a decimal comma? the sheet takes decimal points)"
+        raise InputError(path, f"column {column}: {text!r} is not a number{hint}", line) from None
     if not math.isfinite(value) or (positive and value <= 0):
         raise InputError(path, f"column {column}: must be a finite number > 0, got {text}", line)
     return value
@@ -187,34 +202,77 @@ def read_cell_sheet(
             raise err
         errors.append(err)
 
-    # comment lines and blank lines skipped, line numbers kept
-    numbered = csv_rows(path, read_text_checked(path), delimiter="\t")
-    if not numbered:
+    text = read_text_checked(path)
+    lines = [(n, ln) for n, ln in numbered_lines(text) if not ln.lstrip().startswith("#")]
+    if not lines:
         raise InputError(path, "empty cell sheet: expected a header line and one row per cell")
-    header_line, header = numbered[0]
-    header = [h.strip() for h in header]
-    for col in REQUIRED:
-        if col not in header:
-            unknown = [h for h in header if h not in COLUMNS]
-            hint = _suggest(col, tuple(unknown))
-            raise InputError(path, f"missing column {col!r}{hint}", header_line)
-    for h in header:
-        if h not in COLUMNS:
-            raise InputError(path, f"unknown column {h!r}{_suggest(h, COLUMNS)}", header_line)
+    header_line, header = _sheet_header(path, *lines[0])
     cells: list[Cell] = []
     seen: dict[str, int] = {}
-    for line, row in numbered[1:]:
-        if len(row) != len(header):
-            fail(f"expected {len(header)} tab-separated fields, found {len(row)}", line)
-            continue
-        rec = {h: v.strip() for h, v in zip(header, row, strict=True)}
+    for line, text in lines[1:]:
         try:
+            rec = _record(path, line, text, header)
             cells.append(_parse_row(path, line, rec, conditions, root, seen))
         except InputError as exc:
             if errors is None:
                 raise
             errors.append(exc)
     return cells
+
+
+def _sheet_header(path: Path, n: int, line: str) -> tuple[int, list[str]]:
+    """The column names of the header line: tab-separated, known, each once."""
+    if "\t" not in line:
+        for sep in (",", ";", " "):
+            names = {f.strip() for f in split_fields(path, line, sep, n)}
+            if all(col in names for col in REQUIRED):
+                raise InputError(
+                    path,
+                    f"the header is {SEPARATOR_NAMES[sep]}-separated: the cell sheet is "
+                    "tab-separated (save it as tab-delimited text)",
+                    n,
+                )
+    header = check_header(path, n, split_fields(path, line, "\t", n), "\t")
+    for col in REQUIRED:
+        if col not in header:
+            unknown = [h for h in header if h not in COLUMNS]
+            hint = _suggest(col, tuple(unknown))
+            raise InputError(path, f"missing column {col!r}{hint}", n)
+    for h in header:
+        if h not in COLUMNS:
+            raise InputError(path, f"unknown column {h!r}{_suggest(h, COLUMNS)}", n)
+    return n, header
+
+
+def _record(path: Path, n: int, text: str, header: list[str]) -> dict[str, str]:
+    """One row as {column: stripped text}; omitted trailing optional cells are empty."""
+    row = split_fields(path, text, "\t", n)
+    width = len(header)
+    if len(row) == 1 < width:
+        seen = [SEPARATOR_NAMES[s] for s in (",", ";") if s in text]
+        if re.search(r"\S {2,}\S|\S \S", text.strip()) and not seen:
+            seen.append("blank")
+        how = f" ({' or '.join(seen)}-separated? the sheet is tab-separated)" if seen else ""
+        raise InputError(path, f"expected {width} tab-separated fields, found 1{how}", n)
+    extra = [(i, v) for i, v in enumerate(row[width:], start=width + 1) if v.strip()]
+    if extra:
+        i, v = extra[0]
+        raise InputError(
+            path, f"field {i} holds {v.strip()!r}, but the header names only {width} columns", n
+        )
+    missing = header[len(row) :]
+    required = [c for c in missing if c in REQUIRED]
+    if required:
+        raise InputError(
+            path,
+            f"expected {width} tab-separated fields, found {len(row)}: the required "
+            f"column{'s' if len(required) > 1 else ''} {', '.join(required)} "
+            f"{'are' if len(required) > 1 else 'is'} missing (only optional cells at the end "
+            "of a row may be left out)",
+            n,
+        )
+    row = row[:width] + [""] * len(missing)
+    return {h: v.strip() for h, v in zip(header, row, strict=True)}
 
 
 def _parse_row(
@@ -266,6 +324,15 @@ def _parse_row(
         if not rec.get("width_um"):
             raise InputError(path, "column width_um: required for strain_energy cells", line)
         opt["width_um"] = _number(path, line, "width_um", rec["width_um"])
+    axis = rec.get("time_axis", "")
+    if axis and axis not in TIME_AXES:
+        raise InputError(
+            path,
+            f"column time_axis: must be x or y (the image axis along which time runs), "
+            f"got {axis!r}",
+            line,
+        )
+    opt["time_axis"] = axis or None
     if data.suffix.lower() in IMAGEJ_SUFFIXES:
         if scene != "kymograph":
             raise InputError(
@@ -282,12 +349,29 @@ def _parse_row(
                 f" for ImageJ input {data.name}, got {units!r}",
                 line,
             )
+        if units == "calibrated" and data.suffix.lower() in ROI_SUFFIXES:
+            raise InputError(
+                path,
+                f"column coord_units: ImageJ ROI files ({data.name}) store pixel coordinates "
+                "whatever the image's calibration: set coord_units to pixel (with "
+                "pixel_size_um and frame_interval_s, and center_x in pixels)",
+                line,
+            )
         opt["coord_units"] = units
+        if not axis:
+            absent = "" if "time_axis" in rec else " (the sheet has no time_axis column)"
+            raise InputError(
+                path,
+                f"column time_axis: required for ImageJ input {data.name}{absent}: x or y, "
+                "the image axis along which time runs (y in a KymographBuilder kymograph, "
+                "one row per frame; x if time runs horizontally); it is never guessed",
+                line,
+            )
         if not rec.get("center_x"):
             raise InputError(
                 path,
-                "column center_x: required for ImageJ input (x of the "
-                "centre of the activation region, in coord_units)",
+                "column center_x: required for ImageJ input (the coordinate of the centre of "
+                "the activation region along the position axis, in coord_units)",
                 line,
             )
         opt["center_x"] = _number(path, line, "center_x", rec["center_x"], positive=False)

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import difflib
 import json
-import math
 import os
 import tempfile
 from pathlib import Path
@@ -161,55 +159,11 @@ def read_metadata(path: str | Path) -> dict:
 
 
 def read_csv_checked(path: str | Path, columns: dict[str, type]) -> pd.DataFrame:
-    """Read a CSV with the given columns; every bad cell is an error naming its line.
+    """Read a delimited table with the given columns: :func:`rhofit.io.delimited.read_table`.
 
-    Columns may come in any order; other columns are ignored. Lines starting with ``#`` and
-    blank lines are skipped. The result has the requested columns (converted) and ``line``,
-    the line of each row in the file.
+    The separator (comma, semicolon, tab, blanks) and the decimal mark are detected; every
+    bad cell is an error naming its line.
     """
-    path = Path(path)
-    rows = csv_rows(path, read_text_checked(path))
-    if not rows:
-        raise InputError(path, f"empty file: expected a header with {', '.join(columns)}")
-    header_line, header = rows[0]
-    header = [h.strip() for h in header]
-    index = {}
-    for col in columns:
-        if col not in header:
-            close = difflib.get_close_matches(col, [h for h in header if h not in columns], 1, 0.6)
-            hint = f" (found {close[0]!r}: misspelt?)" if close else ""
-            raise InputError(
-                path,
-                f"missing column {col!r}{hint}; the header is {', '.join(header)}",
-                header_line,
-            )
-        index[col] = header.index(col)
-    if len(rows) == 1:
-        raise InputError(path, "no data rows below the header", header_line)
-    data: dict[str, list] = {col: [] for col in columns}
-    lines = []
-    for n, r in rows[1:]:
-        if len(r) != len(header):
-            raise InputError(
-                path,
-                f"expected {len(header)} comma-separated fields as in the header, found {len(r)}",
-                n,
-            )
-        for col, kind in columns.items():
-            cell = r[index[col]].strip()
-            if cell == "" or cell.lower() in ("nan", "na", "n/a", "null", "none"):
-                raise InputError(path, f"column {col}: missing value ({cell or 'empty'})", n)
-            if kind is float:
-                try:
-                    value = float(cell)
-                except ValueError:
-                    raise InputError(path, f"column {col}: {cell!r} is not a number", n) from None
-                if not math.isfinite(value):
-                    raise InputError(path, f"column {col}: {cell!r} is not finite", n)
-                data[col].append(value)
-            else:
-                data[col].append(cell)
-        lines.append(n)
-    df = pd.DataFrame(data)
-    df["line"] = lines
-    return df
+    from rhofit.io.delimited import read_table
+
+    return read_table(path, columns)

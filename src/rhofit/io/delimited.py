@@ -1,0 +1,319 @@
+"""Delimited text as labs save it: the separator and the decimal mark are detected, not assumed.
+
+Rules (documented in ``docs/inputs.md``):
+
+* separators: comma, semicolon, tab or blanks (a run of spaces); a file is read with the one
+  separator that its header (or, without a header, its lines) shows; otherwise it is refused,
+  naming what was seen;
+* decimal mark: a point, or a comma in a file that is not comma-separated (a European-locale
+  save: ``27,05;0,5``); a file that mixes both, or a value with both (``1.234,5``), is
+  refused; in a comma-separated file a decimal comma cannot be told from a separator, and the
+  field count says so;
+* comments: lines starting with ``#`` are comments only above the header (or, without a
+  header, above the first data line); below it a line starting with ``#`` is refused, never
+  dropped: it is a comment out of place or a value that looks like one (quote it, ``"#3"``,
+  to mean a value);
+* blank lines are skipped (in XY text they separate paths: see ``rhofit.io.paths``);
+* every column name is non-empty and appears once (trailing empty names, left by a trailing
+  separator, are dropped).
+"""
+
+from __future__ import annotations
+
+import csv
+import difflib
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from rhofit.io.errors import InputError
+from rhofit.io.tables import read_text_checked
+
+__all__ = [
+    "SEPARATOR_NAMES",
+    "Dialect",
+    "split_fields",
+    "header_separator",
+    "data_separator",
+    "detect_decimal",
+    "parse_number",
+    "numbered_lines",
+    "check_header",
+    "read_table",
+    "MISSING",
+]
+
+SEPARATOR_NAMES = {",": "comma", ";": "semicolon", "\t": "tab", " ": "blank"}
+MISSING = ("", "nan", "na", "n/a", "null", "none")
+_DOT = re.compile(r"^[+-]?(\d+\.\d*|\.\d+)([eE][+-]?\d+)?$")
+_COMMA = re.compile(r"^[+-]?(\d+,\d*|,\d+)([eE][+-]?\d+)?$")
+_BLANK_BETWEEN = re.compile(r"\S[ ]+\S")
+
+
+@dataclass(frozen=True)
+class Dialect:
+    """How a delimited file is written: its separator and decimal mark."""
+
+    sep: str
+    decimal: str = "."
+
+    def describe(self) -> str:
+        """E.g. ``"semicolon-separated, decimal comma"``."""
+        mark = "decimal comma" if self.decimal == "," else "decimal point"
+        return f"{SEPARATOR_NAMES[self.sep]}-separated, {mark}"
+
+
+def split_fields(path: Path, line: str, sep: str, n: int) -> list[str]:
+    """The fields of one line (quotes as a spreadsheet writes them; blanks: runs of spaces)."""
+    if sep == " ":
+        return line.split()
+    try:
+        return next(csv.reader([line], delimiter=sep, strict=True))
+    except csv.Error as exc:
+        raise InputError(path, f"malformed quoting: {exc}", n) from None
+    except StopIteration:  # pragma: no cover - csv returns [] for an empty line
+        return []
+
+
+def numbered_lines(text: str) -> list[tuple[int, str]]:
+    """Non-blank lines with their 1-based numbers."""
+    return [(n, ln) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()]
+
+
+def _candidates(line: str) -> list[str]:
+    out = [s for s in ("\t", ";", ",") if s in line]
+    if _BLANK_BETWEEN.search(line.strip()):
+        out.append(" ")
+    return out
+
+
+def header_separator(path: Path, n: int, line: str, wanted: tuple[str, ...]) -> str:
+    """The separator that splits the header ``line`` into the ``wanted`` column names.
+
+    When none does, the separator giving the most fields (for the message of the missing
+    column); a single field stays comma (the default) so the message lists it whole.
+    """
+    found = []
+    for sep in _candidates(line):
+        names = {f.strip() for f in split_fields(path, line, sep, n)}
+        if all(w in names for w in wanted):
+            found.append(sep)
+    if len(found) == 1:
+        return found[0]
+    if len(found) > 1:
+        seen = " and ".join(SEPARATOR_NAMES[s] for s in found)
+        raise InputError(
+            path,
+            f"the header can be split by {seen} into the columns {', '.join(wanted)}: "
+            "use one separator",
+            n,
+        )
+    best = ","
+    count = 1
+    for sep in _candidates(line):
+        k = len(split_fields(path, line, sep, n))
+        if k > count:
+            best, count = sep, k
+    return best
+
+
+def data_separator(lines: list[str]) -> str:
+    """The separator of header-less numeric lines (ImageJ XY coordinates).
+
+    A tab or a semicolon anywhere wins; a comma is a separator unless the lines also have
+    blanks between values (then the comma is a decimal comma: ``27,05 0,00``).
+    """
+    joined = "\n".join(lines)
+    if "\t" in joined:
+        return "\t"
+    if ";" in joined:
+        return ";"
+    if "," in joined:
+        if any(_BLANK_BETWEEN.search(ln.strip()) for ln in lines):
+            return " "
+        return ","
+    return " "
+
+
+def detect_decimal(path: Path, sep: str, cells: list[tuple[int, str]]) -> str:
+    """The decimal mark of the numbers ``cells`` ((line, text) pairs) of a file.
+
+    A comma only where it cannot be the separator; a file that mixes both is refused.
+    """
+    first_dot = next(((n, c) for n, c in cells if _DOT.match(c.strip())), None)
+    first_comma = next(((n, c) for n, c in cells if _COMMA.match(c.strip())), None)
+    both = next(((n, c) for n, c in cells if "," in c and "." in c), None)
+    if both is not None:
+        n, c = both
+        raise InputError(
+            path,
+            f"{c.strip()!r} has both a decimal point and a comma (a thousands separator?): "
+            "save numbers without thousands separators",
+            n,
+        )
+    if first_comma is None:
+        return "."
+    if sep == ",":  # pragma: no cover - a comma-separated field holds no comma unless quoted
+        n, c = first_comma
+        raise InputError(
+            path, f"{c.strip()!r}: a decimal comma in a comma-separated file is ambiguous", n
+        )
+    if first_dot is not None:
+        (nd, d), (nc, c) = first_dot, first_comma
+        raise InputError(
+            path,
+            f"the numbers mix decimal points (line {nd}: {d.strip()!r}) and decimal commas "
+            f"(line {nc}: {c.strip()!r}) in a {SEPARATOR_NAMES[sep]}-separated file: "
+            "save it with one decimal mark",
+            max(nd, nc),
+        )
+    return ","
+
+
+def parse_number(text: str, decimal: str) -> float:
+    """``float`` of a cell with the file's decimal mark; ValueError if not a number."""
+    text = text.strip()
+    if decimal == ",":
+        if "." in text:
+            raise ValueError(text)
+        text = text.replace(",", ".")
+    return float(text)
+
+
+def check_header(path: Path, n: int, names: list[str], sep: str) -> list[str]:
+    """Stripped column names; trailing empty ones dropped; empty or repeated ones refused."""
+    names = [h.strip() for h in names]
+    while names and names[-1] == "":
+        names.pop()
+    sep_name = SEPARATOR_NAMES[sep]
+    for i, h in enumerate(names, start=1):
+        if h == "":
+            raise InputError(
+                path,
+                f"header field {i} (of the {sep_name}-separated header) has no name: "
+                "every column needs one",
+                n,
+            )
+    seen: dict[str, int] = {}
+    for i, h in enumerate(names, start=1):
+        if h in seen:
+            raise InputError(
+                path,
+                f"column {h!r} appears twice in the header (fields {seen[h]} and {i}): "
+                "which one is meant cannot be told",
+                n,
+            )
+        seen[h] = i
+    return names
+
+
+def _comment_below(path: Path, n: int, what: str) -> InputError:
+    return InputError(
+        path,
+        f"line starts with '#' below the {what}: comments are allowed only above it, and a "
+        "value starting with '#' must be quoted (\"#3\"); delete the line to leave it out",
+        n,
+    )
+
+
+def _fit_fields(path: Path, n: int, row: list[str], width: int, sep: str, line: str) -> list[str]:
+    """A data row with exactly ``width`` fields (trailing empty fields dropped)."""
+    while len(row) > width and row[-1].strip() == "":
+        row = row[:-1]
+    if len(row) == width:
+        return row
+    sep_name = SEPARATOR_NAMES[sep]
+    hint = ""
+    if sep == "," and len(row) > width and re.search(r"\d,\d", line):
+        hint = (
+            " (a decimal comma in a comma-separated file? save with ';' as separator or "
+            "with decimal points)"
+        )
+    raise InputError(
+        path,
+        f"expected {width} {sep_name}-separated fields as in the header, found {len(row)}{hint}",
+        n,
+    )
+
+
+def _header_of(path: Path, lines: list[tuple[int, str]], columns: tuple[str, ...]):
+    """(line number, separator, column names, data lines) of a CSV with a header."""
+    body = list(lines)
+    while body and body[0][1].lstrip().startswith("#"):
+        body.pop(0)
+    if not body:
+        raise InputError(path, f"empty file: expected a header with {', '.join(columns)}")
+    n, line = body[0]
+    sep = header_separator(path, n, line, columns)
+    names = check_header(path, n, split_fields(path, line, sep, n), sep)
+    return n, sep, names, body[1:]
+
+
+def _missing_column(path: Path, n: int, col: str, names: list[str], sep: str, columns) -> None:
+    close = difflib.get_close_matches(col, [h for h in names if h not in columns], 1, 0.6)
+    hint = f" (found {close[0]!r}: misspelt?)" if close else ""
+    how = "" if sep == "," else f" ({SEPARATOR_NAMES[sep]}-separated)"
+    if len(names) == 1 and not close:
+        others = [s for s in _candidates(names[0]) if s != ","]
+        how = " (one field: no comma, semicolon or tab between the names)" if not others else ""
+    if {"X", "Y"} <= set(names):
+        hint += (
+            "; columns X, Y are image coordinates (a Fiji Results table?): give the file a "
+            ".txt name to read it as ImageJ XY coordinates, with the cell's coord_units"
+        )
+    raise InputError(
+        path, f"missing column {col!r}{hint}; the header is {', '.join(names)}{how}", n
+    )
+
+
+def read_table(path: str | Path, columns: dict[str, type]) -> pd.DataFrame:
+    """Read a delimited table with the given columns; every bad cell names its line.
+
+    Columns may come in any order; other columns are ignored. The result has the requested
+    columns (converted) and ``line``, the line of each row in the file; ``df.attrs["dialect"]``
+    is the :class:`Dialect` read.
+    """
+    path = Path(path)
+    lines = numbered_lines(read_text_checked(path))
+    wanted = tuple(columns)
+    n_head, sep, names, body = _header_of(path, lines, wanted)
+    for col in wanted:
+        if col not in names:
+            _missing_column(path, n_head, col, names, sep, wanted)
+    index = {col: names.index(col) for col in wanted}
+    if not body:
+        raise InputError(path, "no data rows below the header", n_head)
+    rows = []
+    for n, line in body:
+        if line.lstrip().startswith("#"):
+            raise _comment_below(path, n, "header")
+        row = _fit_fields(path, n, split_fields(path, line, sep, n), len(names), sep, line)
+        rows.append((n, row))
+    numeric = [(n, r[index[c]]) for n, r in rows for c, k in columns.items() if k is float]
+    decimal = detect_decimal(path, sep, numeric)
+    data: dict[str, list] = {col: [] for col in wanted}
+    for n, r in rows:
+        for col, kind in columns.items():
+            data[col].append(_cell(path, n, col, r[index[col]], kind, decimal))
+    df = pd.DataFrame(data)
+    df["line"] = [n for n, _ in rows]
+    df.attrs["dialect"] = Dialect(sep, decimal)
+    return df
+
+
+def _cell(path: Path, n: int, col: str, text: str, kind: type, decimal: str):
+    cell = text.strip()
+    if cell.lower() in MISSING:
+        raise InputError(path, f"column {col}: missing value ({cell or 'empty'})", n)
+    if kind is not float:
+        return cell
+    try:
+        value = parse_number(cell, decimal)
+    except ValueError:
+        raise InputError(path, f"column {col}: {cell!r} is not a number", n) from None
+    if not math.isfinite(value):
+        raise InputError(path, f"column {col}: {cell!r} is not finite", n)
+    return value
