@@ -183,14 +183,20 @@ def parse_number(text: str, decimal: str) -> float:
     return float(text)
 
 
-def check_header(path: Path, n: int, names: list[str], sep: str) -> list[str]:
-    """Stripped column names; trailing empty ones dropped; empty or repeated ones refused."""
+def check_header(
+    path: Path, n: int, names: list[str], sep: str, unnamed_first: bool = False
+) -> list[str]:
+    """Stripped column names; trailing empty ones dropped; empty or repeated ones refused.
+
+    ``unnamed_first``: the first column may have no name (the row index that pandas and
+    Fiji's Results tables write); it is never one of the columns read.
+    """
     names = [h.strip() for h in names]
     while names and names[-1] == "":
         names.pop()
     sep_name = SEPARATOR_NAMES[sep]
     for i, h in enumerate(names, start=1):
-        if h == "":
+        if h == "" and not (unnamed_first and i == 1):
             raise InputError(
                 path,
                 f"header field {i} (of the {sep_name}-separated header) has no name: "
@@ -248,17 +254,21 @@ def _header_of(path: Path, lines: list[tuple[int, str]], columns: tuple[str, ...
         raise InputError(path, f"empty file: expected a header with {', '.join(columns)}")
     n, line = body[0]
     sep = header_separator(path, n, line, columns)
-    names = check_header(path, n, split_fields(path, line, sep, n), sep)
+    names = check_header(path, n, split_fields(path, line, sep, n), sep, unnamed_first=True)
     return n, sep, names, body[1:]
 
 
 def _missing_column(path: Path, n: int, col: str, names: list[str], sep: str, columns) -> None:
+    if len(names) == 1:
+        raise InputError(
+            path,
+            f"missing column {col!r}: the header is one field, {names[0]!r} (no comma, "
+            "semicolon or tab between the names)",
+            n,
+        )
     close = difflib.get_close_matches(col, [h for h in names if h not in columns], 1, 0.6)
     hint = f" (found {close[0]!r}: misspelt?)" if close else ""
     how = "" if sep == "," else f" ({SEPARATOR_NAMES[sep]}-separated)"
-    if len(names) == 1 and not close:
-        others = [s for s in _candidates(names[0]) if s != ","]
-        how = " (one field: no comma, semicolon or tab between the names)" if not others else ""
     if {"X", "Y"} <= set(names):
         hint += (
             "; columns X, Y are image coordinates (a Fiji Results table?): give the file a "

@@ -129,7 +129,7 @@ def check_paths(
             raise InputError(
                 source,
                 f"path {pid!r}: time does not increase "
-                f"(t_s = {grp['t_s'].iloc[i]:g} after {grp['t_s'].iloc[i - 1]:g})",
+                f"(t_s = {grp['t_s'].iloc[i]:g} after {grp['t_s'].iloc[i - 1]:g}){hint}",
                 grp["line"].iloc[i],
             )
     if (df["t_s"] < 0).any():
@@ -309,10 +309,8 @@ def _is_number(text: str) -> bool:
 
 def _xy_columns(path: Path, n: int, fields: list[str], sep: str) -> tuple[int, int, int]:
     """(index of X, index of Y, width) from a header line (a Fiji Results table's)."""
-    names = check_header(path, n, fields, sep) if fields[0].strip() else None
-    if names is None:  # a Results table: the first column (the row number) has no name
-        rest = check_header(path, n, fields[1:], sep)
-        names = ["", *rest]
+    # a Results table's first column (the row number) has no name
+    names = check_header(path, n, fields, sep, unnamed_first=True)
     upper = [h.upper() for h in names]
     if "X" not in upper or "Y" not in upper:
         shown = ", ".join(h or "''" for h in names)
