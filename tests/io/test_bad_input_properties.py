@@ -245,3 +245,184 @@ def test_a_huge_file_is_refused_before_it_is_read(tmp_path, suffix):
         fh.truncate(200 * 2**20)
     with pytest.raises(InputError, match=r"200 MB.*larger than"):
         _reader(suffix)(path)
+
+
+# --- habits of labs: locales, Results tables, duplicates, orientation, macOS zips, units ------
+# Each generator writes a valid file the way some lab would, from random values; the reader
+# must give back those values (or refuse with an InputError when the habit makes the file
+# ambiguous). Nothing is ever read silently as something else.
+
+HABIT_SETTINGS = settings(
+    max_examples=max(EXAMPLES // 3, 20),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+_POSITIONS = st.lists(
+    st.floats(-20, 20, allow_nan=False).map(lambda v: round(v, 3)), min_size=3, max_size=9
+)
+_LOCALES = st.sampled_from(
+    [(",", "."), (";", ","), (";", "."), ("\t", "."), ("\t", ","), (" ", ".")]
+)
+
+
+def _fmt(v: float, decimal: str) -> str:
+    return f"{v:.4f}".replace(".", decimal)
+
+
+@SETTINGS
+@given(xs=st.lists(_POSITIONS, min_size=1, max_size=4), locale=_LOCALES, crlf=st.booleans())
+def test_tidy_csv_in_any_locale_reads_back(tmp_path, xs, locale, crlf):
+    sep, dec = locale
+    eol = "\r\n" if crlf else "\n"
+    lines = [sep.join(["path_id", "t_s", "x_um"])]
+    for j, x in enumerate(xs):
+        lines += [sep.join([f"p{j}", _fmt(10.0 * k, dec), _fmt(v, dec)]) for k, v in enumerate(x)]
+    path = tmp_path / "m.csv"
+    path.write_text(eol.join(lines) + eol)
+    df = read_paths(path, L_um=25.0)
+    np.testing.assert_allclose(df.x_um, np.concatenate(xs), atol=1e-9)
+    assert df.path_id.nunique() == len(xs)
+
+
+@SETTINGS
+@given(
+    xs=st.lists(_POSITIONS, min_size=1, max_size=3),
+    locale=_LOCALES,
+    layout=st.sampled_from(["plain", "header", "results", "results+columns"]),
+    time_axis=st.sampled_from(["x", "y"]),
+)
+def test_xy_text_and_results_tables_read_back(tmp_path, xs, locale, layout, time_axis):
+    """XY coordinates (calibrated) in any locale, as plain text or a Fiji Results table."""
+    sep, dec = locale
+    if sep == "," or (sep == " " and layout.startswith("results")):
+        sep = "\t"  # a comma-separated decimal comma is refused (tested below)
+    lines = {"plain": [], "header": [sep.join(["X", "Y"])]}.get(layout, [])
+    if layout == "results":
+        lines = [sep.join([" ", "X", "Y"])]
+    elif layout == "results+columns":
+        lines = [sep.join([" ", "Label", "X", "Y", "Length"])]
+    blocks, k = [], 1
+    for x in xs:
+        block = []
+        for i, v in enumerate(x):
+            pos, tim = _fmt(v + 30.0, dec), _fmt(10.0 * i, dec)
+            a, b = (pos, tim) if time_axis == "y" else (tim, pos)
+            row = [a, b]
+            if layout == "results":
+                row = [str(k), a, b]
+            elif layout == "results+columns":
+                row = [str(k), "kymo.tif", a, b, _fmt(1.5, dec)]
+            block.append(sep.join(row))
+            k += 1
+        blocks.append("\n".join(block))
+    path = tmp_path / "m.txt"
+    path.write_text("\n".join([*lines, "\n\n".join(blocks)]) + "\n")
+    df = read_paths(path, L_um=25.0, units="calibrated", center_x=30.0, time_axis=time_axis)
+    np.testing.assert_allclose(df.x_um, np.concatenate(xs), atol=1e-9)
+    assert df.path_id.nunique() == len(xs)
+
+
+@SETTINGS
+@given(xs=_POSITIONS, ys=_POSITIONS)
+def test_decimal_commas_in_comma_separated_xy_are_refused(tmp_path, xs, ys):
+    path = tmp_path / "m.txt"
+    path.write_text(
+        "".join(f"{_fmt(a, ',')},{_fmt(b, ',')}\n" for a, b in zip(xs, ys, strict=False))
+    )
+    with pytest.raises(InputError, match=r"m.txt:1: 4 comma-separated fields: decimal commas"):
+        read_paths(path, units="calibrated", center_x=0.0, time_axis="y")
+
+
+@SETTINGS
+@given(
+    header=st.permutations(["path_id", "t_s", "x_um", "comment", "frame"]),
+    twice=st.sampled_from(["path_id", "t_s", "x_um", "comment"]),
+    sep=st.sampled_from([",", ";", "\t"]),
+)
+def test_duplicate_column_names_are_refused(tmp_path, header, twice, sep):
+    names = [*header, twice]
+    rows = [sep.join(names)] + [sep.join(["a", str(k), "1.5", "x", "0", "a"]) for k in range(3)]
+    path = tmp_path / "m.csv"
+    path.write_text("\n".join(rows) + "\n")
+    with pytest.raises(InputError, match=f"m.csv:1: column '{twice}' appears twice"):
+        read_paths(path)
+
+
+def _roi_bytes(name: str, pts: np.ndarray) -> bytes:
+    roi = roifile.ImagejRoi.frompoints(pts, name=name)
+    roi.roitype = roifile.ROI_TYPE.POLYLINE
+    return roi.tobytes()
+
+
+@SETTINGS
+@given(
+    xs=st.lists(_POSITIONS, min_size=1, max_size=4),
+    time_axis=st.sampled_from(["x", "y"]),
+    macos=st.booleans(),
+    folder=st.sampled_from(["", "RoiSet/"]),
+    duplicate=st.booleans(),
+)
+def test_roi_sets_orientation_macos_and_duplicate_names(
+    tmp_path, xs, time_axis, macos, folder, duplicate
+):
+    """Orientation as data; macOS metadata skipped; a repeated ROI name refused."""
+    buf = io.BytesIO()
+    names = [f"p{j}" for j in range(len(xs))]
+    if duplicate and len(xs) > 1:
+        names[-1] = names[0]
+    with zipfile.ZipFile(buf, "w") as zf:
+        for j, x in enumerate(xs):
+            pos = np.array(x) / 0.1 + 300.0
+            frames = np.arange(len(x), dtype=float)
+            pts = np.column_stack([pos, frames] if time_axis == "y" else [frames, pos])
+            zf.writestr(f"{folder}{j}-{names[j]}.roi", _roi_bytes(names[j], pts))
+            if macos:
+                zf.writestr(f"__MACOSX/{folder}._{j}-{names[j]}.roi", b"\x00\x05\x16\x07\x00")
+    path = tmp_path / "RoiSet.zip"
+    path.write_bytes(buf.getvalue())
+    kw = dict(units="pixel", center_x=300.0, pixel_size_um=0.1, frame_interval_s=10.0)
+    notes: list[str] = []
+    if duplicate and len(xs) > 1:
+        with pytest.raises(InputError, match=f"two ROIs are named '{names[0]}'"):
+            read_paths(path, L_um=25.0, time_axis=time_axis, **kw)
+        return
+    df = read_paths(path, L_um=25.0, time_axis=time_axis, notes=notes, **kw)
+    np.testing.assert_allclose(df.x_um, np.concatenate(xs), atol=1e-4)
+    assert ("macOS metadata" in " ".join(notes)) == macos
+
+
+@SETTINGS
+@given(
+    w=st.lists(st.floats(0.02, 5.0), min_size=3, max_size=20),
+    unit=st.sampled_from([("J", 1e-12), ("fJ", 1e3), ("aJ", 1e6), ("pJ", 1.0)]),
+    locale=_LOCALES,
+)
+def test_strain_energies_in_another_unit_are_refused(tmp_path, w, unit, locale):
+    """J and aJ are always told from pJ; fJ only when a value exceeds 10 pJ (1e4 fJ), as here
+    with one large cell's 20 pJ."""
+    name, factor = unit
+    sep, dec = locale
+    w = [*w, 20.0]
+    rows = [sep.join(["t_s", "strain_energy_pJ"])]
+    rows += [
+        sep.join([str(10 * (k + 1)), f"{v * factor:.6e}".replace(".", dec)])
+        for k, v in enumerate(w)
+    ]
+    path = tmp_path / "w.csv"
+    path.write_text("\n".join(rows) + "\n")
+    if name == "pJ":
+        df = read_strain_energy(path)
+        np.testing.assert_allclose(df.strain_energy_pJ, w, rtol=1e-6)
+    else:
+        with pytest.raises(InputError, match="implausible for pJ"):
+            read_strain_energy(path)
+
+
+@SETTINGS
+@given(xs=_POSITIONS)
+def test_rois_declared_calibrated_are_refused(tmp_path, xs):
+    path = tmp_path / "one.roi"
+    pts = np.column_stack([np.array(xs) / 0.1 + 300.0, np.arange(len(xs), dtype=float)])
+    path.write_bytes(_roi_bytes("p", pts))
+    with pytest.raises(InputError, match="ImageJ ROI files store pixel coordinates"):
+        read_paths(path, units="calibrated", center_x=30.0, time_axis="y")
