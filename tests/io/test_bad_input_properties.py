@@ -252,11 +252,6 @@ def test_a_huge_file_is_refused_before_it_is_read(tmp_path, suffix):
 # must give back those values (or refuse with an InputError when the habit makes the file
 # ambiguous). Nothing is ever read silently as something else.
 
-HABIT_SETTINGS = settings(
-    max_examples=max(EXAMPLES // 3, 20),
-    deadline=None,
-    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
-)
 _POSITIONS = st.lists(
     st.floats(-20, 20, allow_nan=False).map(lambda v: round(v, 3)), min_size=3, max_size=9
 )

@@ -164,3 +164,24 @@ def test_sheet_copies_are_independent(tmp_path):
     shutil.copy(SHEET, dst)
     cells = read_cell_sheet(dst, root=ROOT)
     assert all(c.data.is_file() for c in cells)
+
+
+def test_every_column_is_documented():
+    for doc in ("config/README.md", "docs/inputs.md"):
+        text = (ROOT / doc).read_text()
+        missing = [c for c in COLUMNS if f"| `{c}` |" not in text]
+        assert not missing, (doc, missing)
+
+
+def test_optional_columns_in_any_order_and_left_out_at_the_end(tmp_path):
+    header = "\t".join(
+        ["cell_id", "condition", "scene", "data", "L_um", "l0_um", "pulses", "notes", "width_um"]
+    )
+    p = _sheet(
+        tmp_path,
+        "s1\t3T3\tstrain_energy\tw.csv\t25\t6\t300:600\tfirst\t30",
+        "k1\t3T3\tkymograph\tp.csv\t25\t2.5\t600:1500",
+        header=header,
+    )
+    s, k = read_cell_sheet(p)
+    assert (s.notes, s.width_um, k.notes, k.width_um) == ("first", 30.0, "", None)
