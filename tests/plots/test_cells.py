@@ -34,3 +34,28 @@ def test_kymograph_figure_with_the_panel():
     assert len(fig.axes) == 2
     texts = [t.get_text() for t in fig.axes[1].texts]
     assert any("ell_um" in t for t in texts)
+
+
+def test_a_kymograph_with_time_along_x_is_shown_with_time_down(tmp_path):
+    import tifffile
+
+    img = np.zeros((40, 270), np.uint16)  # 40 pixels of position (rows), 270 frames (columns)
+    tifffile.imwrite(tmp_path / "k.tif", img)
+    t = np.linspace(0, 2700, 5)
+    marks = pd.DataFrame({"path_id": "a", "t_s": t, "x_um": 1.0 + 0.0001 * t})
+    fig = kymograph_figure(
+        tmp_path / "k.tif",
+        0.1,
+        10.0,
+        20.0,
+        marks,
+        marks,
+        2.5,
+        [(600, 1500)],
+        "k",
+        time_axis="x",
+    )
+    (shown,) = fig.axes[0].images
+    assert shown.get_array().shape == (270, 40)
+    left, right, bottom, top = shown.get_extent()
+    assert (left, right, bottom, top) == (-2.0, 2.0, 2700.0, 0.0)

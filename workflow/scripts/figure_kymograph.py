@@ -34,5 +34,6 @@ with logged(snakemake.log[0]):
         cell.pulses,
         f"{cid} ({cell.condition})",
         fit=pd.read_parquet(snakemake.input.fit),
+        time_axis=cell.time_axis,
     )
     save(fig, snakemake.output.png)

@@ -40,11 +40,14 @@ def kymograph_figure(
     pulses,
     title: str,
     fit: pd.DataFrame | None = None,
+    time_axis: str | None = None,
 ):
     """Kymograph (x: position along the fibre, y: time downwards) with paths overlaid.
 
     ``fit``: the cell's parameter table; a panel on the right then lists what this cell's
-    marking identifies (value and 95 % interval) and what it only bounds.
+    marking identifies (value and 95 % interval) and what it only bounds. ``time_axis``: the
+    image axis along which time runs (the sheet's column); an image with time along x is
+    shown transposed, so that time runs down as in every other kymograph figure.
     """
     import matplotlib.pyplot as plt
 
@@ -69,6 +72,8 @@ def kymograph_figure(
         import tifffile
 
         img = tifffile.imread(image)
+        if time_axis == "x":
+            img = img.T
         w = img.shape[1]
         x0 = -(center_x or w / 2) * pixel_size_um
         extent = (x0, x0 + w * pixel_size_um, img.shape[0] * frame_interval_s, 0)
