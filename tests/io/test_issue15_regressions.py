@@ -132,10 +132,28 @@ def test_strain_energies_in_j_or_fj_are_refused(tmp_path, scale, message):
 
 
 def test_a_stray_blank_line_is_said_at_check_time(tmp_path):
-    text = "10\t0\n10\t1\n10\t2\n\n10\t3\n10\t4\n10\t5\n"
-    notes: list[str] = []
-    read_paths(_write(tmp_path, "m.txt", text), time_axis="y", notes=notes, **PX)
-    assert "one path split by the blank line above line 5?" in " ".join(notes)
+    _write(tmp_path, "m.txt", "10\t0\n10\t1\n10\t2\n\n10\t3\n10\t4\n10\t5\n")
+    head = "cell_id\tcondition\tscene\tdata\tL_um\tl0_um\tpulses\tpixel_size_um\t"
+    head += "frame_interval_s\tcoord_units\tcenter_x\ttime_axis\n"
+    row = "k1\t3T3\tkymograph\tm.txt\t25\t2.5\t1:2\t1\t1\tpixel\t0\ty\n"
+    (cell,) = read_cell_sheet(_write(tmp_path, "cells.tsv", head + row), root=tmp_path)
+    data = read_cell_data(cell)
+    assert "one path split by the blank line above line 5?" in " ".join(data.warnings)
+
+
+def test_calibrated_xy_declared_as_pixels_shows_at_check_time(tmp_path):
+    # was: accepted silently with times x10; without an image to check against, a warning
+    text = "".join(f"{27.0 - 0.0001 * t:.4f}\t{t:.4f}\n" for t in range(0, 2701, 300))
+    _write(tmp_path, "m.txt", text)
+    head = "cell_id\tcondition\tscene\tdata\tL_um\tl0_um\tpulses\tpixel_size_um\t"
+    head += "frame_interval_s\tcoord_units\tcenter_x\ttime_axis\n"
+    row = "k1\t3T3\tkymograph\tm.txt\t25\t2.5\t600:1500\t0.1\t10\tpixel\t250\ty\n"
+    (cell,) = read_cell_sheet(_write(tmp_path, "cells.tsv", head + row), root=tmp_path)
+    data = read_cell_data(cell)
+    assert data.t_range == (0.0, 27000.0)
+    assert "within the first 10 % of the record (0-27000 s): is the time unit" in " ".join(
+        data.warnings
+    )
 
 
 @pytest.mark.parametrize("sep", [";", "\t"])

@@ -581,7 +581,7 @@ def _xy_cases():
         {"marks.txt": xy_text(split)},
         base,
         _ids(split, "marks"),
-        summary=("follow each other in time: one path split by the blank line above line",),
+        summary=("WARNING", "follow each other in time: one path split by the blank line"),
     )
 
     def bad(id, text, *error, row=base):

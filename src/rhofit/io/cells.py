@@ -3,7 +3,8 @@
 Errors (:class:`InputError`): a pulse that ends after the record or before its first sample,
 an image whose own calibration or orientation contradicts the sheet, image coordinates that
 lie outside the image. Warnings (printed by ``rhofit check-inputs``, nothing refused): no
-mark before the light goes on, a path shorter than a third of the record; notes: what a
+mark before the light goes on, the light off within the first tenth of the record, a path
+shorter than a third of the record, XY paths that follow each other in time; notes: what a
 reader skipped or how it read a file.
 """
 
@@ -203,11 +204,40 @@ def _check_inside(cell: Cell, table: pd.DataFrame, conv: Conversion, cal: ImageC
             )
 
 
+#: the light off before this fraction of the record looks like a time unit off by x10 or more
+EARLY_LIGHT = 0.1
+
+
+def _split_paths(data: CellData) -> list[str]:
+    """XY text: consecutive paths that follow each other in time (a stray blank line?)."""
+    if data.cell.data.suffix.lower() != ".txt":
+        return []
+    out = []
+    groups = [g for _, g in data.table.groupby("path_id", sort=False)]
+    for a, b in zip(groups, groups[1:], strict=False):
+        if b["t_s"].iloc[0] > a["t_s"].iloc[-1]:
+            out.append(
+                f"paths {a.path_id.iloc[0]} (t {a.t_s.iloc[0]:g}-{a.t_s.iloc[-1]:g} s) and "
+                f"{b.path_id.iloc[0]} (t {b.t_s.iloc[0]:g}-{b.t_s.iloc[-1]:g} s) follow each "
+                f"other in time: one path split by the blank line above line "
+                f"{b.line.iloc[0]}?"
+            )
+    return out
+
+
 def cell_warnings(data: CellData) -> list[str]:
-    """What looks wrong but may be meant: no sample before the light, short paths."""
+    """What looks wrong but may be meant: no sample before the light, the light off early in
+    the record, short paths, XY paths that may be one."""
     c, df = data.cell, data.table
     t0, t1 = data.t_range
     out = []
+    t_last_off = c.pulses[-1][1]
+    if t1 > t0 and (t_last_off - t0) < EARLY_LIGHT * (t1 - t0):
+        out.append(
+            f"the light is off at {t_last_off:g} s, within the first "
+            f"{100 * EARLY_LIGHT:.0f} % of the record ({t0:g}-{t1:g} s): is the time unit "
+            "right (frame_interval_s, coord_units)?"
+        )
     t_on = c.pulses[0][0]
     if t0 >= t_on:
         what = "mark" if c.scene == "kymograph" else "sample"
@@ -227,7 +257,7 @@ def cell_warnings(data: CellData) -> list[str]:
                 f"{len(short)} path(s) shorter than a third of the record ({t0:g}-{t1:g} s): "
                 f"{listed}{more}"
             )
-    return out
+    return out + _split_paths(data)
 
 
 def _pulses_text(c: Cell, t0: float, t1: float) -> str:

@@ -425,25 +425,12 @@ def read_xy_text(
         pid = path.stem if len(blocks) == 1 else f"{path.stem}_{i}"
         frames.append(pd.DataFrame({"path_id": pid, "t_s": ts, "x_um": xu, "line": ln}))
     if notes is not None:
-        _note_split_paths(path, frames, notes)
         if decimal == "," or sep != "\t":
             notes.append(
                 f"{path.name}: read as {SEPARATOR_NAMES[sep]}-separated, decimal "
                 f"{'comma' if decimal == ',' else 'point'}"
             )
     return pd.concat(frames, ignore_index=True)
-
-
-def _note_split_paths(path: Path, frames: list[pd.DataFrame], notes: list[str]) -> None:
-    """Say where consecutive paths follow each other in time (a stray blank line?)."""
-    for a, b in zip(frames, frames[1:], strict=False):
-        if len(a) and len(b) and b["t_s"].iloc[0] > a["t_s"].iloc[-1]:
-            notes.append(
-                f"{path.name}: paths {a.path_id.iloc[0]} (t {a.t_s.iloc[0]:g}-"
-                f"{a.t_s.iloc[-1]:g} s) and {b.path_id.iloc[0]} (t {b.t_s.iloc[0]:g}-"
-                f"{b.t_s.iloc[-1]:g} s) follow each other in time: one path split by the "
-                f"blank line above line {b.line.iloc[0]}?"
-            )
 
 
 def read_paths(
@@ -460,7 +447,7 @@ def read_paths(
 
     ImageJ inputs need ``units``, ``center_x`` and ``time_axis`` (and, in pixels,
     ``pixel_size_um`` and ``frame_interval_s``). ``notes`` collects what a person should
-    know though nothing is wrong (skipped zip entries, paths that may be one).
+    know though nothing is wrong (skipped zip entries, the separator and decimal mark read).
     """
     path = Path(path)
     suffix = path.suffix.lower()
