@@ -212,3 +212,30 @@ def test_fit_of_a_bad_cell_names_file_and_line_and_writes_nothing(tmp_path, caps
     err = capsys.readouterr().err
     assert f"{tmp_path / 'paths.csv'}:3: column x_um: 'x' is not a number" in err
     assert not out.parent.exists() or not any(out.parent.iterdir())  # no partial output
+
+
+def test_check_inputs_summary_reads_as_a_person_needs_it(tmp_path, capsys):
+    rows = ["path_id,t_s,x_um"]
+    rows += [f"a,{t},{5 + 0.001 * t:.3f}" for t in range(700, 2701, 200)]  # after the light
+    rows += [f"b,{t},-4" for t in (2000, 2100, 2200)]  # short
+    (tmp_path / "p.csv").write_text("\n".join(rows) + "\n")
+    (tmp_path / "w.csv").write_text("t_s;strain_energy_pJ\n10;0,1\n20;0,2\n700;0,3\n")
+    sheet = tmp_path / "cells.tsv"
+    sheet.write_text(
+        "cell_id\tcondition\tscene\tdata\tL_um\tl0_um\tpulses\twidth_um\n"
+        "k1\t3T3\tkymograph\tp.csv\t25\t2.5\t600:1500\n"
+        "s1\t3T3\tstrain_energy\tw.csv\t25\t8\t100:300\t30\n"
+    )
+    assert main(["check-inputs", str(sheet), "--root", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "paths     2, 3-11 (median 7) points per path, 14 points" in out
+    assert "time      700 to 2700 s" in out and "position  -4 to 7.7 um (L = 25 um" in out
+    assert (
+        "pulses    600-1500 s (on at 100 s before the first sample, off at 40 %) of the record 700-2700 s"
+        in out
+    )
+    assert "WARNING   no mark before the light goes on at 600 s (the first at 700 s)" in out
+    assert "WARNING   1 path(s) shorter than a third of the record (700-2700 s): b" in out
+    assert "note      w.csv: read as semicolon-separated, decimal comma" in out
+    assert "energy    0.1 to 0.3 pJ" in out
+    assert "2 of 2 cells passed (1 with warnings: read them)" in out

@@ -264,6 +264,8 @@ def _pulses_text(c: Cell, t0: float, t1: float) -> str:
     span = t1 - t0
 
     def pct(t: float) -> str:
+        if t < t0:
+            return f"{t0 - t:g} s before the first sample"
         return f"{100 * (t - t0) / span:.0f} %" if span > 0 else "?"
 
     parts = [f"{a:g}-{b:g} s (on at {pct(a)}, off at {pct(b)})" for a, b in c.pulses]
