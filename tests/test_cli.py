@@ -231,8 +231,8 @@ def test_check_inputs_summary_reads_as_a_person_needs_it(tmp_path, capsys):
     assert "paths     2, 3-11 (median 7) points per path, 14 points" in out
     assert "time      700 to 2700 s" in out and "position  -4 to 7.7 um (L = 25 um" in out
     assert (
-        "pulses    600-1500 s (on at 100 s before the first sample, off at 40 %) of the record 700-2700 s"
-        in out
+        "pulses    600-1500 s (on at 100 s before the first sample, off at 40 %) of the "
+        "record 700-2700 s" in out
     )
     assert "WARNING   no mark before the light goes on at 600 s (the first at 700 s)" in out
     assert "WARNING   1 path(s) shorter than a third of the record (700-2700 s): b" in out
