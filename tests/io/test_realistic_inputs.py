@@ -277,6 +277,8 @@ def _tidy_cases():
     base = kymo_row("marks.csv")
     for sep, dec in ((",", "."), (";", ","), (";", "."), ("\t", "."), ("\t", ","), (" ", ".")):
         valid(f"csv-sep{ord(sep)}-dec{dec}", {"marks.csv": tidy_csv(sep=sep, decimal=dec)}, base)
+    valid("csv-comma-blank", {"marks.csv": tidy_csv(sep=", ")}, base)
+    valid("csv-semicolon-blank-comma", {"marks.csv": tidy_csv(sep="; ", decimal=",")}, base)
     valid("csv-crlf", {"marks.csv": tidy_csv(eol="\r\n")}, base)
     valid("csv-bom-excel", {"marks.csv": tidy_csv(bom=True, sep=";", decimal=",")}, base)
     valid("csv-pandas-index", {"marks.csv": tidy_csv(index=True)}, base)
@@ -562,6 +564,7 @@ def _xy_cases():
     )
     valid("xy-blank-separated", {"marks.txt": xy_text(sep=" ")}, base, ids)
     valid("xy-comma-separated", {"marks.txt": xy_text(sep=",")}, base, ids)
+    valid("xy-comma-blank-separated", {"marks.txt": xy_text(sep=", ")}, base, ids)
     valid("xy-semicolon-decimal-comma", {"marks.txt": xy_text(sep=";", decimal=",")}, base, ids)
     valid("xy-blank-decimal-comma", {"marks.txt": xy_text(sep=" ", decimal=",")}, base, ids)
     valid("xy-crlf", {"marks.txt": xy_text(eol="\r\n")}, base, ids)

@@ -50,7 +50,8 @@ SEPARATOR_NAMES = {",": "comma", ";": "semicolon", "\t": "tab", " ": "blank"}
 MISSING = ("", "nan", "na", "n/a", "null", "none")
 _DOT = re.compile(r"^[+-]?(\d+\.\d*|\.\d+)([eE][+-]?\d+)?$")
 _COMMA = re.compile(r"^[+-]?(\d+,\d*|,\d+)([eE][+-]?\d+)?$")
-_BLANK_BETWEEN = re.compile(r"\S[ ]+\S")
+# blanks between two values (not blanks after a comma or semicolon separator: "27.05, 0")
+_BLANK_BETWEEN = re.compile(r"[^\s,;][ ]+[^\s,;]")
 
 
 @dataclass(frozen=True)
