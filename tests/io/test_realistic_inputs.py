@@ -624,6 +624,12 @@ def _xy_cases():
         "marks.txt:3:",
         "3 tab-separated fields, expected 2",
     )
+    bad(
+        "xy-x-and-lowercase-x",
+        xy_text(header="X\tx\tY").replace("\n", "\t1\n").replace("Y\t1\n", "Y\n", 1),
+        "marks.txt:1:",
+        "the header has X and x: which is X cannot be told",
+    )
     bad("xy-no-x-y-header", xy_text(header="a\tb"), "marks.txt:1:", "names no X and Y columns")
     bad(
         "xy-duplicate-x",

@@ -321,6 +321,12 @@ def _xy_columns(path: Path, n: int, fields: list[str], sep: str) -> tuple[int, i
             "X and Y",
             n,
         )
+    for axis in ("X", "Y"):
+        if upper.count(axis) > 1:
+            both = [h for h in names if h.upper() == axis]
+            raise InputError(
+                path, f"the header has {' and '.join(both)}: which is {axis} cannot be told", n
+            )
     return upper.index("X"), upper.index("Y"), len(names)
 
 
