@@ -18,7 +18,8 @@ import pandas as pd
 from rhofit.io.energy import read_strain_energy
 from rhofit.io.errors import InputError
 from rhofit.io.image import TIFF_SUFFIXES, ImageCalibration, read_calibration
-from rhofit.io.paths import Conversion, read_paths
+from rhofit.io.imagej import Conversion
+from rhofit.io.paths import read_paths
 from rhofit.io.sheet import Cell
 
 __all__ = ["CellData", "read_cell_data", "describe", "cell_warnings"]
