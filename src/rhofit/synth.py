@@ -336,6 +336,7 @@ def _kymograph_cell(
         frame_interval_s=dt,
         coord_units="pixel",
         center_x=center_px,
+        time_axis="y",  # one row per frame: the ROIs are (x = position, y = frame)
         image=str(cell_dir / "kymograph.tif"),
         history_s=_history_text(spec.kymograph_history_s),
         notes="synthetic; tidy copy in paths.csv",
@@ -395,6 +396,7 @@ def _energy_cell(
         frame_interval_s="",
         coord_units="",
         center_x="",
+        time_axis="",
         image="",
         history_s=_history_text(spec.energy_history_s),
         notes="synthetic",

@@ -16,6 +16,7 @@ properties:
   frame_interval_s: {type: [number, "null"], exclusiveMinimum: 0}
   coord_units: {type: [string, "null"], enum: [pixel, calibrated, null]}
   center_x: {type: [number, "null"]}
+  time_axis: {type: [string, "null"], enum: [x, y, null]}
   image: {type: [string, "null"]}
   history_s: {type: [number, "null"], minimum: 0}
   notes: {type: [string, "null"]}
