@@ -121,12 +121,12 @@ def test_bad_parameters_name_themselves():
         Options2D(order=3)
 
 
-def test_the_readme_example_runs():
+def test_the_docs_example_runs():
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    text = (Path(__file__).resolve().parents[2] / "docs" / "twod.md").read_text()
     block = text.split("```python\n", 1)[1].split("```", 1)[0]
     scope: dict = {}
-    exec(compile(block, "README.md", "exec"), scope)  # noqa: S102 - our own README
+    exec(compile(block, "docs/twod.md", "exec"), scope)  # noqa: S102 - our own docs
     res = scope["res"]
     assert res.box_flow_um_per_s.size == 601 and res.box_flow_um_per_s.min() < 0
