@@ -59,3 +59,24 @@ def test_a_kymograph_with_time_along_x_is_shown_with_time_down(tmp_path):
     assert shown.get_array().shape == (270, 40)
     left, right, bottom, top = shown.get_extent()
     assert (left, right, bottom, top) == (-2.0, 2.0, 2700.0, 0.0)
+
+
+def test_residual_panels_show_the_adequacy_of_the_fit():
+    from rhofit.plots.cells import strain_energy_figure
+
+    t = np.linspace(0, 2700, 5)
+    marks = pd.DataFrame({"path_id": "a", "t_s": t, "x_um": 5.0 + 0.001 * t})
+    res = marks.assign(residual_um=0.01 * np.sin(t))
+    meta = {"status": "misfit", "rho": 0.42, "misfit_p": 0.003, "error_model": "ar1"}
+    fig = kymograph_figure(
+        None, None, None, None, marks, marks.assign(X_um=5.0), 2.5, [(600, 1500)], "k",
+        _fit(), residuals=res, meta=meta,
+    )  # fmt: skip
+    assert len(fig.axes) == 3
+    title = fig.axes[2].get_title(loc="left")
+    assert "misfit" in title and "rho = 0.42" in title and "p = 0.003" in title
+    trace = pd.DataFrame({"t_s": t, "strain_energy_pJ": 0.1 + 0 * t})
+    fig = strain_energy_figure(
+        trace, trace, [(300, 600)], "s", residuals=trace.assign(residual_pJ=0.0), meta=meta
+    )
+    assert len(fig.axes) == 2 and "misfit" in fig.axes[1].get_title(loc="left")

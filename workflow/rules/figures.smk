@@ -5,6 +5,7 @@ rule figure_kymograph:
     input:
         fit="results/fits/{kcell}.parquet",
         curves="results/fits/{kcell}.curves.parquet",
+        residuals="results/fits/{kcell}.residuals.parquet",
         sheet=config["cells"],
         data=cell_data,
     output:
@@ -26,6 +27,7 @@ rule figure_strain_energy:
     input:
         fit="results/fits/{ecell}.parquet",
         curves="results/fits/{ecell}.curves.parquet",
+        residuals="results/fits/{ecell}.residuals.parquet",
         sheet=config["cells"],
         data=cell_data,
     output:

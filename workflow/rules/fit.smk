@@ -1,5 +1,6 @@
 # One fit per cell, in its scene: kymograph cells never run the strain-energy rule and the
-# reverse. Each job writes the parameters, curves, multistart and profiles of its cell.
+# reverse. Each job writes the parameters, curves, multistart, residuals and profiles of
+# its cell.
 
 
 rule fit_kymograph:
@@ -12,6 +13,7 @@ rule fit_kymograph:
         parameters="results/fits/{kcell}.parquet",
         curves="results/fits/{kcell}.curves.parquet",
         starts="results/fits/{kcell}.starts.parquet",
+        residuals="results/fits/{kcell}.residuals.parquet",
         profiles="results/fits/{kcell}.profiles.parquet",
     params:
         fit=config["fit"],
@@ -39,6 +41,7 @@ rule fit_strain_energy:
         parameters="results/fits/{ecell}.parquet",
         curves="results/fits/{ecell}.curves.parquet",
         starts="results/fits/{ecell}.starts.parquet",
+        residuals="results/fits/{ecell}.residuals.parquet",
         profiles="results/fits/{ecell}.profiles.parquet",
     params:
         fit=config["fit"],

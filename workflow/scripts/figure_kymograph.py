@@ -6,6 +6,7 @@ import pandas as pd
 
 from rhofit.io.cells import read_cell_data
 from rhofit.io.sheet import read_cell_sheet
+from rhofit.io.tables import read_metadata
 from rhofit.plots import save
 from rhofit.plots.cells import kymograph_figure
 from rhofit.scripting import logged
@@ -35,5 +36,7 @@ with logged(snakemake.log[0]):
         f"{cid} ({cell.condition})",
         fit=pd.read_parquet(snakemake.input.fit),
         time_axis=cell.time_axis,
+        residuals=pd.read_parquet(snakemake.input.residuals),
+        meta=read_metadata(snakemake.input.fit),
     )
     save(fig, snakemake.output.png)

@@ -6,6 +6,7 @@ import pandas as pd
 
 from rhofit.io.cells import read_cell_data
 from rhofit.io.sheet import read_cell_sheet
+from rhofit.io.tables import read_metadata
 from rhofit.plots import save
 from rhofit.plots.cells import strain_energy_figure
 from rhofit.scripting import logged
@@ -26,5 +27,7 @@ with logged(snakemake.log[0]):
         pd.read_parquet(snakemake.input.curves),
         cell.pulses,
         f"{cid} ({cell.condition})",
+        residuals=pd.read_parquet(snakemake.input.residuals),
+        meta=read_metadata(snakemake.input.fit),
     )
     save(fig, snakemake.output.png)

@@ -14,6 +14,9 @@ Tables of a cell fit (:class:`CellFit`):
 * ``curves``: the fitted model (kymograph: ``path_id, t_s, X_um, x_um, v_um_per_s``;
   strain energy: ``t_s, strain_energy_pJ``).
 * ``starts``: the multistart waterfall (``start, f, delta_f, nfev, status``).
+* ``residuals``: per mark (kymograph: ``path_id, t_s, x_um, fit_um, residual_um,
+  whitened_um``) or sample (strain energy: ``t_s, strain_energy_pJ, fit_pJ, residual_pJ,
+  whitened_pJ``): the residuals and their values under the error model's whitening.
 * ``profiles``: ``parameter, value, delta_f`` of every profile point.
 * ``meta``: objective, noise, evaluations, status, seed, run times, scale choice.
 
@@ -94,6 +97,7 @@ class CellFit:
     parameters: pd.DataFrame
     curves: pd.DataFrame
     starts: pd.DataFrame
+    residuals: pd.DataFrame
     profiles: pd.DataFrame
     meta: dict
 
@@ -328,7 +332,13 @@ def fit_cell(
         ]
     )
     return CellFit(
-        cell, pd.DataFrame(rows), obj.curves(ev), starts_df, pd.DataFrame(prof_rows), meta
+        cell,
+        pd.DataFrame(rows),
+        obj.curves(ev),
+        starts_df,
+        obj.residual_table(ev),
+        pd.DataFrame(prof_rows),
+        meta,
     )
 
 

@@ -106,11 +106,25 @@ class EnergyObjective:
         self.nevals += 1
         theta = np.asarray(theta, dtype=float)
         phys = self.coords.to_physical(theta)
-        res = self.noise.whiten(self.w - self.predict(phys))
+        raw = self.w - self.predict(phys)
+        res = self.noise.whiten(raw)
         rss = float(res @ res)
         check_finite(rss, self.cell, phys)
         f = self.n * math.log(max(rss, 1e-300) / self.n)
-        return Evaluation(f, rss, theta, res, {})
+        return Evaluation(f, rss, theta, res, {"raw_residuals": raw})
+
+    def residual_table(self, ev: Evaluation) -> pd.DataFrame:
+        """Per sample: the measured and the fitted energy, the residual and its whitened value."""
+        raw = ev.extra["raw_residuals"]
+        return pd.DataFrame(
+            {
+                "t_s": self.t,
+                "strain_energy_pJ": self.w,
+                "fit_pJ": self.w - raw,
+                "residual_pJ": raw,
+                "whitened_pJ": ev.residuals,
+            }
+        )
 
     def null_rss(self) -> tuple[float, int]:
         """RSS and fitted values of the model without a light response: a constant."""

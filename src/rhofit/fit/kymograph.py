@@ -220,7 +220,8 @@ class KymographObjective:
             svals[name] = w * svals[base]
         svals |= const
         model = sum(svals[name] * U[name] for name in U)
-        res = self.noise.whiten(self.x_obs - X[p] - model)
+        raw = self.x_obs - X[p] - model
+        res = self.noise.whiten(raw)
         rss = float(res @ res)
         theta = np.empty(len(self.coords.names))
         theta[self.nl_pos] = theta_nl
@@ -230,7 +231,25 @@ class KymographObjective:
         f = n * math.log(max(rss, 1e-300) / n)
         trunc = max(fld.estimated_error for fld in fields.values())
         return Evaluation(
-            f, rss, theta, res, {"X_um": X, "iterations": iterations, "truncation": trunc}
+            f,
+            rss,
+            theta,
+            res,
+            {"X_um": X, "iterations": iterations, "truncation": trunc, "raw_residuals": raw},
+        )
+
+    def residual_table(self, ev: Evaluation) -> pd.DataFrame:
+        """Per mark: the marked and the fitted position, the residual and its whitened value."""
+        raw = ev.extra["raw_residuals"]
+        return pd.DataFrame(
+            {
+                "path_id": [self.path_ids[j] for j in self.p_idx],
+                "t_s": self.t[self.t_idx],
+                "x_um": self.x_obs,
+                "fit_um": self.x_obs - raw,
+                "residual_um": raw,
+                "whitened_um": ev.residuals,
+            }
         )
 
     def null_rss(self) -> tuple[float, int]:

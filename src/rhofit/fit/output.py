@@ -5,7 +5,8 @@
 * ``FIT.parquet``: the parameters (schema in :mod:`rhofit.fit.cell`), with the fit's
   ``meta`` (objective, noise, status, evaluations, seed, run times, scale choice, null
   directions) in the parquet metadata (:func:`rhofit.io.tables.read_metadata`);
-* ``FIT.curves.parquet``, ``FIT.starts.parquet``, ``FIT.profiles.parquet``.
+* ``FIT.curves.parquet``, ``FIT.starts.parquet``, ``FIT.residuals.parquet``,
+  ``FIT.profiles.parquet``.
 
 Every file is written atomically, so an interrupted run leaves no partial output.
 """
@@ -32,6 +33,7 @@ def write_fit(fit: CellFit, out: str | Path, extra_meta: dict | None = None) -> 
     paths = [
         write_parquet(fit.curves, sibling(out, "curves"), {"cell_id": fit.cell.cell_id}),
         write_parquet(fit.starts, sibling(out, "starts"), {"cell_id": fit.cell.cell_id}),
+        write_parquet(fit.residuals, sibling(out, "residuals"), {"cell_id": fit.cell.cell_id}),
         write_parquet(fit.profiles, sibling(out, "profiles"), {"cell_id": fit.cell.cell_id}),
     ]
     paths.append(write_parquet(fit.parameters, out, meta))  # last: its presence means done

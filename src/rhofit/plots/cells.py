@@ -41,8 +41,14 @@ def kymograph_figure(
     title: str,
     fit: pd.DataFrame | None = None,
     time_axis: str | None = None,
+    residuals: pd.DataFrame | None = None,
+    meta: dict | None = None,
 ):
     """Kymograph (x: position along the fibre, y: time downwards) with paths overlaid.
+
+    ``residuals`` (the fit's residual table) and ``meta`` (its metadata): a panel below shows
+    the residuals of every path against time, with the error model's rho and the misfit
+    test, so that structure the model does not describe is seen.
 
     ``fit``: the cell's parameter table; a panel on the right then lists what this cell's
     marking identifies (value and 95 % interval) and what it only bounds. ``time_axis``: the
@@ -51,12 +57,14 @@ def kymograph_figure(
     """
     import matplotlib.pyplot as plt
 
-    if fit is None:
-        fig, ax = plt.subplots(figsize=(5.5, 5.5))
-    else:
-        fig, (ax, side) = plt.subplots(
-            1, 2, figsize=(9.5, 5.5), gridspec_kw={"width_ratios": [5.5, 4.0]}
-        )
+    rows = 2 if residuals is not None else 1
+    heights = [4.2, 1.5][:rows]
+    cols, widths = (2, [5.5, 4.0]) if fit is not None else (1, [5.5])
+    fig = plt.figure(figsize=(sum(widths), 5.5 + 1.6 * (rows - 1)))
+    grid = fig.add_gridspec(rows, cols, height_ratios=heights, width_ratios=widths)
+    ax = fig.add_subplot(grid[0, 0])
+    if fit is not None:
+        side = fig.add_subplot(grid[:, 1])
         side.axis("off")
         side.text(
             0.0,
@@ -68,6 +76,11 @@ def kymograph_figure(
             fontsize=6.5,
             transform=side.transAxes,
         )
+    if residuals is not None:
+        res_ax = fig.add_subplot(grid[1, 0])
+        for _, g in residuals.groupby("path_id", sort=False):
+            res_ax.plot(g.t_s, g.residual_um, "-o", ms=2, lw=0.6, alpha=0.7)
+        residual_panel(res_ax, pulses, "residual (um)", meta)
     if image is not None and Path(image).is_file() and pixel_size_um and frame_interval_s:
         import tifffile
 
@@ -118,16 +131,52 @@ def identification_text(fit: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def strain_energy_figure(trace: pd.DataFrame, curve: pd.DataFrame, pulses, title: str):
+def residual_panel(ax, pulses, ylabel: str, meta: dict | None) -> None:
+    """Zero line, light windows, and the fit's adequacy in the title of a residual panel."""
+    ax.axhline(0.0, color="0.4", lw=0.8)
+    for t_on, t_off in pulses:
+        ax.axvspan(t_on, t_off, color="tab:blue", alpha=0.12, lw=0)
+    ax.set(xlabel="time (s)", ylabel=ylabel)
+    if meta:
+        ax.set_title(adequacy_text(meta), fontsize=7, loc="left")
+
+
+def adequacy_text(meta: dict) -> str:
+    """The fit's status, error model and misfit test in one line."""
+    rho = meta.get("rho", 0.0)
+    p = meta.get("misfit_p", float("nan"))
+    status = str(meta.get("status", "")).split(" (")[0]
+    model = meta.get("error_model", "iid")
+    return f"{status}; errors {model}, rho = {rho:.2f}; misfit test p = {p:.2g}"
+
+
+def strain_energy_figure(
+    trace: pd.DataFrame,
+    curve: pd.DataFrame,
+    pulses,
+    title: str,
+    residuals: pd.DataFrame | None = None,
+    meta: dict | None = None,
+):
+    """The trace with its fit and, with ``residuals``, a residual panel below."""
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 3.5))
+    if residuals is None:
+        fig, ax = plt.subplots(figsize=(6.5, 3.5))
+    else:
+        fig, (ax, res_ax) = plt.subplots(
+            2, 1, figsize=(6.5, 5.0), sharex=True, gridspec_kw={"height_ratios": [3, 1.3]}
+        )
+        res_ax.plot(residuals.t_s, residuals.residual_pJ, ".", ms=2.5, color="0.3")
+        residual_panel(res_ax, pulses, "residual (pJ)", meta)
     for t_on, t_off in pulses:
         ax.axvspan(t_on, t_off, color="tab:blue", alpha=0.15, lw=0)
     ax.plot(trace.t_s, trace.strain_energy_pJ, ".", ms=2.5, color="0.3", label="measured")
     ax.plot(curve.t_s, curve.strain_energy_pJ, color="tab:red", lw=1.3, label="fit")
-    ax.set(xlabel="time (s)", ylabel="strain energy (pJ)", title=title)
+    ax.set(xlabel="" if residuals is not None else "time (s)", ylabel="strain energy (pJ)")
+    ax.set_title(title)
     ax.legend(fontsize=8)
+    fig.tight_layout()
     return fig
 
 
