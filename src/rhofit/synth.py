@@ -125,6 +125,9 @@ class CohortSpec:
     energy_record_s: float = 3600.0
     energy_dt_s: float = 10.0
     energy_noise: float = 0.02  # of the largest energy of the trace
+    # a linear baseline drift of the traces, as a fraction of their mean per hour (0: none,
+    # the shipped cohort); a realistic record runs down by a few per cent an hour
+    energy_drift_per_h: float = 0.0
     width_range_um: tuple[float, float] = (20.0, 40.0)
     area_fraction: tuple[float, float] = (0.08, 0.15)
     # how long the background stress has acted before each record (s; written to the sheet):
@@ -378,6 +381,8 @@ def _energy_cell(
     t = np.arange(spec.energy_dt_s, spec.energy_record_s + spec.energy_dt_s / 2, spec.energy_dt_s)
     sol = simulate(bar, prot, Request(t_s=t, strain_energy=True), "exact", SolverOptions(tol=1e-9))
     w = sol.strain_energy_pJ
+    if spec.energy_drift_per_h:
+        w = w + spec.energy_drift_per_h * float(w.mean()) * t / 3600.0
     noisy = np.maximum(w + rng.normal(0.0, spec.energy_noise * w.max(), w.size), 0.0)
     cell_dir = out / cid
     cell_dir.mkdir(parents=True, exist_ok=True)

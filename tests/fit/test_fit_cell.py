@@ -329,3 +329,28 @@ def test_a_motionless_kymograph_has_no_signal_within_a_minute(tmp_path):
     assert "no_signal" in fit.meta["status"] or "time_limit" in fit.meta["status"]
     assert not (fit.parameters.identifiability == "identifiable").any()
     assert fit.meta["time_total_s"] < 65
+
+
+def test_a_baseline_drift_is_found_by_the_optional_drift_term(tmp_path):
+    """A trace that runs down by 20 % of its mean an hour. With the drift term (the optional
+    row of the parameter table) the drift is found within its profile interval and the
+    likelihood ratio and AICc say it improves the fit. (Without it the Maxwell fluid's creep
+    on the springs absorbs much of a linear drift: the two are confounded over one record.)"""
+    from rhofit.fit.parameters import ParameterSpec
+
+    cell = _energy_cell(tmp_path, np.random.default_rng(31), noise=0.002)
+    data = pd.read_csv(tmp_path / "w.csv")
+    drift = -0.2 * data.strain_energy_pJ.mean()
+    data["strain_energy_pJ"] += drift * data.t_s / 3600.0
+    data.to_csv(tmp_path / "w.csv", index=False)
+    spec = ParameterSpec("drift_pJ_per_h", "strain_energy", "lin", -1e3, 1e3, 0.0, True, "pJ/h")
+    table = {k: dict(v) for k, v in TABLE.items()}
+    table["strain_energy"]["drift_pJ_per_h"] = spec
+    fit = fit_cell(cell, table, FitOptions(n_starts=1))
+    row = fit.parameters.set_index("parameter").loc["drift_pJ_per_h"]
+    assert row.kind == "nuisance" and row.identifiability == "identifiable"
+    assert row.ci_low <= drift <= row.ci_high < 0
+    test = fit.meta["nuisance_tests"]["drift_pJ_per_h"]
+    assert test["p"] < 0.05 and test["delta_aicc"] < 0
+    plain = fit_cell(cell, TABLE, FitOptions(n_starts=1, profiles=False))
+    assert "drift_pJ_per_h" not in set(plain.parameters.parameter)  # not fitted unless asked

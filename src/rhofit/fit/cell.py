@@ -43,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from scipy.stats import chi2
 from scipy.stats import f as f_dist
 
 from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
@@ -51,7 +52,7 @@ from rhofit.fit.energy import EnergyObjective
 from rhofit.fit.kymograph import KymographObjective
 from rhofit.fit.noise import AR1, diagnostics
 from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart, nelder_mead
-from rhofit.fit.parameters import PULSE_IDS, ParameterSpec
+from rhofit.fit.parameters import NUISANCE_IDS, PULSE_IDS, ParameterSpec
 from rhofit.fit.profiles import (
     flat_profile,
     gauss_newton_hessian,
@@ -274,8 +275,35 @@ def fit_cell(
     if misfit:
         status = "misfit" if status == "converged" else f"{status}; misfit"
     t_end = time.perf_counter()
+    nuisance, nuisance_tests = {}, {}
+    if getattr(raw, "drift", False):
+        b = ev.extra["drift_pJ_per_h"]
+        nuisance["drift_pJ_per_h"] = (b, -math.inf, math.inf, "not_profiled")
+        if not timed_out:
+            try:
+                if options.profiles and not no_signal:
+                    if progress:
+                        progress("profile of the drift")
+                    lo_b, hi_b, ident = _profile_drift(raw, obj, ev, lo, hi, options, threshold)
+                    nuisance["drift_pJ_per_h"] = (b, lo_b, hi_b, ident)
+                nuisance_tests["drift_pJ_per_h"] = _nuisance_test(
+                    raw, obj, best, ev, lo, hi, options
+                )
+            except FitTimeLimit as exc:
+                status = f"time_limit (drift: {exc})"
     rows = _rows(
-        cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, threshold, targets
+        cell,
+        obj,
+        theta,
+        phys,
+        pspecs,
+        scene_specs,
+        profiles,
+        cov,
+        structural,
+        threshold,
+        targets,
+        nuisance,
     )
     for row in rows:
         row["bound"] = bounds_hit.get(row["parameter"], "")
@@ -309,6 +337,7 @@ def fit_cell(
         "lag1_p": adequacy["lag1_p"],
         "misfit_p": adequacy["misfit_p"],
         "misfit": bool(misfit),
+        "nuisance_tests": nuisance_tests,
         "interval_threshold": threshold,
         "status": status,
         "nfev": obj.nevals,
@@ -382,6 +411,66 @@ def _refit_ar1(raw, obj, best, ev, lo, hi, options, progress):
     ev = raw.evaluate(x)
     best = StartResult(best.index, best.x0, x, ev.f, best.nfev + nfev, status, msg)
     return best, ev, status
+
+
+def _profile_drift(raw, obj, ev, lo, hi, options, threshold) -> tuple[float, float, str]:
+    """Profile interval of the drift b: b held, the other coordinates re-optimised.
+
+    The walk runs in units of the trace's spread per hour (so its steps suit any scale);
+    ``identifiable`` when it closes on both sides (a signed nuisance has no factor rule).
+    """
+    nl = raw.nl_pos
+    b0, unit = ev.extra["drift_pJ_per_h"], max(float(np.std(raw.w)), 1e-12)
+    se = ev.extra["drift_se"] / unit
+
+    def res_of(c, o):
+        raw.fixed_drift = c * unit
+        try:
+            return obj.evaluate(o).residuals
+        finally:
+            raw.fixed_drift = None
+
+    prof = profile(
+        res_of, "drift_pJ_per_h", b0 / unit, ev.theta[nl], ev.f, (-1e6, 1e6), lo[nl], hi[nl],
+        3.0 * se, options, None, threshold,
+    )  # fmt: skip
+    lo_c, hi_c = prof.ci
+    ident = "identifiable" if all(prof.closed) else "practically_non_identifiable"
+    return lo_c * unit, hi_c * unit, ident
+
+
+def _nuisance_test(raw, obj, best, ev, lo, hi, options) -> dict:
+    """Did the drift improve the fit? Likelihood ratio and AICc against the fit without it.
+
+    The fit without the drift is refined from this one's estimate (one Nelder–Mead run under
+    the same error model); LR = f(without) - f(with), p from chi2 with 1 degree of freedom.
+    """
+    nl = raw.nl_pos
+    raw.drift = False
+    try:
+        x, f0, *_ = nelder_mead(
+            lambda x: obj.evaluate(x).f,
+            best.x,
+            lo[nl],
+            hi[nl],
+            options,
+            step=0.5 * options.simplex_step,
+        )
+    except FitTimeLimit:
+        f0 = raw.evaluate(best.x).f
+    finally:
+        raw.drift = True
+    n, k = raw.n, len(raw.coords.names) + raw.n_nuisance
+    lr = max(f0 - ev.f, 0.0)
+
+    def aicc(f, k):
+        return f + 2 * k + 2 * k * (k + 1) / max(n - k - 1, 1)
+
+    return {
+        "lr": lr,
+        "p": float(chi2.sf(lr, 1)),
+        "delta_aicc": aicc(ev.f, k) - aicc(f0, k - 1),  # < 0: the drift improves the fit
+    }
 
 
 def _open_at_bounds(prof, a: np.ndarray, at_lo: np.ndarray, at_hi: np.ndarray) -> None:
@@ -480,7 +569,18 @@ def _wald(value: float, grad: np.ndarray, cov: np.ndarray, z: float) -> tuple[fl
 
 
 def _rows(
-    cell, obj, theta, phys, pspecs, scene_specs, profiles, cov, structural, threshold, targets
+    cell,
+    obj,
+    theta,
+    phys,
+    pspecs,
+    scene_specs,
+    profiles,
+    cov,
+    structural,
+    threshold,
+    targets,
+    nuisance,
 ):
     # Wald intervals at the profiles' level: for a quadratic f the profile rises by
     # (x - x_best)^2 / var, so the same threshold is sqrt(threshold) standard errors
@@ -514,6 +614,8 @@ def _rows(
     # physical parameters, in table order (pulse parameters numbered)
     ids = []
     for pid in scene_specs:
+        if pid in NUISANCE_IDS[cell.scene]:
+            continue  # reported below, when fitted
         if cell.scene == "strain_energy" and pid in PULSE_IDS:
             ids += [f"{pid}_{i}" for i in range(1, len(cell.pulses) + 1)]
         else:
@@ -538,6 +640,10 @@ def _rows(
                 hi_,
                 "identifiable" if np.isfinite(hi_) else "practically_non_identifiable",
             )
+    for name in NUISANCE_IDS[cell.scene]:
+        if name in nuisance:
+            b, lo_b, hi_b, ident = nuisance[name]
+            add(name, "nuisance", b, lo_b, hi_b, ident)
     for name, value in coords.combinations(phys).items():
         if name in ids:
             continue

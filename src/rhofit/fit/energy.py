@@ -55,11 +55,16 @@ class EnergyObjective:
             raise ValueError(msg)
         self.observable = observable
         self.share = BanerjeeMarchetti().substrate_share() if observable == "substrate" else 1.0
+        # optional nuisance: a linear baseline drift b t (pJ/h), solved inside (linear)
+        spec = coords.specs.get("drift_pJ_per_h")
+        self.drift = bool(spec is not None and spec.estimate)
+        self.fixed_drift: float | None = None  # held at this value instead (its profile)
         self.t = trace["t_s"].to_numpy()
         self.w = trace["strain_energy_pJ"].to_numpy()
+        self._hours = self.t / 3600.0
         self.n = self.t.size
         self.noise = AR1(np.zeros(self.n, dtype=int), self.t)  # AR(1) in time; rho = 0: iid
-        self.n_nuisance = 0
+        self.n_nuisance = int(self.drift)
         self.nonlinear = list(coords.names)
         self.linear: list[str] = []
         self.nl_pos = list(range(len(coords.names)))
@@ -107,11 +112,32 @@ class EnergyObjective:
         theta = np.asarray(theta, dtype=float)
         phys = self.coords.to_physical(theta)
         raw = self.w - self.predict(phys)
+        extra = {}
+        if self.drift:
+            raw, extra = self._remove_drift(raw)
         res = self.noise.whiten(raw)
         rss = float(res @ res)
         check_finite(rss, self.cell, phys)
         f = self.n * math.log(max(rss, 1e-300) / self.n)
-        return Evaluation(f, rss, theta, res, {"raw_residuals": raw})
+        return Evaluation(f, rss, theta, res, {"raw_residuals": raw, **extra})
+
+    def _remove_drift(self, raw: np.ndarray) -> tuple[np.ndarray, dict]:
+        r"""The residuals less the best drift :math:`b\,t` (generalised least squares in b).
+
+                :math:`b = (A h)\cdot(A r) / \lVert A h
+        Vert^2` with h the time in hours and A the
+                error model's whitening; its standard error, conditional on the other parameters, is
+                :math:`\hat\sigma_{innov} / \lVert A h
+        Vert`.
+        """
+        aw, rw = self.noise.whiten(self._hours), self.noise.whiten(raw)
+        norm2 = float(aw @ aw)
+        b = float(aw @ rw) / norm2 if self.fixed_drift is None else self.fixed_drift
+        rest = raw - b * self._hours
+        rw = rw - b * aw
+        dof = max(self.n - len(self.coords.names) - 1, 1)
+        se = math.sqrt(float(rw @ rw) / dof / norm2)
+        return rest, {"drift_pJ_per_h": b, "drift_se": se}
 
     def residual_table(self, ev: Evaluation) -> pd.DataFrame:
         """Per sample: the measured and the fitted energy, the residual and its whitened value."""
@@ -134,11 +160,15 @@ class EnergyObjective:
     def evaluate_physical(self, phys: dict[str, float]) -> np.ndarray:
         """Residuals at physical parameters, computed with them directly."""
         self.nevals += 1
-        res = self.noise.whiten(self.w - self.predict(phys))
+        raw = self.w - self.predict(phys)
+        if self.drift:
+            raw, _ = self._remove_drift(raw)
+        res = self.noise.whiten(raw)
         check_finite(float(res @ res), self.cell, phys)
         return res
 
     def curves(self, ev: Evaluation, dt: float = 5.0) -> pd.DataFrame:
         phys = self.coords.to_physical(ev.theta)
         t = np.arange(dt, self.t.max() + dt / 2, dt)
-        return pd.DataFrame({"t_s": t, "strain_energy_pJ": self.predict(phys, t)})
+        w = self.predict(phys, t) + ev.extra.get("drift_pJ_per_h", 0.0) * t / 3600.0
+        return pd.DataFrame({"t_s": t, "strain_energy_pJ": w})

@@ -2,7 +2,9 @@
 
 Columns: ``parameter_id, scene, scale (log10 | lin), lower, upper, nominal, estimate (0 | 1),
 unit, description``. Parameter ids are the keys of ``rhofit simulate``'s P.yaml; the
-strain-energy pulse parameters apply to every pulse.
+strain-energy pulse parameters apply to every pulse. Optional nuisance terms
+(:data:`NUISANCE_IDS`) may be listed: they are linear, signed, solved inside the objective
+(scale ``lin``, fitted with estimate 1), and a table without them does not fit them.
 """
 
 from __future__ import annotations
@@ -14,7 +16,14 @@ from pathlib import Path
 from rhofit.io.errors import InputError
 from rhofit.io.tables import csv_rows, read_text_checked
 
-__all__ = ["ParameterSpec", "read_parameter_table", "KYMOGRAPH_IDS", "ENERGY_IDS", "PULSE_IDS"]
+__all__ = [
+    "ParameterSpec",
+    "read_parameter_table",
+    "KYMOGRAPH_IDS",
+    "ENERGY_IDS",
+    "PULSE_IDS",
+    "NUISANCE_IDS",
+]
 
 KYMOGRAPH_IDS = (
     "E_Pa",
@@ -37,6 +46,8 @@ ENERGY_IDS = (
     "lp_um",
 )
 PULSE_IDS = ("sigma_act_Pa", "tau_act_s", "tau_rel_s", "sigma_rel_Pa")
+#: optional nuisance terms per scene: a linear baseline drift of the strain energy (pJ/h)
+NUISANCE_IDS = {"kymograph": (), "strain_energy": ("drift_pJ_per_h",)}
 _COLUMNS = (
     "parameter_id",
     "scene",
@@ -75,7 +86,10 @@ def read_parameter_table(path: str | Path) -> dict[str, dict[str, ParameterSpec]
     if missing:
         raise InputError(path, f"missing column(s) {', '.join(missing)}", header_line)
     table: dict[str, dict[str, ParameterSpec]] = {"kymograph": {}, "strain_energy": {}}
-    known = {"kymograph": KYMOGRAPH_IDS, "strain_energy": ENERGY_IDS}
+    known = {
+        "kymograph": KYMOGRAPH_IDS + NUISANCE_IDS["kymograph"],
+        "strain_energy": ENERGY_IDS + NUISANCE_IDS["strain_energy"],
+    }
     for n, r in rows[1:]:
         rec = dict(zip(header, (v.strip() for v in r), strict=False))
         scene, pid = rec.get("scene", ""), rec.get("parameter_id", "")
@@ -106,7 +120,7 @@ def read_parameter_table(path: str | Path) -> dict[str, dict[str, ParameterSpec]
         est = rec.get("estimate", "")
         if est not in ("0", "1"):
             raise InputError(path, f"{pid}: estimate must be 0 or 1, got {est!r}", n)
-        if est == "1" and scale != "log10":
+        if est == "1" and scale != "log10" and pid not in NUISANCE_IDS[scene]:
             raise InputError(
                 path,
                 f"{pid}: fitted parameters are fitted in log10 (positive "
@@ -125,7 +139,7 @@ def read_parameter_table(path: str | Path) -> dict[str, dict[str, ParameterSpec]
             rec.get("description", ""),
         )
     for scene, ids in known.items():
-        absent = [p for p in ids if p not in table[scene]]
+        absent = [p for p in ids if p not in table[scene] and p not in NUISANCE_IDS[scene]]
         if absent:
             raise InputError(path, f"the {scene} scene lacks {', '.join(absent)}")
     return table
