@@ -102,8 +102,13 @@ def test_fits_recovery_and_figures(tiny_run):
     for row in fits.itertuples():
         expected = interval_threshold(0.95, row.n_points, row.n_parameters)
         assert row.interval_threshold == pytest.approx(expected) and expected > 3.84
+    assert {"error_model", "rho", "misfit", "signal_p", "loglik"} <= set(fits.columns)
+    assert (tiny_run / "results/fits.md").read_text().startswith("# How the fits ended")
+    res = pd.read_parquet(tiny_run / "results/fits/3T3_k01.residuals.parquet")
+    assert {"path_id", "t_s", "residual_um", "whitened_um"} <= set(res.columns)
     rec = pd.read_parquet(tiny_run / "results/recovery.parquet")
-    assert {"median_rel_error", "coverage", "n_cells"} <= set(rec.columns)
+    assert {"median_rel_error", "coverage", "coverage_all", "n_cells"} <= set(rec.columns)
+    assert "(unconditional)" in (tiny_run / "results/recovery.md").read_text()
     for name in (
         "boxplots_parameters",
         "boxplots_combinations",

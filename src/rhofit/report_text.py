@@ -6,7 +6,49 @@ import math
 
 import pandas as pd
 
-__all__ = ["recovery_markdown"]
+__all__ = ["recovery_markdown", "fits_markdown", "status_counts"]
+
+#: the statuses a fit can end with, in the order of the summary's columns
+STATUSES = ("converged", "at_bound", "max_evaluations", "time_limit", "no_signal", "misfit")
+
+
+def status_counts(fits: pd.DataFrame) -> pd.DataFrame:
+    """Per condition and scene: cells, how many end with each status, misfits, median rho.
+
+    A status with notes (``at_bound; misfit``) counts for each status it names.
+    """
+    rows = []
+    for (cond, scene), g in fits.groupby(["condition", "scene"], sort=False):
+        row = {"condition": cond, "scene": scene, "cells": len(g)}
+        for st in STATUSES:
+            row[st] = int(g.status.str.contains(st, regex=False).sum())
+        row["median_rho"] = float(g.rho.median()) if "rho" in g else math.nan
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def fits_markdown(fits: pd.DataFrame) -> str:
+    """How the fits ended, per condition: a table a person reads before the parameters."""
+    counts = status_counts(fits)
+    lines = ["# How the fits ended", ""]
+    lines.append(
+        "Cells per status (a cell can count twice, e.g. at_bound and misfit). misfit: the "
+        "residuals keep structure the error model does not explain, so the model does not "
+        "describe the record; no_signal: the fit does not beat the model without motion or "
+        "light response; time_limit: the fit's budget ran out (best point reported). "
+        "docs/fitting.md says what each means."
+    )
+    lines.append("")
+    lines.append("| scene | condition | cells | " + " | ".join(STATUSES) + " | median rho |")
+    lines.append("|---|---|---|" + "---|" * len(STATUSES) + "---|")
+    for r in counts.itertuples():
+        cells = " | ".join(str(getattr(r, st)) for st in STATUSES)
+        lines.append(f"| {r.scene} | {r.condition} | {r.cells} | {cells} | {r.median_rho:.2f} |")
+    flagged = fits[fits.status != "converged"]
+    if len(flagged):
+        lines += ["", "| cell | status |", "|---|---|"]
+        lines += [f"| {r.cell_id} | {r.status} |" for r in flagged.itertuples()]
+    return "\n".join(lines) + "\n"
 
 
 def _pct(x: float, digits: int = 0) -> str:

@@ -137,3 +137,23 @@ def test_substrate_observable_is_the_substrates_share_of_the_coupling_energy():
     np.testing.assert_allclose(sub.predict(phys), share * coup.predict(phys), rtol=1e-12)
     with pytest.raises(ValueError, match="observable must be one of coupling, substrate"):
         EnergyObjective(cell, trace, coords, observable="traction")
+
+
+def test_the_fit_summary_counts_every_status():
+    from rhofit.report_text import fits_markdown, status_counts
+
+    fits = pd.DataFrame(
+        {
+            "cell_id": ["a", "b", "c", "d"],
+            "condition": ["x", "x", "x", "y"],
+            "scene": "kymograph",
+            "status": ["converged", "at_bound; misfit", "no_signal", "time_limit (budget)"],
+            "rho": [0.0, 0.5, 0.1, 0.2],
+        }
+    )
+    c = status_counts(fits).set_index("condition")
+    assert c.loc["x", "cells"] == 3 and c.loc["x", "misfit"] == 1 and c.loc["x", "at_bound"] == 1
+    assert c.loc["x", "no_signal"] == 1 and c.loc["y", "time_limit"] == 1
+    assert c.loc["x", "median_rho"] == pytest.approx(0.1)
+    text = fits_markdown(fits)
+    assert "| b | at_bound; misfit |" in text and "| a |" not in text

@@ -7,6 +7,7 @@ rule pool:
     output:
         parameters="results/parameters.parquet",
         fits="results/fits.parquet",
+        summary=report("results/fits.md", caption="../report/fits.rst", category="Fits"),
         provenance="results/provenance.json",
     params:
         fit=config["fit"],

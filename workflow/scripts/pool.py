@@ -7,6 +7,7 @@ import pandas as pd
 from rhofit.io.tables import write_parquet, write_text
 from rhofit.pool import pool_meta, pool_parameters
 from rhofit.provenance import provenance
+from rhofit.report_text import fits_markdown
 from rhofit.scripting import logged
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
@@ -24,6 +25,7 @@ with logged(snakemake.log[0]):
     }
     write_parquet(params, snakemake.output.parameters, note)
     write_parquet(meta, snakemake.output.fits, note)
+    write_text(snakemake.output.summary, fits_markdown(meta))
     record = provenance(dict(snakemake.params.fit), meta)
     write_text(snakemake.output.provenance, json.dumps(record, indent=1, sort_keys=True) + "\n")
     print(f"pooled {meta.shape[0]} cells, {params.shape[0]} rows")
