@@ -31,9 +31,11 @@ from rhofit.protocol import Pulse, StressProtocol
 PROT = StressProtocol(0.0, (Pulse(20.0, 200.0, 5000.0, 30.0, 30.0),))
 
 
-def _cell(links="cable", fix="none", Lx=8.0, Ly=4.0, spacing=1.0, prot=PROT, **kw):
+def _cell(links="cable", fix="none", Lx=8.0, Ly=4.0, spacing=1.0, prot=PROT, material=False,
+          **kw):  # fmt: skip
     params = NetworkParameters(links=links, **kw)
-    return build_cell(params, Lx, Ly, spacing, (0.0,), prot, Activation(2.0), fix=fix)
+    act = Activation(2.0, material=material)
+    return build_cell(params, Lx, Ly, spacing, (0.0,), prot, act, fix=fix)
 
 
 def _stretch(net, rng, amount=0.08):
@@ -394,8 +396,10 @@ def test_the_activation_region_holds_its_material_through_remeshing(material):
     on = s[(net.active_force(150.0, s) > 0) & (net.fibre[s] >= 0)]
     xa, xb = net.ref[net.a[on], 0], net.ref[net.b[on], 0]
     span = np.abs(xb - xa).sum()  # reference length of the contracting fibre material
-    if material:
-        assert on.size > 0 and span <= 2 * region
+    if material:  # the activated material: each link's share of its reference length
+        # (a collapsed link's piece joins its fibre neighbour in series, with its share)
+        activated = (net.wa[on] * np.abs(xb - xa)).sum()
+        assert on.size > 0 and activated <= 2 * region * 1.001, activated
         assert np.all(np.minimum(np.abs(xa), np.abs(xb)) <= region)
     else:
         assert span >= 2 * region + 1.0, span
@@ -408,7 +412,7 @@ def test_dipoles_follow_the_transfer_rules():
     b = np.array([[1.0, 0.0], [3.0, 0.0], [5.0, 0.0], [0.0, 2.0], [3.0, 0.5]])
     np.testing.assert_allclose(rectangle_share(a, b, 2.0, 1.0), [1.0, 0.5, 0.0, 0.5, 4 / 6])
     np.testing.assert_allclose(rectangle_share(a[:1], a[:1], 2.0, np.inf), [1.0])  # a point
-    net = _cell()
+    net = _cell(material=True)
     s = net.live_slots()
     k = s[(net.fibre[s] >= 0) & (net.wa[s] > 0)][0]
     e = (int(net.a[k]), int(net.b[k]))
@@ -420,3 +424,96 @@ def test_dipoles_follow_the_transfer_rules():
         slot = net.slot[edge_key(new, x)]
         want = rectangle_share(net.ref[[new]], net.ref[[x]], 2.0, np.inf)[0]
         assert net.wa[slot] == pytest.approx(want)
+
+
+def _fibre_sums(net, fid=0):
+    """(rest length, slack l - l0, compliance sum 1/k, flow sum l0/H) of fibre fid."""
+    s = net.live_slots()
+    f = s[net.fibre[s] == fid]
+    length = np.linalg.norm(net.mesh.pos[net.b[f]] - net.mesh.pos[net.a[f]], axis=1)
+    return (float(net.l0[f].sum()), float((length - net.l0[f]).sum()),
+            float((1.0 / net.k[f]).sum()), float((net.l0[f] / net.H[f]).sum()))  # fmt: skip
+
+
+def _fibre_links(net, fid=0):
+    """The fibre's links in order along x: [(slot, a, b)]."""
+    s = net.live_slots()
+    f = s[net.fibre[s] == fid]
+    mid = 0.5 * (net.mesh.pos[net.a[f], 0] + net.mesh.pos[net.b[f], 0])
+    return [(int(k), int(net.a[k]), int(net.b[k])) for k in f[np.argsort(mid)]]
+
+
+def test_every_remeshing_operation_conserves_the_fibres_rest_length(rng):
+    """A fibre's rest length sum l0 is the amount of fibre material: no split, collapse
+    (along the fibre, at its end, next to it), height collapse or flip changes it. The
+    fibre is straight and contracted (slack, as in an activated region), so a collapse of
+    a fibre link must hand its slack to its neighbours: the fibre's slack sum(l - l0)
+    stays too (the seed's rule for moving links, F(e_i) = F(f_i), deleted it)."""
+    net = _cell()
+    _stretch(net, rng)
+    links = _fibre_links(net)
+    idx = np.array([k for k, _, _ in links])
+    net.l0[idx] *= rng.uniform(1.1, 1.7, idx.size)  # slack cables, unequal rest lengths
+    want = _fibre_sums(net)
+    m = net.mesh
+
+    def same():
+        got = _fibre_sums(net)
+        np.testing.assert_allclose(got[:2], want[:2], rtol=1e-12, atol=1e-12)
+        net.mesh.check()
+        _fibre_straight(net)
+
+    _, a, b = links[len(links) // 2]
+    new = split_edge(net, (a, b), 0.3)  # a fibre link split
+    same()
+    assert collapse_edge(net, (a, new))  # a fibre link between two inner fibre vertices
+    assert not m.alive[a] or not m.alive[new]
+    same()
+    _, end, nxt = links[0]  # the fibre's end on the boundary: the end stays, its link goes
+    if m.pos[end, 0] > m.pos[nxt, 0]:
+        end, nxt = nxt, end
+    x = m.pos[:, 0]  # squeeze [-8, -4] into [-8, -6] (monotonic: no triangle inverts)
+    m.pos[:, 0] = np.where(x < -4.0, -8.0 + 0.5 * (x + 8.0), -6.0 + (x + 4.0) * 14.0 / 12.0)
+    m.check()
+    assert collapse_edge(net, (end, nxt)) and m.alive[end]
+    same()
+    bnd = m.boundary_vertices()
+    fv = next(v for v in m.vertices() if net.fibre_vertex[v] >= 0 and v not in bnd)
+    x = next(x for x in m.neighbours(fv) if net.fibre_vertex[x] < 0 and x not in bnd)
+    assert collapse_edge(net, (fv, x)) and m.alive[fv]  # a background link at the fibre
+    same()
+    k, a, b = _fibre_links(net)[len(_fibre_links(net)) // 2 + 1]
+    t = next(iter(m.et[edge_key(a, b)]))  # a sliver on a fibre link: its apex to the link
+    z = m.opposite(edge_key(a, b), t)
+    foot = m.pos[a] + 0.4 * (m.pos[b] - m.pos[a])
+    m.pos[z] = foot + 0.08 * (m.pos[z] - foot) / np.linalg.norm(m.pos[z] - foot)
+    m.check()
+    assert height_collapse(net, t)
+    same()
+    for _ in range(3):  # whole passes after squeezing the middle
+        m.pos[:, 0] -= 0.3 * np.sin(np.pi * m.pos[:, 0] / 8.0) * (np.abs(m.pos[:, 0]) < 8)
+        m.check()
+        remesh(net)
+        same()
+    assert net.stats["collapse"] >= 3 and net.stats["height_collapse"] >= 1
+
+
+def test_a_collapsed_fibre_link_joins_its_neighbours_in_series(rng):
+    """Fibre links of unequal length and stiffness carrying one tension T are springs in
+    series: after one of them is collapsed, every fibre link carries T still, and the
+    fibre's compliance sum(1/k) and flow sum(l0/H) are those it had."""
+    net = _cell()
+    _stretch(net, rng)
+    _, a, b = _fibre_links(net)[3]
+    split_edge(net, (a, b), 0.35)  # unequal stiffness: k / 0.35, k / 0.65
+    T = 800.0  # pN
+    idx = np.array([k for k, _, _ in _fibre_links(net)])
+    length = np.linalg.norm(net.mesh.pos[net.b[idx]] - net.mesh.pos[net.a[idx]], axis=1)
+    net.l0[idx] = length - T / net.k[idx]
+    want = _fibre_sums(net)
+    k, p, q = min(_fibre_links(net), key=lambda x: net.l0[x[0]])
+    assert collapse_edge(net, (p, q))
+    idx = np.array([k for k, _, _ in _fibre_links(net)])
+    length = np.linalg.norm(net.mesh.pos[net.b[idx]] - net.mesh.pos[net.a[idx]], axis=1)
+    np.testing.assert_allclose(net.elastic(net.k[idx], length, net.l0[idx]), T, rtol=1e-10)
+    np.testing.assert_allclose(_fibre_sums(net), want, rtol=1e-12)

@@ -14,11 +14,30 @@ Transfers (seed, "Triangle refinement" and "Cable properties during triangle rem
   rest lengths :math:`s\,l_0` and :math:`(1-s)\,l_0`, dashpot coefficient and dipoles
   kept: every vertex force is unchanged. The new edges to the opposite vertices get the
   background stiffness and viscosity at zero strain.
-* **collapse** of edge (p, q) to a point m: the links that move keep k and H and get the
-  rest length that keeps their elastic force (:math:`F(e_i) = F(f_i)`; a slack link keeps
-  its slack :math:`l - l_0`); the two pairs of links to the opposite vertices merge, with
-  k and H summed over the links in extension (over both if neither is), the rest length
-  that carries the summed force (or, with no force, the mean slack) and the dipoles summed.
+* **collapse** of edge (p, q) to a point m: the background links that move keep k and H
+  and get the rest length that keeps their elastic force (:math:`F(e_i) = F(f_i)`; a slack
+  link keeps its slack :math:`l - l_0`); the two pairs of links to the opposite vertices
+  merge, with k and H summed over the links in extension (over both if neither is), the
+  rest length that carries the summed force (or, with no force, the mean slack) and the
+  dipoles summed.
+* **fibre rest length** (ours; the seed asks that remeshing "describe the same material
+  with a different discretization"): no operation changes a fibre's total rest length
+  :math:`\sum_ν l_{0,ν}`. A fibre link that moves keeps its rest length. A collapsed fibre
+  link (p, q) is cut at m, and the piece from p to m (fraction f of it) joins p's fibre
+  neighbour link in series, the piece from m to q joins q's: with a piece of rest length
+  :math:`f l_{0,c}`, stiffness :math:`k_c/f` and dashpot :math:`H_c` (the split's rule),
+  the joined link has
+
+  .. math::
+
+      l_0 = l_{0,1} + f l_{0,c}, \quad \frac1k = \frac1{k_1} + \frac{f}{k_c}, \quad
+      \frac{l_0}{H} = \frac{l_{0,1}}{H_1} + \frac{f l_{0,c}}{H_c}, \quad
+      \frac{w}{k} = \frac{w_1}{k_1} + \frac{f w_c}{k_c}
+
+  (springs and dashpots in series: the pieces' extensions and flows add; the dipole is the
+  one of the series pair). So the collapsed link's slack and stored length pass to its
+  neighbours instead of vanishing: without this a collapse in a contracting region deletes
+  0.5–0.8 µm of slack each time and the fibre across the region becomes taut.
 * **height collapse**: the long edge is split at the foot of the height and the short
   edge from the apex to the foot collapsed: one triangle is removed and one split, the
   seed's operation built from the two above.
@@ -158,14 +177,60 @@ def _collapse_plan(net: CableNetwork, p: int, q: int):
     key = edge_key(p, q)
     if rp[0] >= 1 and rq[0] >= 1 and len(m.et[key]) != 1:
         return None  # would pinch two boundaries (or fixed vertices) together
+    if rp[1] and rq[1] and net.fibre[net.slot[key]] < 0:
+        return None  # two fibre vertices not joined along a fibre
     if rp == rq:
         if rp[0] >= 2:
             return None  # two corners or two fixed vertices
-        if rp[1] and net.fibre[net.slot[key]] < 0:
-            return None  # two fibre vertices not joined along a fibre
         return p, q, 0.5 * (m.pos[p] + m.pos[q]), 0.5 * (net.ref[p] + net.ref[q])
     keep, gone = (p, q) if rp > rq else (q, p)
     return keep, gone, m.pos[keep].copy(), net.ref[keep].copy()
+
+
+def _fibre_pieces(net: CableNetwork, p: int, q: int, target):
+    """Where a collapsed fibre link (p, q) goes: None (not a fibre link), False (a fibre of
+    one link, refused) or ((k, H, l0, w, wa) of the link, {(v, x): fraction}) with the
+    fibre neighbour links (v, x) of p and q and the fraction of the link each receives: p's
+    side the piece from p to the collapse point, q's side the rest."""
+    m = net.mesh
+    s = net.slot[edge_key(p, q)]
+    fid = int(net.fibre[s])
+    if fid < 0:
+        return None
+    side = {}
+    for v in (p, q):
+        nb = [x for x in m.neighbours(v) - {p, q} if net.fibre[net.slot[edge_key(v, x)]] == fid]
+        side[v] = [(v, x) for x in nb]
+    if not side[p] and not side[q]:
+        return False
+    span = float(np.linalg.norm(m.pos[q] - m.pos[p]))
+    fp = float(np.linalg.norm(target - m.pos[p])) / span if span > 0 else 0.5
+    fp = min(max(fp, 0.0), 1.0)
+    if not side[p]:
+        fp = 0.0
+    elif not side[q]:
+        fp = 1.0
+    shares = {}
+    for v, f in ((p, fp), (q, 1.0 - fp)):
+        for link in side[v]:  # one per side on a fibre (a chain)
+            shares[link] = f / len(side[v])
+    link = (net.k[s], net.H[s], net.l0[s], net.w[s], net.wa[s])
+    return link, shares
+
+
+def _in_series(one, other, f: float):
+    """Link ``one`` joined in series with the piece ``f`` of link ``other`` (each (k, H, l0,
+    w, wa)): rest lengths and flows add, compliances add, the dipole of the pair."""
+    k1, H1, l01, w1, wa1 = one
+    kc, Hc, l0c, wc, wac = other
+    if f <= 0.0:
+        return one
+    k2, l02 = kc / f, f * l0c
+    l0 = l01 + l02
+    k = 1.0 / (1.0 / k1 + 1.0 / k2)
+    rate = (l01 / H1 if math.isfinite(H1) else 0.0) + (l02 / Hc if math.isfinite(Hc) else 0.0)
+    H = l0 / rate if rate > 0 else math.inf
+    return k, H, l0, k * (w1 / k1 + wc / k2), k * (wa1 / k1 + wac / k2)
 
 
 def collapse_edge(net: CableNetwork, e) -> bool:
@@ -198,6 +263,11 @@ def collapse_edge(net: CableNetwork, e) -> bool:
     if any(np.linalg.norm(target - pos[x]) > high for x in others):
         _refuse(net, "refinement_loop", ("collapse", key))
         return False  # check 3: a refinement loop
+    # the collapsed fibre link's pieces, to its fibre neighbours (rest length conserved)
+    gift = _fibre_pieces(net, p, q, target)
+    if gift is False:
+        _refuse(net, "structure", ("collapse", key))
+        return False  # a fibre of one link would vanish
     # forces of the links that move, before anything changes
     old = {}
     for v in (p, q):
@@ -223,6 +293,16 @@ def collapse_edge(net: CableNetwork, e) -> bool:
                 net.remove_link((v, x))
         length = m.length((keep, x))
         slots = [s for s, _, _ in parts]
+        fibre_parts = [(v, old[(v, x)][0]) for v in (p, q) if (v, x) in old
+                       and net.fibre[old[(v, x)][0]] >= 0]  # fmt: skip
+        if fibre_parts:  # a fibre link keeps its rest length, plus its piece of a collapsed one
+            s = fibre_parts[0][1]
+            link = (net.k[s], net.H[s], net.l0[s], net.w[s], net.wa[s])
+            for v, _ in fibre_parts:
+                if gift is not None and (v, x) in gift[1]:
+                    link = _in_series(link, gift[0], gift[1][(v, x)])
+            net.add_link((keep, x), link[0], link[1], link[2], int(net.fibre[s]), *link[3:])
+            continue
         if len(parts) == 1:
             s, l_old, fe = parts[0]
             k, H = net.k[s], net.H[s]
