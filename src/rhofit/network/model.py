@@ -46,9 +46,11 @@ in the activation region only (the seed's conclusion), ramped with the exponenti
 of :class:`rhofit.protocol.Pulse`. A dipole stands for the activation stress over the
 fibre's cross-section, :math:`F^a = \sigma_0(t) A_f`; the uniform motor stress
 :math:`\sigma_{out}` of the protocol acts on every fibre link. :math:`w_ν` counts the
-fibre links a link stands for and :math:`w^a_ν` its share of the activated material (the
-region's material at t = 0, see :class:`Activation`); merged parallel links add theirs
-(seed "Cable properties during triangle removal"). Ours, where the seed gives no numbers:
+fibre links a link stands for; the region is fixed in space (eq. 1.17, "in the Eulerian
+frame"), a link activated over the share of its segment inside, or, as an option of ours,
+holds its material (:math:`w^a_ν`, the link's share of the activated material, see
+:class:`Activation`); merged parallel links add their weights (seed "Cable properties
+during triangle removal"). Ours, where the seed gives no numbers:
 
 * ``Activation(background=True)`` adds the background links of the region (the seed's
   Fig. 3e,f) with dipoles scaled by ``background_E``: the fibres' active strain;
@@ -144,18 +146,25 @@ class NetworkParameters:
 class Activation:
     """The activated rectangle |x| < halfwidth_x, |y| < halfwidth_y (µm) and who contracts.
 
-    ``material`` (default): the rectangle holds the material that is in it at t = 0, as the
-    continuum models' active stress acts on the material points X of the activation region
-    (1D: sigma_act(X) for |X| < l0). At t = 0 a link's dipole is the share of its segment
-    inside the rectangle; then the links carry their dipoles by the seed's transfer rules
-    (both halves of a split keep it, merged links carry the sum, "the new edge will carry
-    the summed force", and a collapsed link's dipole goes with it); a link made anew (a
-    flip, the side links of a split) gets the share of its reference segment (the vertices'
-    positions at t = 0, interpolated through splits) in the rectangle.
-    ``material=False``: a link is activated while its current midpoint lies inside (a light
-    pattern fixed in space, which also activates material that flows in). The two agree for
-    small displacements; slack cables let an activated fibre contract by micrometres, and a
-    fixed region then keeps activating the fibre flowing in and reels it in.
+    ``material=False`` (default): the seed's region, "a constant interior boundary stress
+    which is applied at a distance l0 < L from the center of the layer in the Eulerian
+    frame" (eq. 1.17), a light pattern fixed in space. A link's dipole is the share of its
+    current segment inside the rectangle (:func:`rectangle_share`; a link crossing the
+    border is activated over the part inside, as a linear element whose active stress
+    covers a part of it), so material that flows in is activated and material that leaves
+    is not: the region is a sink, as the seed says of the continuum ("once material
+    crosses the border to the activation region, it is 'lost', which is equivalent to the
+    behavior in cable Maxwell networks").
+    ``material=True`` (ours, an option): the rectangle holds the material that is in it at
+    t = 0, as the 1D model's sigma_act(X) acts on material points. At t = 0 a link's dipole
+    is the share of its segment inside the rectangle; then the links carry their dipoles by
+    the seed's transfer rules (both halves of a split keep it, merged parallel links carry
+    the sum, "the new edge will carry the summed force", a collapsed fibre link's piece
+    joins its neighbours in series); a link made anew (a flip, the side links of a split)
+    gets the share of its reference segment (the vertices' positions at t = 0, interpolated
+    through splits) in the rectangle. The two agree for small displacements; slack cables
+    let an activated fibre contract by micrometres, and the fixed region then keeps
+    activating the fibre flowing in and reels it in.
     """
 
     halfwidth_x_um: float = 2.5
@@ -164,7 +173,7 @@ class Activation:
     #: background dipoles only on links within 30° of x: a uniaxial active stress σ0 along
     #: x, as in the 2D continuum; on all links of the lattice it is isotropic, 1.5 σ0
     along_x: bool = False
-    material: bool = True
+    material: bool = False
 
     def __post_init__(self) -> None:
         require_positive("halfwidth_x_um", self.halfwidth_x_um, "µm")
@@ -343,10 +352,9 @@ class CableNetwork:
         w = self.w[s]
         if act.material:  # the dipoles the links carry (of the material of the region)
             who = self.wa[s]
-        else:  # every link while its midpoint is in the region
-            mid = 0.5 * (p[self.a[s]] + p[self.b[s]])
-            inside = (np.abs(mid[:, 0]) < act.halfwidth_x_um) & (
-                np.abs(mid[:, 1]) < act.halfwidth_y_um
+        else:  # the share of every link's current segment in the region (eq. 1.17, Eulerian)
+            inside = rectangle_share(
+                p[self.a[s]], p[self.b[s]], act.halfwidth_x_um, act.halfwidth_y_um
             )
             who = np.where(fib, w, 1.0) * inside
         if not act.background:
