@@ -517,3 +517,26 @@ def test_a_collapsed_fibre_link_joins_its_neighbours_in_series(rng):
     length = np.linalg.norm(net.mesh.pos[net.b[idx]] - net.mesh.pos[net.a[idx]], axis=1)
     np.testing.assert_allclose(net.elastic(net.k[idx], length, net.l0[idx]), T, rtol=1e-10)
     np.testing.assert_allclose(_fibre_sums(net), want, rtol=1e-12)
+
+
+def test_a_slack_collapsed_fibre_cable_gives_its_slack_to_the_slack_side(rng):
+    """At the border of a contracting region a slack fibre cable lies between a slack one
+    (inside) and a taut one (outside): collapsed, its rest length goes to the slack side,
+    the taut side keeps its tension, and the fibre keeps its rest length."""
+    net = _cell()
+    _stretch(net, rng)
+    links = _fibre_links(net)
+    T = 500.0
+    for i, (k, a, b) in enumerate(links):
+        length = net.mesh.length((a, b))
+        net.l0[k] = length - T / net.k[k] if i > len(links) // 2 else 1.3 * length
+    _, p, q = links[len(links) // 2]  # slack, its right neighbour taut, its left one slack
+    want = _fibre_sums(net)[0]
+    assert collapse_edge(net, (p, q))
+    after = _fibre_links(net)
+    idx = np.array([k for k, _, _ in after])
+    length = np.linalg.norm(net.mesh.pos[net.b[idx]] - net.mesh.pos[net.a[idx]], axis=1)
+    fe = net.elastic(net.k[idx], length, net.l0[idx])
+    np.testing.assert_allclose(fe[fe > 0], T, rtol=1e-10)  # every taut link keeps T
+    assert np.sum(fe > 0) == len(links) - len(links) // 2 - 1  # none went slack
+    assert _fibre_sums(net)[0] == pytest.approx(want, rel=1e-12)

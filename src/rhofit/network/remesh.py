@@ -37,7 +37,12 @@ Transfers (seed, "Triangle refinement" and "Cable properties during triangle rem
   (springs and dashpots in series: the pieces' extensions and flows add; the dipole is the
   one of the series pair). So the collapsed link's slack and stored length pass to its
   neighbours instead of vanishing: without this a collapse in a contracting region deletes
-  0.5–0.8 µm of slack each time and the fibre across the region becomes taut.
+  0.5–0.8 µm of slack each time and the fibre across the region becomes taut. One
+  exception, for cables: a slack collapsed link with a slack fibre neighbour gives its
+  whole rest length (less what a taut neighbour takes) to the slack neighbours, and a taut
+  neighbour keeps its force by the seed's rule; slack cables in a row share their slack
+  without any force, and joining a slack piece to a taut link would make it slack and drop
+  the fibre's tension (a jolt in the flow at every collapse at the region's border).
 * **height collapse**: the long edge is split at the foot of the height and the short
   edge from the apex to the foot collapsed: one triangle is removed and one split, the
   seed's operation built from the two above.
@@ -215,7 +220,31 @@ def _fibre_pieces(net: CableNetwork, p: int, q: int, target):
         for link in side[v]:  # one per side on a fibre (a chain)
             shares[link] = f / len(side[v])
     link = (net.k[s], net.H[s], net.l0[s], net.w[s], net.wa[s])
-    return link, shares
+    return link, shares, span
+
+
+def _slack_reservoir(net: CableNetwork, gift, old, keep):
+    """For a slack collapsed fibre cable with a slack fibre neighbour: (the taut neighbour
+    links, the rest length left for the slack ones), else None (pieces in series).
+
+    Slack cables in a row carry no elastic force, however their slack is shared: the
+    collapsed link's rest length goes to the slack neighbours, and a taut neighbour keeps
+    its force by the seed's rule (:math:`F(e_i) = F(f_i)`, its rest length growing by what
+    its length grows). The pieces in series would instead make a taut neighbour slack and
+    drop the fibre's tension for a while (a jolt in the flow at every collapse)."""
+    if gift is None:
+        return None
+    link, shares, l_c = gift
+    if net.elastic(link[0], l_c, link[2]) > 0:
+        return None  # the collapsed link is taut: its pieces in series
+    taut = {vx for vx in shares if old[vx][2] > 0}
+    if len(taut) == len(shares):
+        return None  # no slack neighbour
+    take = 0.0
+    for vx in taut:
+        s, _, fe = old[vx]
+        take += (net.mesh.length((keep, vx[1])) - fe / net.k[s]) - net.l0[s]
+    return taut, link[2] - take
 
 
 def _in_series(one, other, f: float):
@@ -286,6 +315,7 @@ def collapse_edge(net: CableNetwork, e) -> bool:
     m.set_position(keep, target)
     net.ref[keep] = ref
     cable = net.params.links == "cable"
+    reservoir = _slack_reservoir(net, gift, old, keep) if cable else None
     for x in {x for (_, x) in old}:
         parts = [old[(v, x)] for v in (p, q) if (v, x) in old]
         for v in (p, q):
@@ -299,8 +329,16 @@ def collapse_edge(net: CableNetwork, e) -> bool:
             s = fibre_parts[0][1]
             link = (net.k[s], net.H[s], net.l0[s], net.w[s], net.wa[s])
             for v, _ in fibre_parts:
-                if gift is not None and (v, x) in gift[1]:
+                if gift is None or (v, x) not in gift[1]:
+                    continue
+                if reservoir is None:
                     link = _in_series(link, gift[0], gift[1][(v, x)])
+                elif (v, x) in reservoir[0]:  # taut: keeps its force (the seed's rule)
+                    link = (link[0], link[1], length - old[(v, x)][2] / link[0], *link[3:])
+                else:  # slack: the collapsed link's compliance and the rest of its length
+                    n_slack = len(gift[1]) - len(reservoir[0])
+                    joined = _in_series(link, gift[0], 1.0 / n_slack)
+                    link = (joined[0], joined[1], link[2] + reservoir[1] / n_slack, *joined[3:])
             net.add_link((keep, x), link[0], link[1], link[2], int(net.fibre[s]), *link[3:])
             continue
         if len(parts) == 1:
