@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from rhofit.model import MaxwellBar
-from rhofit.network import NetworkParameters
+from rhofit.network import Activation, NetworkParameters
 from rhofit.network.run import build_cell, run_network
 from rhofit.network.scenarios import (
     background_contraction,
@@ -14,7 +14,9 @@ from rhofit.network.scenarios import (
     box_flow,
     fibre_flow,
     fibre_kymograph,
+    fit_dipole,
     kymograph_summary,
+    scaled,
 )
 from rhofit.protocol import Pulse, StressProtocol
 
@@ -28,16 +30,45 @@ def kymograph():
     return fibre_kymograph(bar, prot, X, 700.0, width_um=6.0, spacing_um=1.0)
 
 
-def test_the_spring_network_follows_the_continuum_paths_and_cables_collapse(kymograph):
+def test_the_networks_follow_the_continuum_paths_and_remeshing_does_not_move_them(kymograph):
+    """The spring twin follows the bar with the mapping's dipole; the cable network with its
+    dipole fitted to the bar's paths (its activated stretch bears no compression, so the
+    fit asks for less than the mapping's sigma_act A_f); and the cables' paths are the same
+    with remeshing off (each fibre's rest length is conserved through the remeshing)."""
     paths, vertices, runs = kymograph
-    summary = kymograph_summary(paths).set_index("source")
+    summary = kymograph_summary(paths, 2.0, 400.0).set_index("source")
+    runs = runs.set_index("source")
     assert summary.loc["network (spring)", "rms_relative"] < 0.25
-    assert summary.loc["network (cable)", "rms_um"] > 2 * summary.loc["network (spring)", "rms_um"]
+    assert runs.loc["network (spring)", "dipole_scale"] == 1.0
+    cable = runs.loc["network (cable)"]
+    assert cable.F0_fitted and 0.05 < cable.dipole_scale < 0.5 and cable.collapse > 0
+    assert cable.F0_pN == pytest.approx(cable.dipole_scale * cable.F0_mapping_pN)
+    assert summary.loc["network (cable)", "rms_relative"] < 0.3
+    on, off = (paths[paths.source == s].set_index(["path", "t_s"]).x_um
+               for s in ("network (cable)", "network (cable, remeshing off)"))  # fmt: skip
+    assert runs.loc["network (cable, remeshing off)", "collapse"] == 0
+    assert (on - off).abs().max() < 0.1
     cont = paths[paths.source == "continuum"].pivot(index="t_s", columns="X_um", values="x_um")
     moved = cont.loc[400.0] - cont.loc[0.0]
     assert (moved[[-8.0, -4.0]] > 0).all() and (moved[[4.0, 8.0]] < 0).all()  # inwards
     assert set(runs.links) == {"cable", "spring"} and (runs.n_steps > 0).all()
     assert {"t_s", "vertex", "x_um", "y_um", "fibre", "links"} <= set(vertices.columns)
+
+
+def test_the_fitted_dipole_recovers_a_known_one():
+    """Paths of a cable network at 0.4 of the mapping's dipole as the target: the fit finds
+    0.4 (the objective is a smooth function of the dipole through the remeshing)."""
+    bar = MaxwellBar("glass", E_Pa=2300.0, eta_Pa_s=1e7, gamma_Pa_s_per_um2=3e4, L_um=8.0,
+                     l0_um=2.0)  # fmt: skip
+    prot = StressProtocol(0.0, (Pulse(50.0, 250.0, 5000.0, 30.0, 30.0),))
+    X = np.array([-6.0, -3.0, 3.0, 6.0])
+    params = NetworkParameters.from_bar(bar, background_E=0.01, background_eta=0.001)
+    net = build_cell(params, 8.0, 2.0, 1.0, (0.0,), scaled(prot, 0.4), Activation(2.0))
+    run = run_network(net, 400.0, 10.0, tracers_X_um=X, record_vertices=False)
+    target = run.tracers.pivot(index="t_s", columns="tracer", values="x_um").to_numpy()
+    fit = fit_dipole(bar, prot, X, target, 400.0, 4.0, 1.0, 0.01, 0.001, 10.0, "cable")
+    assert fit.scale == pytest.approx(0.4, abs=0.02) and fit.rms_um < 0.01
+    assert fit.converged and fit.F0_pN == pytest.approx(0.4 * fit.F0_mapping_pN, rel=0.06)
 
 
 def test_the_box_flow_points_inwards_during_the_activation(kymograph):

@@ -31,13 +31,14 @@ with logged(snakemake.log[0]):
         bar, protocol, X, float(curves.t_s.max()), cfg["width_um"], cfg["spacing_um"],
         cfg["background_E"], cfg["background_eta"], cfg["record_every_s"],
     )  # fmt: skip
-    summary = kymograph_summary(paths)
+    t_off = max(b for _, b in cell.pulses)
+    summary = kymograph_summary(paths, bar.l0_um, t_off)
     meta = {"network": cfg, "cell": cid}
     write_parquet(paths, snakemake.output.paths, meta)
     write_parquet(vertices, snakemake.output.vertices, meta)
     write_parquet(fibre_flow(bar, protocol, vertices), snakemake.output.flow, meta)
-    write_parquet(summary.merge(runs.assign(source="network (" + runs.links + ")"), on="source"),
-                  snakemake.output.summary, meta)  # fmt: skip
+    # one row per network run: distance to the continuum, the dipole F0 (fitted for cables)
+    write_parquet(summary.merge(runs, on="source"), snakemake.output.summary, meta)
     title = f"fibre kymograph, network vs continuum, fit of {cid}"
     save(kymograph_figure(paths, summary, cell.pulses, title), snakemake.output.png)
     print(summary.to_string())

@@ -6,7 +6,9 @@ network's error against run time.
   positions, side by side with the 1D bar's paths for the same parameters. Only the
   response to the activation is compared: the seed's network has no uniform motor stress
   (σ_out of the fit, which at the bar's free ends is a separate contraction), so both
-  sides run without it.
+  sides run without it. The cable network's dipole strength F0 is fitted to the bar's
+  paths (:func:`fit_dipole`): the seed's Fig. 4h takes "the fitted parameters from the
+  continuum model, which are E_c, η_c, γ_c" and gives no F0.
 * :func:`background_contraction` (Fig. 3e,f): three fibres through an activation region
   that spans part of the cell's width, with only the fibres contracting or the background
   too; the fibres' transverse pinching and how much the background flows.
@@ -17,10 +19,12 @@ network's error against run time.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import minimize_scalar
 
 from rhofit.model import MaxwellBar
 from rhofit.network.model import Activation, NetworkParameters
@@ -33,6 +37,11 @@ __all__ = [
     "bar_from_fit",
     "fibre_flow",
     "fibre_kymograph",
+    "fit_dipole",
+    "mapping_dipole",
+    "scaled",
+    "DipoleFit",
+    "outside_rms",
     "kymograph_summary",
     "background_contraction",
     "network_work_precision",
@@ -100,6 +109,111 @@ def fibre_flow(
     return pd.concat(frames, ignore_index=True)
 
 
+def scaled(protocol: StressProtocol, scale: float) -> StressProtocol:
+    """The protocol without σ_out and with every pulse's stresses times ``scale``."""
+    return StressProtocol(0.0, tuple(
+        dataclasses.replace(p, sigma_act_Pa=scale * p.sigma_act_Pa,
+                            sigma_rel_Pa=scale * p.sigma_rel_Pa)
+        for p in protocol.pulses
+    ))  # fmt: skip
+
+
+def outside_rms(x_net: np.ndarray, x_cont: np.ndarray, X_um: np.ndarray, l0_um: float) -> float:
+    """RMS distance (µm) of network paths from continuum paths (rows: times, columns:
+    tracers), over the tracers that start outside the activation region, |X| > l0."""
+    out = np.abs(np.asarray(X_um)) > l0_um
+    return float(np.sqrt(np.mean((x_net[:, out] - x_cont[:, out]) ** 2)))
+
+
+@dataclasses.dataclass(frozen=True)
+class DipoleFit:
+    """The fitted dipole: ``scale`` times the mapping's F0 = σ_act A_f (``F0_pN``, per
+    link at the plateau), the RMS it leaves outside the region (µm) and the network runs
+    the fit took."""
+
+    scale: float
+    F0_pN: float
+    F0_mapping_pN: float
+    rms_um: float
+    n_runs: int
+    converged: bool
+
+
+def _network_paths(bar, protocol, X_um, t_end_s, width_um, spacing_um, background_E,
+                   background_eta, record_every_s, links, remeshing=True,
+                   record_vertices=True, activation=None):  # fmt: skip
+    params = NetworkParameters.from_bar(
+        bar, background_E=background_E, background_eta=background_eta, links=links
+    )
+    net = build_cell(
+        params, bar.L_um, width_um / 2, spacing_um, (0.0,), protocol,
+        activation or Activation(bar.l0_um),
+    )  # fmt: skip
+    run = run_network(
+        net, t_end_s, record_every_s, tracers_X_um=X_um, record_vertices=record_vertices,
+        remesh_every=1 if remeshing else 2**62,
+    )  # fmt: skip
+    return net, run
+
+
+def mapping_dipole(
+    bar: MaxwellBar, protocol: StressProtocol, width_um: float, spacing_um: float,
+    links: str = "cable",
+) -> float:
+    """The mapping's dipole (pN) at the plateau of the largest pulse: σ_act A_f, with the
+    cross-section A_f at the cell's mean initial rest length."""
+    net = build_cell(NetworkParameters.from_bar(bar, links=links), bar.L_um, width_um / 2,
+                     spacing_um, (0.0,))  # fmt: skip
+    sigma = max((p.sigma_act_Pa for p in protocol.pulses), default=0.0)
+    return float(net.params.fibre_area(net.l0_mean) * sigma)
+
+
+def fit_dipole(
+    bar: MaxwellBar,
+    protocol: StressProtocol,
+    X_um: np.ndarray,
+    x_cont: np.ndarray,
+    t_end_s: float,
+    width_um: float = 20.0,
+    spacing_um: float = 1.0,
+    background_E: float = 0.01,
+    background_eta: float = 0.001,
+    record_every_s: float = 10.0,
+    links: str = "cable",
+    bounds: tuple[float, float] = (0.05, 1.5),
+    xatol: float = 0.01,
+    remeshing: bool = True,
+) -> DipoleFit:
+    r"""Fit the dipole strength of the network's fibre to the continuum paths.
+
+    One parameter, the factor s on the mapping's dipole :math:`F_0 = \sigma_{act} A_f`
+    (:class:`rhofit.network.model.CableNetwork`): bounded Brent minimisation of
+    :func:`outside_rms`, the RMS distance of the network's tracers that start outside the
+    activation region from the continuum's paths ``x_cont`` (rows: the times 0,
+    ``record_every_s``, ..., ``t_end_s``; columns: ``X_um``) over the whole record, the
+    activation and the flow back after it. Ours: the seed fits its network's kymograph to
+    the continuum's (Fig. 4h) with E_c, η_c, γ_c of the continuum fit and gives no F0.
+    Each evaluation is one network run (~10 s for a 50 × 20 µm cell at 1 µm).
+    """
+    runs = []
+
+    def rms(s: float) -> float:
+        _, run = _network_paths(
+            bar, scaled(protocol, s), X_um, t_end_s, width_um, spacing_um, background_E,
+            background_eta, record_every_s, links, remeshing, record_vertices=False,
+        )  # fmt: skip
+        x = run.tracers.pivot(index="t_s", columns="tracer", values="x_um").to_numpy()
+        r = outside_rms(x, x_cont, X_um, bar.l0_um)
+        runs.append((s, r))
+        return r
+
+    res = minimize_scalar(rms, bounds=bounds, method="bounded", options={"xatol": xatol})
+    s_best, r_best = min(runs, key=lambda sr: sr[1])
+    F0 = mapping_dipole(bar, protocol, width_um, spacing_um, links)
+    return DipoleFit(float(s_best), float(s_best * F0), float(F0), float(r_best), len(runs),
+                     bool(res.success))  # fmt: skip
+
+
 def fibre_kymograph(
     bar: MaxwellBar,
     protocol: StressProtocol,
@@ -111,12 +225,19 @@ def fibre_kymograph(
     background_eta: float = 0.001,
     record_every_s: float = 10.0,
     links: tuple[str, ...] = LINKS,
+    fit_F0: tuple[str, ...] = ("cable",),
+    remeshing_off: tuple[str, ...] = ("cable",),
+    fit_bounds: tuple[float, float] = (0.05, 1.5),
 ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(paths, vertices, runs): tidy tracer and continuum paths, the network's vertices,
-    and one row per run (steps, time step, wall time, remeshing counts).
+    and one row per run (steps, time step, wall time, remeshing counts, dipole).
 
     The cell is 2 L long (the bar's half length L each side, free ends like the bar's) and
-    ``width_um`` wide, with one fibre along y = 0 and the bar's activation region |x| < l0.
+    ``width_um`` wide, with one fibre along y = 0 and the bar's activation region |x| < l0
+    (fixed in space, seed eq. 1.17). The networks in ``fit_F0`` get the dipole strength
+    fitted to the bar's paths (:func:`fit_dipole`), the others the mapping's σ_act A_f;
+    those in ``remeshing_off`` are run once more at the same dipole without remeshing
+    (source ``network (<links>, remeshing off)``: remeshing must not change the paths).
     """
     active = StressProtocol(0.0, protocol.pulses)
     t = np.arange(0.0, t_end_s + record_every_s / 2, record_every_s)
@@ -124,50 +245,45 @@ def fibre_kymograph(
         bar, active, Request(t_s=t[1:], x_um=X_um), "exact",
         SolverOptions(tol=1e-6, max_modes=8192, strict=False),
     )  # fmt: skip
+    x_cont = np.asarray(X_um)[None, :] + np.vstack(
+        [np.zeros((1, len(X_um))), sol.displacement_um]
+    )  # fmt: skip
     frames = [
-        pd.DataFrame(
-            {
-                "source": "continuum",
-                "path": j,
-                "X_um": X,
-                "t_s": t,
-                "x_um": X + np.concatenate([[0.0], sol.displacement_um[:, j]]),
-            }
-        )  # fmt: skip
+        pd.DataFrame({"source": "continuum", "path": j, "X_um": X, "t_s": t, "x_um": x_cont[:, j]})
         for j, X in enumerate(X_um)
     ]
     verts, runs = [], []
+    geometry = (width_um, spacing_um, background_E, background_eta, record_every_s)
     for kind in links:
-        params = NetworkParameters.from_bar(
-            bar, background_E=background_E, background_eta=background_eta, links=kind
-        )
-        net = build_cell(
-            params, bar.L_um, width_um / 2, spacing_um, (0.0,), active, Activation(bar.l0_um)
-        )
-        run = run_network(net, t_end_s, record_every_s, tracers_X_um=X_um)
-        tr = run.tracers
-        frames.append(
-            pd.DataFrame(
-                {
-                    "source": f"network ({kind})",
-                    "path": tr.tracer,
-                    "X_um": tr.X_um,
-                    "t_s": tr.t_s,
-                    "x_um": tr.x_um,
-                }
+        F0 = mapping_dipole(bar, active, width_um, spacing_um, kind)
+        fit = None
+        if kind in fit_F0:
+            fit = fit_dipole(bar, active, X_um, x_cont, t_end_s, *geometry, links=kind,
+                             bounds=fit_bounds)  # fmt: skip
+        scale = fit.scale if fit is not None else 1.0
+        cases = [(f"network ({kind})", True)]
+        if kind in remeshing_off:
+            cases.append((f"network ({kind}, remeshing off)", False))
+        for source, remeshing in cases:
+            net, run = _network_paths(
+                bar, scaled(active, scale), X_um, t_end_s, *geometry, kind, remeshing,
+                record_vertices=remeshing,
             )  # fmt: skip
-        )
-        verts.append(run.vertices.assign(links=kind))
-        runs.append(
-            {
-                "links": kind,
-                "n_vertices": int(net.mesh.alive.sum()),
-                "n_steps": run.n_steps,
-                "dt_max_s": run.dt_max_s,
-                "wall_s": run.wall_s,
+            tr = run.tracers
+            frames.append(pd.DataFrame({"source": source, "path": tr.tracer, "X_um": tr.X_um,
+                                        "t_s": tr.t_s, "x_um": tr.x_um}))  # fmt: skip
+            if remeshing:
+                verts.append(run.vertices.assign(links=kind))
+            runs.append({
+                "source": source, "links": kind, "remeshing": remeshing,
+                "n_vertices": int(net.mesh.alive.sum()), "n_steps": run.n_steps,
+                "dt_max_s": run.dt_max_s, "wall_s": run.wall_s,
+                "F0_fitted": fit is not None, "dipole_scale": scale,
+                "F0_pN": scale * F0, "F0_mapping_pN": F0,
+                "fit_runs": 0 if fit is None else fit.n_runs,
+                "fit_converged": True if fit is None else fit.converged,
                 **run.stats,
-            }  # fmt: skip
-        )
+            })  # fmt: skip
     return (
         pd.concat(frames, ignore_index=True),
         pd.concat(verts, ignore_index=True),
@@ -175,20 +291,42 @@ def fibre_kymograph(
     )
 
 
-def kymograph_summary(paths: pd.DataFrame) -> pd.DataFrame:
+def kymograph_summary(
+    paths: pd.DataFrame, l0_um: float | None = None, t_off_s: float | None = None
+) -> pd.DataFrame:
     """Per network source: RMS and largest distance to the continuum paths (µm), and both
-    relative to the continuum's largest displacement."""
-    cont = paths[paths.source == "continuum"].set_index(["path", "t_s"]).x_um
-    disp = (cont - paths[paths.source == "continuum"].set_index(["path", "t_s"]).X_um).abs()
+    relative to the continuum's largest displacement. With ``l0_um``, also the RMS over the
+    tracers that start outside the activation region (``rms_outside_um``); with ``t_off_s``
+    (the light off), the flow back of those tracers from then to the end of the record,
+    outwards positive and averaged, the network's (``flowback_um``) and the continuum's."""
+    cont_rows = paths[paths.source == "continuum"].set_index(["path", "t_s"])
+    cont = cont_rows.x_um
+    disp = (cont - cont_rows.X_um).abs()
+
+    def flowback(g):
+        g = g[g.X_um.abs() > l0_um]
+        t = g.t_s.max()
+        a = g[np.isclose(g.t_s, t_off_s)].set_index("path")
+        b = g[np.isclose(g.t_s, t)].set_index("path")
+        return float((np.sign(b.X_um) * (b.x_um - a.x_um)).mean())
+
     rows = []
-    for src, g in paths[paths.source != "continuum"].groupby("source"):
+    for src, g in paths[paths.source != "continuum"].groupby("source", sort=False):
         d = g.set_index(["path", "t_s"]).x_um - cont
         d = d.dropna()
-        rows.append({
+        row = {
             "source": src, "rms_um": float(np.sqrt((d**2).mean())),
             "max_um": float(d.abs().max()), "continuum_max_displacement_um": float(disp.max()),
             "rms_relative": float(np.sqrt((d**2).mean()) / disp.max()),
-        })  # fmt: skip
+        }  # fmt: skip
+        if l0_um is not None:
+            X = g.set_index(["path", "t_s"]).X_um.reindex(d.index)
+            out = d[X.abs() > l0_um]
+            row["rms_outside_um"] = float(np.sqrt((out**2).mean()))
+            if t_off_s is not None:
+                row["flowback_um"] = flowback(g)
+                row["continuum_flowback_um"] = flowback(paths[paths.source == "continuum"])
+        rows.append(row)
     return pd.DataFrame(rows)
 
 

@@ -17,6 +17,7 @@ __all__ = [
 _STYLE = {
     "continuum": dict(color="black", lw=1.0, ls="-"),
     "network (cable)": dict(color="tab:red", lw=1.2, ls="--"),
+    "network (cable, remeshing off)": dict(color="tab:orange", lw=0.8, ls="-."),
     "network (spring)": dict(color="tab:blue", lw=1.2, ls=":"),
 }
 
