@@ -194,9 +194,9 @@ def _collapse_plan(net: CableNetwork, p: int, q: int):
 
 def _fibre_pieces(net: CableNetwork, p: int, q: int, target):
     """Where a collapsed fibre link (p, q) goes: None (not a fibre link), False (a fibre of
-    one link, refused) or ((k, H, l0, w, wa) of the link, {(v, x): fraction}) with the
-    fibre neighbour links (v, x) of p and q and the fraction of the link each receives: p's
-    side the piece from p to the collapse point, q's side the rest."""
+    one, refused) or ((k, H, l0, w, wa) of the link, {(v, x): fraction}, its length) with
+    the fibre neighbour links (v, x) of p and q and the fraction of the link each receives:
+    p's side the piece from p to the collapse point, q's side the rest."""
     m = net.mesh
     s = net.slot[edge_key(p, q)]
     fid = int(net.fibre[s])
