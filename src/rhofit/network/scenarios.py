@@ -449,8 +449,9 @@ def flow_calibration(
     """(flow, summary): the seed's Fig. 3d, discrete against continuum.
 
     The network is a uniform lattice (every link the material: background = fibre values)
-    on [-Lx, Lx] x [-Ly, Ly], boundary held, dipoles on the links along x in |x| < l0 (a
-    uniaxial active stress σ0 along x). Its continuum twin is :class:`HalfCell2D` with a
+    on [-Lx, Lx] x [-Ly, Ly], boundary held, dipoles on the links along x of the material
+    in |x| < l0 at t = 0 (a uniaxial active stress σ0 along x; material, as the twin's
+    region). Its continuum twin is :class:`HalfCell2D` with a
     Maxwell activation region, mirrored at x = 0, sides and end fixed, and ν = 1/4 with
     the mapping factor c = 4/3, which give it the lattice's elastic constants. Flow: the
     mean x velocity (nm/s, negative: towards the activation region) in the box
@@ -480,7 +481,9 @@ def flow_calibration(
             E_Pa, eta_Pa_s, gamma_Pa_s_per_um2, c=LATTICE_C, background_E=1.0,
             background_eta=1.0, links=kind,
         )  # fmt: skip
-        act = Activation(l0_um, background=True, along_x=True)
+        # the twin's region is its elements with x < l0 on the reference mesh (small
+        # strain), i.e. material: the lattice gets the same, not the Eulerian default
+        act = Activation(l0_um, background=True, along_x=True, material=True)
         net = build_cell(params, Lx_um, Ly_um, spacing_um, (), protocol, act, fix="boundary")
         run = run_network(net, t_end_s, record_every_s)
         inward = box_flow(run.vertices, l0_um, box_width_um, False, Ly_um / 2)
