@@ -18,6 +18,7 @@ _STYLE = {
     "continuum": dict(color="black", lw=1.0, ls="-"),
     "continuum (seed's half cell)": dict(color="grey", lw=1.6, ls="-"),
     "network (cable)": dict(color="tab:red", lw=1.2, ls="--"),
+    "network (cable, remeshing off)": dict(color="tab:orange", lw=0.8, ls="-."),
     "network (spring)": dict(color="tab:blue", lw=1.2, ls=":"),
 }
 
