@@ -50,7 +50,7 @@ def test_lint_and_dry_run_of_the_full_configuration():
     assert lint.returncode == 0, lint.stdout + lint.stderr
     dry = subprocess.run(SNAKEMAKE + ["-n", "--forceall"], cwd=ROOT, capture_output=True, text=True)
     assert dry.returncode == 0, dry.stdout + dry.stderr
-    for rule in ("fit_kymograph", "fit_strain_energy", "pool", "figure_boxplots", "recovery"):
+    for rule in ("fit", "pool", "figure_boxplots", "recovery"):
         assert rule in dry.stdout
 
 
@@ -186,6 +186,43 @@ def test_rerun_gives_identical_values(tiny_run, tmp_path):
     pd.testing.assert_frame_equal(a, b)
     prov = "results/provenance.json"
     assert (tiny_run / prov).read_bytes() == (tmp_path / prov).read_bytes()
+
+
+def _dry_jobs(workdir: Path) -> list[tuple[str, str]]:
+    """(rule, cell wildcard or '') of every job a dry run of ``workdir`` would run."""
+    proc = _run(workdir, "-n", "--cores", "1")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    jobs, rule = [], None
+    for line in proc.stdout.splitlines():
+        line = line.strip()
+        if line.startswith("rule ") or line.startswith("localrule "):
+            rule = line.split()[1].rstrip(":")
+            jobs.append((rule, ""))
+        elif line.startswith("wildcards:") and jobs:
+            cell = [w.split("=")[1] for w in line[10:].split(",") if "cell=" in w]
+            jobs[-1] = (rule, cell[0].strip() if cell else "")
+    return jobs
+
+
+def test_editing_one_row_reruns_that_cell_and_what_pools_it(tiny_run):
+    """Catalog-style dependencies: a per-cell job gets its row as a parameter, not the sheet."""
+    assert _dry_jobs(tiny_run) == []  # a finished run is up to date
+    sheet = tiny_run / "config/cells.tsv"
+    text = sheet.read_text()
+    try:
+        lines = text.splitlines()
+        i = next(k for k, ln in enumerate(lines) if ln.startswith("3T3_k02\t"))
+        lines[i] = lines[i].replace("synthetic; tidy copy", "re-marked; tidy copy")  # notes
+        sheet.write_text("\n".join(lines) + "\n")
+        jobs = _dry_jobs(tiny_run)
+    finally:
+        sheet.write_text(text)
+    fits = {cell for rule, cell in jobs if rule == "fit"}
+    assert fits == {"3T3_k02"}
+    assert ("check_cell", "3T3_k02") in jobs and ("figure_kymograph", "3T3_k02") in jobs
+    assert {"pool", "figure_flow"} <= {rule for rule, _ in jobs}
+    assert not any(cell and cell != "3T3_k02" for _, cell in jobs)
+    assert _dry_jobs(tiny_run) == []  # the row restored: nothing to do again
 
 
 def test_a_bad_cell_fails_alone_and_names_its_file(tiny_run, tmp_path):

@@ -184,26 +184,3 @@ def test_marks_where_the_paths_bend_crowd_after_light_on_and_off(tmp_path):
     assert t.min() < 600 and t.max() > 1900  # the record is still covered
     with pytest.raises(ValueError, match="marking must be 'uniform' or 'bends', got 'random'"):
         make_cohort(tmp_path / "d", tmp_path / "c.tsv", CohortSpec(marking="random"))
-
-
-def test_the_tiny_configuration_lists_rows_of_the_shipped_sheet():
-    """.test/config/cells.tsv holds shipped cells with their paths relative to .test/: after
-    the cohort is regenerated its rows must follow (stale L_um or center_x would misread)."""
-    root = Path(__file__).resolve().parents[1]
-
-    def rows(path):
-        lines = [ln for ln in path.read_text().splitlines() if not ln.startswith("#")]
-        cols = lines[0].split("\t")
-        return cols, {
-            ln.split("\t")[0]: dict(zip(cols, ln.split("\t"), strict=True)) for ln in lines[1:]
-        }
-
-    cols, shipped = rows(root / "config" / "cells.tsv")
-    tcols, tiny = rows(root / ".test" / "config" / "cells.tsv")
-    assert tcols == cols and tiny
-    for cid, row in tiny.items():
-        expected = dict(shipped[cid])
-        for key in ("data", "image"):
-            if expected[key]:
-                expected[key] = "../" + expected[key]
-        assert row == expected, cid

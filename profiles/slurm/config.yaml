@@ -24,13 +24,11 @@ default-resources:
   mem_mb: 1000
   runtime: 10
   cpus_per_task: 1
-# per rule: the fits are the only heavy jobs (median 14 s, at most 30 s, about 210 MB on the
-# shipped cohort; a cell with many more marked points takes proportionally longer)
+# per rule: the fits are the heavy per-cell jobs (tens of seconds and about 200 MB on the
+# shipped cohort, see benchmarks/fit/; a cell with many more marked points takes longer;
+# every fit ends within config fit.time_budget_s)
 set-resources:
-  fit_kymograph:
-    mem_mb: 1000
-    runtime: 30
-  fit_strain_energy:
+  fit:
     mem_mb: 1000
     runtime: 30
   verification:

@@ -10,8 +10,44 @@ from __future__ import annotations
 import platform
 import sys
 from importlib import metadata
+from pathlib import Path
 
-__all__ = ["PACKAGES", "environment", "provenance"]
+__all__ = ["PACKAGES", "environment", "provenance", "source_hash", "CODE_PARTS"]
+
+#: which parts of the package each kind of job runs (a change in them reruns the job)
+CODE_PARTS = {
+    "inputs": ("io", "_checks.py"),
+    "fit": ("fit", "solvers", "model.py", "protocol.py", "io", "_checks.py"),
+    "pool": ("pool.py", "report_text.py", "provenance.py", "io"),
+    "figures": ("plots", "flow.py", "fit", "solvers", "model.py", "protocol.py", "io"),
+    "verification": ("verification.py", "verification_report.py", "solvers", "model.py",
+                     "protocol.py", "plots", "io"),
+    "twod": ("twod", "solvers", "model.py", "protocol.py", "plots", "io"),
+    "network": ("network", "twod", "solvers", "model.py", "protocol.py", "plots", "io"),
+    "design": ("design.py", "synth.py", "fit", "solvers", "model.py", "protocol.py", "io"),
+}  # fmt: skip
+
+
+def source_hash(parts: tuple[str, ...], root: str | Path | None = None) -> str:
+    """SHA-256 (16 hex digits) of the package's source files under ``parts``.
+
+    ``parts``: subpackages or modules of ``rhofit`` (``"fit"``, ``"model.py"``); ``root``: the
+    package directory (default: the imported one). The pipeline gives each rule the hash of
+    the parts it runs as a parameter, so that a change of the code reruns what it affects.
+    """
+    import hashlib
+
+    base = Path(root) if root is not None else Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for part in sorted(parts):
+        path = base / part
+        files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
+        for f in files:
+            if f.is_file():
+                digest.update(f.relative_to(base).as_posix().encode())
+                digest.update(f.read_bytes())
+    return digest.hexdigest()[:16]
+
 
 #: the packages whose versions can change a number in the results
 PACKAGES = (

@@ -122,14 +122,13 @@ def test_the_seed_sized_cell_runs_with_its_step_bound():
     net.mesh.check()
 
 
-def test_the_readme_example_runs():
+def test_the_docs_example_runs():
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
-    section = text.split("## The discrete network", 1)[1]
-    block = section.split("```python\n", 1)[1].split("```", 1)[0]
+    text = (Path(__file__).resolve().parents[2] / "docs" / "network.md").read_text()
+    block = text.split("```python\n", 1)[1].split("```", 1)[0]
     scope: dict = {}
-    exec(compile(block, "README.md", "exec"), scope)  # noqa: S102 - our own README
+    exec(compile(block, "docs/network.md", "exec"), scope)  # noqa: S102 - our own docs
     run = scope["run"]
     moved = run.tracers.groupby("X_um").x_um.agg(lambda x: x.iloc[-1] - x.iloc[0])
     assert moved[-10.0] > 0 > moved[10.0]  # net towards the region: cables do not push back

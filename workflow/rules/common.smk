@@ -5,6 +5,7 @@ import pandas as pd
 from snakemake.utils import validate
 
 from rhofit.io.sheet import read_cell_sheet
+from rhofit.provenance import CODE_PARTS, source_hash
 
 validate(config, "../schemas/config.schema.yaml")
 
@@ -18,6 +19,9 @@ CELLS = {c.cell_id: c for c in read_cell_sheet(config["cells"], tuple(config["co
 validate(pd.DataFrame([c.as_row(Path.cwd()) for c in CELLS.values()]),
          "../schemas/cells.schema.yaml")
 KYMOGRAPH_CELLS = [cid for cid, c in CELLS.items() if c.scene == "kymograph"]
+# The code each kind of job runs, as a parameter: a change of it reruns the jobs it affects
+# (Snakemake's params rerun trigger), so results never silently belong to older code.
+CODE = {kind: source_hash(parts) for kind, parts in CODE_PARTS.items()}
 ENERGY_CELLS = [cid for cid, c in CELLS.items() if c.scene == "strain_energy"]
 TRUTH = config.get("truth", "")
 HAS_TRUTH = bool(TRUTH) and Path(TRUTH).is_file()
@@ -25,6 +29,20 @@ HAS_TRUTH = bool(TRUTH) and Path(TRUTH).is_file()
 wildcard_constraints:
     kcell="|".join(KYMOGRAPH_CELLS) or "__none__",
     ecell="|".join(ENERGY_CELLS) or "__none__",
+
+
+def cell_params(wildcards):
+    """The cell of a per-cell job as plain values: editing its sheet row reruns it alone."""
+    for key in ("cell", "kcell", "ecell"):
+        cid = getattr(wildcards, key, None)
+        if cid is not None:
+            return CELLS[cid].to_params(Path.cwd())
+    raise KeyError(f"no cell wildcard in {dict(wildcards)}")
+
+
+def cells_params(cids):
+    """Several cells as plain values, for the jobs that use them together."""
+    return {cid: CELLS[cid].to_params(Path.cwd()) for cid in cids}
 
 
 def cell_data(wildcards):

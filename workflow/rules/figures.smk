@@ -6,7 +6,6 @@ rule figure_kymograph:
         fit="results/fits/{kcell}.parquet",
         curves="results/fits/{kcell}.curves.parquet",
         residuals="results/fits/{kcell}.residuals.parquet",
-        sheet=config["cells"],
         data=cell_data,
     output:
         png=report("results/figures/kymographs/{kcell}.png",
@@ -14,7 +13,8 @@ rule figure_kymograph:
                    subcategory="kymographs", labels={"cell": "{kcell}"}),
         svg="results/figures/kymographs/{kcell}.svg",
     params:
-        conditions=config["conditions"],
+        cell=cell_params,
+        code=CODE["figures"],
     log:
         "logs/figures/kymograph_{kcell}.log",
     conda:
@@ -28,7 +28,6 @@ rule figure_strain_energy:
         fit="results/fits/{ecell}.parquet",
         curves="results/fits/{ecell}.curves.parquet",
         residuals="results/fits/{ecell}.residuals.parquet",
-        sheet=config["cells"],
         data=cell_data,
     output:
         png=report("results/figures/strain_energy/{ecell}.png",
@@ -36,7 +35,8 @@ rule figure_strain_energy:
                    subcategory="strain energy", labels={"cell": "{ecell}"}),
         svg="results/figures/strain_energy/{ecell}.svg",
     params:
-        conditions=config["conditions"],
+        cell=cell_params,
+        code=CODE["figures"],
     log:
         "logs/figures/strain_energy_{ecell}.log",
     conda:
@@ -56,6 +56,7 @@ rule figure_boxplots:
                         caption="../report/boxplots_combinations.rst", category="Conditions"),
         comb_svg="results/figures/boxplots_combinations.svg",
     params:
+        code=CODE["figures"],
         conditions=config["conditions"],
         scale=config["fit"]["scale"],
     log:
@@ -68,7 +69,6 @@ rule figure_boxplots:
 
 rule figure_flow:
     input:
-        sheet=config["cells"],
         curves=expand("results/fits/{cell}.curves.parquet", cell=KYMOGRAPH_CELLS),
         data=[str(CELLS[c].data) for c in KYMOGRAPH_CELLS],
     output:
@@ -78,7 +78,8 @@ rule figure_flow:
         table="results/flow.parquet",
     params:
         conditions=config["conditions"],
-        cells=KYMOGRAPH_CELLS,
+        cells=cells_params(KYMOGRAPH_CELLS),
+        code=CODE["figures"],
     log:
         "logs/figures/flow.log",
     conda:
@@ -89,7 +90,6 @@ rule figure_flow:
 
 rule figure_stiffening:
     input:
-        sheet=config["cells"],
         parameters="results/parameters.parquet",
         params=config["fit"]["parameters"],
     output:
@@ -97,8 +97,9 @@ rule figure_stiffening:
                    caption="../report/stiffening.rst", category="Conditions"),
         svg="results/figures/zyxin_null_stiffening.svg",
     params:
-        conditions=config["conditions"],
+        cells=cells_params(KYMOGRAPH_CELLS),
         fit=config["fit"],
+        code=CODE["figures"],
     log:
         "logs/figures/stiffening.log",
     conda:

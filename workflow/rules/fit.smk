@@ -1,55 +1,28 @@
-# One fit per cell, in its scene: kymograph cells never run the strain-energy rule and the
-# reverse. Each job writes the parameters, curves, multistart, residuals and profiles of
-# its cell.
+# One fit per cell, in the cell's own scene (kymograph: glass; strain energy: substrate). Each
+# job writes the parameters, curves, multistart, residuals and profiles of its cell; it gets
+# the cell's sheet row as a parameter (editing another row does not rerun it) and the hash of
+# the code it runs (a change of the fit, the solvers or the readers reruns it).
 
 
-rule fit_kymograph:
+rule fit:
     input:
-        checked="results/checked/{kcell}.txt",
-        sheet=config["cells"],
+        checked="results/checked/{cell}.txt",
         params=config["fit"]["parameters"],
         data=cell_data,
     output:
-        parameters="results/fits/{kcell}.parquet",
-        curves="results/fits/{kcell}.curves.parquet",
-        starts="results/fits/{kcell}.starts.parquet",
-        residuals="results/fits/{kcell}.residuals.parquet",
-        profiles="results/fits/{kcell}.profiles.parquet",
+        parameters="results/fits/{cell}.parquet",
+        curves="results/fits/{cell}.curves.parquet",
+        starts="results/fits/{cell}.starts.parquet",
+        residuals="results/fits/{cell}.residuals.parquet",
+        profiles="results/fits/{cell}.profiles.parquet",
     params:
+        cell=cell_params,
         fit=config["fit"],
-        conditions=config["conditions"],
+        code=CODE["fit"],
     log:
-        "logs/fit/{kcell}.log",
+        "logs/fit/{cell}.log",
     benchmark:
-        "benchmarks/fit/{kcell}.tsv"
-    threads: 1
-    resources:
-        runtime=10,
-    conda:
-        "../envs/rhofit.yaml"
-    script:
-        "../scripts/fit_cell.py"
-
-
-rule fit_strain_energy:
-    input:
-        checked="results/checked/{ecell}.txt",
-        sheet=config["cells"],
-        params=config["fit"]["parameters"],
-        data=cell_data,
-    output:
-        parameters="results/fits/{ecell}.parquet",
-        curves="results/fits/{ecell}.curves.parquet",
-        starts="results/fits/{ecell}.starts.parquet",
-        residuals="results/fits/{ecell}.residuals.parquet",
-        profiles="results/fits/{ecell}.profiles.parquet",
-    params:
-        fit=config["fit"],
-        conditions=config["conditions"],
-    log:
-        "logs/fit/{ecell}.log",
-    benchmark:
-        "benchmarks/fit/{ecell}.tsv"
+        "benchmarks/fit/{cell}.tsv"
     threads: 1
     resources:
         runtime=10,

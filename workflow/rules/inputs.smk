@@ -3,10 +3,12 @@
 
 rule check_cell:
     input:
-        sheet=config["cells"],
         data=cell_data,
     output:
         "results/checked/{cell}.txt",
+    params:
+        cell=cell_params,
+        code=CODE["inputs"],
     log:
         "logs/check/{cell}.log",
     conda:

@@ -5,7 +5,6 @@
 
 rule network_kymograph:
     input:
-        sheet=config["cells"],
         fit=f"results/fits/{NETWORK_CELL}.parquet",
         curves=f"results/fits/{NETWORK_CELL}.curves.parquet",
     output:
@@ -18,8 +17,8 @@ rule network_kymograph:
         svg="results/figures/network_kymograph.svg",
     params:
         network=config["network"],
-        cell=NETWORK_CELL,
-        conditions=config["conditions"],
+        cell=CELLS[NETWORK_CELL].to_params(Path.cwd()) if NETWORK_CELL else {},
+        code=CODE["network"],
     log:
         "logs/network_kymograph.log",
     benchmark:
@@ -38,6 +37,7 @@ rule network_background:
                    caption="../report/network_background.rst", category="Network"),
         svg="results/figures/network_background.svg",
     params:
+        code=CODE["network"],
         background=config["network"]["background"],
     log:
         "logs/network_background.log",
@@ -56,6 +56,7 @@ rule verification_network:
                    caption="../report/network_work_precision.rst", category="Verification"),
         svg=f"{VERIFICATION_DIR}/network_work_precision.svg",
     params:
+        code=CODE["network"],
         quick=config["verification"]["quick"],
     log:
         "logs/verification_network.log",
@@ -75,6 +76,7 @@ rule network_calibration:
                    caption="../report/network_calibration.rst", category="Network"),
         svg="results/figures/network_calibration.svg",
     params:
+        code=CODE["network"],
         twod=config["twod"],
         calibration=config["network"]["calibration"],
     log:

@@ -10,6 +10,7 @@ rule pool:
         summary=report("results/fits.md", caption="../report/fits.rst", category="Fits"),
         provenance="results/provenance.json",
     params:
+        code=CODE["pool"],
         fit=config["fit"],
         truth=TRUTH if HAS_TRUTH else "",
         scale=config["fit"]["scale"],
@@ -29,6 +30,8 @@ rule recovery:
         table="results/recovery.parquet",
         text=report("results/recovery.md", caption="../report/recovery.rst",
                     category="Fits"),
+    params:
+        code=CODE["pool"],
     log:
         "logs/recovery.log",
     conda:
@@ -46,6 +49,7 @@ rule design:
         table="results/design.parquet",
         text=report("results/design.md", caption="../report/design.rst", category="Fits"),
     params:
+        code=CODE["design"],
         fit=config["fit"],
     log:
         "logs/design.log",

@@ -9,6 +9,7 @@ rule twod_flow:
                    category="2D model"),
         svg="results/figures/twod_flow.svg",
     params:
+        code=CODE["twod"],
         twod=config["twod"],
     log:
         "logs/twod_flow.log",
@@ -27,6 +28,7 @@ rule verification_2d:
                    caption="../report/twod_work_precision.rst", category="Verification"),
         svg=f"{VERIFICATION_DIR}/twod_work_precision.svg",
     params:
+        code=CODE["twod"],
         quick=config["verification"]["quick"],
         repeats=min(config["verification"]["repeats"], 2),
     log:

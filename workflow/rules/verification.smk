@@ -23,6 +23,7 @@ rule verification_report:
         ),
         summary="results/verification/summary.md",
     params:
+        code=CODE["verification"],
         quick=config["verification"]["quick"],
         repeats=config["verification"]["repeats"],
     log:

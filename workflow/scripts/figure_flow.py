@@ -1,12 +1,10 @@
 """Average flow before, during and after activation per condition, data and fits (thin)."""
 
-from pathlib import Path
-
 import pandas as pd
 
 from rhofit.flow import flow_from_curves, flow_from_marks
 from rhofit.io.cells import read_cell_data
-from rhofit.io.sheet import read_cell_sheet
+from rhofit.io.sheet import Cell
 from rhofit.io.tables import write_parquet
 from rhofit.plots import save
 from rhofit.plots.flow import flow_figure
@@ -15,14 +13,10 @@ from rhofit.scripting import logged
 snakemake = globals()["snakemake"]  # injected by Snakemake
 
 with logged(snakemake.log[0]):
-    cells = {
-        c.cell_id: c
-        for c in read_cell_sheet(
-            snakemake.input.sheet, tuple(snakemake.params.conditions), root=Path.cwd()
-        )
-    }
+    sheet = snakemake.config["cells"]
+    cells = {cid: Cell.from_params(p, sheet) for cid, p in snakemake.params.cells.items()}
     rows = []
-    for cid, curves_path in zip(snakemake.params.cells, snakemake.input.curves, strict=True):
+    for cid, curves_path in zip(cells, snakemake.input.curves, strict=True):
         cell = cells[cid]
         t_on, t_off = cell.pulses[0][0], cell.pulses[-1][1]
         for source, table in (

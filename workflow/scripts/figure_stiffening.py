@@ -1,13 +1,11 @@
 """A zyxin-null cell with wild-type parameters and E -> inf, against its own fit (thin)."""
 
-from pathlib import Path
-
 import pandas as pd
 
 from rhofit.fit.output import fit_options
 from rhofit.fit.parameters import read_parameter_table
 from rhofit.fit.stiffening import stiffening
-from rhofit.io.sheet import read_cell_sheet
+from rhofit.io.sheet import Cell
 from rhofit.plots import save
 from rhofit.plots.cells import stiffening_figure
 from rhofit.scripting import logged
@@ -15,12 +13,8 @@ from rhofit.scripting import logged
 snakemake = globals()["snakemake"]  # injected by Snakemake
 
 with logged(snakemake.log[0]):
-    cells = {
-        c.cell_id: c
-        for c in read_cell_sheet(
-            snakemake.input.sheet, tuple(snakemake.params.conditions), root=Path.cwd()
-        )
-    }
+    sheet = snakemake.config["cells"]
+    cells = {cid: Cell.from_params(p, sheet) for cid, p in snakemake.params.cells.items()}
     params = pd.read_parquet(snakemake.input.parameters)
     table = read_parameter_table(snakemake.input.params)
     options = fit_options(snakemake.params.fit)

@@ -1,10 +1,8 @@
 """The seed's Fig. 4h: a fibre of the discrete network driven by a 3T3 cell's fit (thin)."""
 
-from pathlib import Path
-
 import pandas as pd
 
-from rhofit.io.sheet import read_cell_sheet
+from rhofit.io.sheet import Cell
 from rhofit.io.tables import write_parquet
 from rhofit.network.scenarios import (
     bar_from_fit,
@@ -20,10 +18,8 @@ snakemake = globals()["snakemake"]  # injected by Snakemake
 
 with logged(snakemake.log[0]):
     cfg = dict(snakemake.params.network)
-    cid = snakemake.params.cell
-    cells = {c.cell_id: c for c in read_cell_sheet(
-        snakemake.input.sheet, tuple(snakemake.params.conditions), root=Path.cwd())}  # fmt: skip
-    cell = cells[cid]
+    cell = Cell.from_params(snakemake.params.cell, snakemake.config["cells"])
+    cid = cell.cell_id
     bar, protocol = bar_from_fit(pd.read_parquet(snakemake.input.fit), cell)
     curves = pd.read_parquet(snakemake.input.curves)
     X = curves.groupby("path_id").X_um.first().to_numpy()

@@ -28,16 +28,22 @@ def sibling(out: str | Path, kind: str) -> Path:
     return out.with_name(f"{out.stem}.{kind}{out.suffix}")
 
 
-def write_fit(fit: CellFit, out: str | Path, extra_meta: dict | None = None) -> list[Path]:
+def write_fit(
+    fit: CellFit, out: str | Path | dict[str, str | Path], extra_meta: dict | None = None
+) -> list[Path]:
+    """Write a cell's tables; ``out``: ``FIT.parquet`` (the others beside it, by
+    :func:`sibling`) or every file by name (``parameters, curves, starts, residuals,
+    profiles``), as a workflow declares them."""
     meta = dict(fit.meta) | (extra_meta or {})
-    paths = [
-        write_parquet(fit.curves, sibling(out, "curves"), {"cell_id": fit.cell.cell_id}),
-        write_parquet(fit.starts, sibling(out, "starts"), {"cell_id": fit.cell.cell_id}),
-        write_parquet(fit.residuals, sibling(out, "residuals"), {"cell_id": fit.cell.cell_id}),
-        write_parquet(fit.profiles, sibling(out, "profiles"), {"cell_id": fit.cell.cell_id}),
-    ]
-    paths.append(write_parquet(fit.parameters, out, meta))  # last: its presence means done
-    return paths
+    names = ("curves", "starts", "residuals", "profiles")
+    if isinstance(out, dict):
+        paths = {key: Path(out[key]) for key in ("parameters", *names)}
+    else:
+        paths = {"parameters": Path(out)} | {key: sibling(out, key) for key in names}
+    tag = {"cell_id": fit.cell.cell_id}
+    written = [write_parquet(getattr(fit, key), paths[key], tag) for key in names]
+    written.append(write_parquet(fit.parameters, paths["parameters"], meta))  # last: done
+    return written
 
 
 def fit_options(cfg: dict | None) -> FitOptions:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 from rhofit.io.delimited import SEPARATOR_NAMES, check_header, numbered_lines, split_fields
@@ -59,7 +59,12 @@ _ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 @dataclass(frozen=True)
 class Cell:
-    """One row of the cell sheet, parsed; ``line`` is its line in ``sheet``."""
+    """One row of the cell sheet, parsed; ``line`` is its line in ``sheet`` (0: not known).
+
+    :meth:`to_params` and :meth:`from_params` carry a cell into a Snakemake job as plain
+    values (what the job depends on: editing one row reruns that cell only; where the row
+    sits in the sheet does not matter).
+    """
 
     cell_id: str
     condition: str
@@ -79,7 +84,29 @@ class Cell:
     image: Path | None = None
     history_s: float | None = None
     notes: str = ""
-    extra: dict = field(default_factory=dict)
+
+    _PATHS = ("data", "image")
+
+    def to_params(self, root: Path | None = None) -> dict:
+        """Every field but the sheet and line, as builtins (paths as strings, relative to
+        ``root`` where they lie under it, so a moved checkout reruns nothing)."""
+        out = {}
+        for f in fields(self):
+            if f.name in ("sheet", "line"):
+                continue
+            v = getattr(self, f.name)
+            out[f.name] = str(_relative(v, root)) if isinstance(v, Path) else v
+        return out
+
+    @classmethod
+    def from_params(cls, params: dict, sheet: str | Path = "") -> Cell:
+        """The cell of :meth:`to_params` (``sheet`` for messages; line unknown)."""
+        kw = dict(params)
+        for name in cls._PATHS:
+            if kw.get(name) is not None:
+                kw[name] = Path(kw[name])
+        kw["pulses"] = tuple(tuple(float(x) for x in p) for p in kw["pulses"])
+        return cls(sheet=Path(sheet), line=0, **kw)
 
     @property
     def model_scene(self) -> str:
@@ -112,13 +139,15 @@ class Cell:
             "coord_units": self.coord_units,
             "center_x": self.center_x,
             "time_axis": self.time_axis,
+            "image": None if self.image is None else str(_relative(self.image, root)),
             "history_s": self.history_s,
             "notes": self.notes or None,
         }
 
     def where(self, column: str | None = None) -> str:
         col = f", column {column}" if column else ""
-        return f"cell {self.cell_id} (line {self.line}{col})"
+        line = f"line {self.line}" if self.line > 0 else str(self.sheet or "sheet")
+        return f"cell {self.cell_id} ({line}{col})"
 
 
 def _relative(path: Path, root: Path | None) -> Path:

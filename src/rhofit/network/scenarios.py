@@ -157,7 +157,10 @@ def _network_paths(bar, protocol, X_um, t_end_s, width_um, spacing_um, backgroun
 
 
 def mapping_dipole(
-    bar: MaxwellBar, protocol: StressProtocol, width_um: float, spacing_um: float,
+    bar: MaxwellBar,
+    protocol: StressProtocol,
+    width_um: float,
+    spacing_um: float,
     links: str = "cable",
 ) -> float:
     """The mapping's dipole (pN) at the plateau of the largest pulse: σ_act A_f, with the
