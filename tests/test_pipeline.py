@@ -144,14 +144,20 @@ def test_the_2d_half_cell_outputs(tiny_run):
 def test_the_network_outputs(tiny_run):
     res = tiny_run / "results"
     kym = pd.read_parquet(res / "network/kymograph_summary.parquet").set_index("source")
-    assert set(kym.index) == {"network (cable)", "network (spring)"}
-    # the linear twin follows the continuum; the seed's cables collapse the activated stretch
+    cable, off = "network (cable)", "network (cable, remeshing off)"
+    assert set(kym.index) == {cable, off, "network (spring)"}
+    # the linear twin follows the continuum; the cables with their fitted dipole too, outside
+    # the activation region, and remeshing conserves the fibre: on and off agree
     assert kym.loc["network (spring)", "rms_relative"] < 0.3
-    assert kym.loc["network (cable)", "rms_um"] > kym.loc["network (spring)", "rms_um"]
+    assert kym.loc[cable, "F0_fitted"] and kym.loc[cable, "rms_outside_um"] <= 0.3
     flow = pd.read_parquet(res / "network/fibre_flow.parquet")
-    assert set(flow.source) == {"continuum", "network (cable)", "network (spring)"}
+    assert set(flow.source) == {"continuum", cable, "network (spring)"}
     paths = pd.read_parquet(res / "network/kymograph.parquet")
-    assert set(paths.source) == {"continuum", "network (cable)", "network (spring)"}
+    assert set(paths.source) == {"continuum", cable, off, "network (spring)"}
+    on_off = paths[paths.source.isin([cable, off])].pivot_table(
+        index=["path", "t_s"], columns="source", values="x_um"
+    )
+    assert (on_off[cable] - on_off[off]).abs().max() < 0.1
     bg = pd.read_parquet(res / "network/background_summary.parquet").set_index("case")
     only, both = bg.loc["fibres only"], bg.loc["fibres and background"]
     assert both.pinch_um > 3 * only.pinch_um  # pinched when the background contracts too
