@@ -255,7 +255,8 @@ def test_a_bad_cell_fails_alone_and_names_its_file(tiny_run, tmp_path):
     )
     assert proc.returncode != 0
     log = (work / "logs/check/bad_k01.log").read_text()
-    assert f"{bad}:3: column x_um: missing value (nan)" in log
+    # the file as the job sees it: relative to the working directory of the run
+    assert f"{bad.relative_to(work)}:3: column x_um: missing value (nan)" in log
     assert (work / "results/checked/3T3_k01.txt").is_file()
     assert not (work / "results/checked/bad_k01.txt").exists()
 
