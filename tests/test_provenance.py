@@ -18,6 +18,10 @@ def test_a_solver_change_reruns_the_jobs_that_solve_and_no_others(tmp_path):
     after = {kind: source_hash(parts, copy) for kind, parts in CODE_PARTS.items()}
     changed = {kind for kind in CODE_PARTS if after[kind] != before[kind]}
     assert changed == {"fit", "figures", "verification", "twod", "network", "design"}
+    script = copy / "scripting.py"  # imported by every job's script
+    script.write_text(script.read_text() + "\n# a change\n")
+    assert all(source_hash(p, copy) != after[k] for k, p in CODE_PARTS.items())
+    after = {kind: source_hash(parts, copy) for kind, parts in CODE_PARTS.items()}
     reader = copy / "io" / "sheet.py"
     reader.write_text(reader.read_text() + "\n# a change\n")
     again = {kind: source_hash(parts, copy) for kind, parts in CODE_PARTS.items()}

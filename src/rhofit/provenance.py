@@ -15,21 +15,25 @@ from pathlib import Path
 __all__ = ["PACKAGES", "environment", "provenance", "source_hash", "CODE_PARTS"]
 
 #: which parts of the package each kind of job runs (a change in them reruns the job)
+_BASE = ("__init__.py", "scripting.py", "_checks.py", "io")  # every job imports these
 CODE_PARTS = {
-    "inputs": ("io", "_checks.py"),
-    "fit": ("fit", "solvers", "model.py", "protocol.py", "io", "_checks.py"),
-    "pool": ("pool.py", "report_text.py", "provenance.py", "io"),
-    "figures": ("plots", "flow.py", "fit", "solvers", "model.py", "protocol.py", "io"),
-    "verification": ("verification.py", "verification_report.py", "solvers", "model.py",
-                     "protocol.py", "plots", "io"),
-    "twod": ("twod", "solvers", "model.py", "protocol.py", "plots", "io"),
-    "network": ("network", "twod", "solvers", "model.py", "protocol.py", "plots", "io"),
-    "design": ("design.py", "synth.py", "fit", "solvers", "model.py", "protocol.py", "io"),
+    "inputs": _BASE,
+    "fit": (*_BASE, "fit", "solvers", "model.py", "protocol.py"),
+    "pool": (*_BASE, "pool.py", "report_text.py", "provenance.py"),
+    "figures": (*_BASE, "plots", "flow.py", "fit", "solvers", "model.py", "protocol.py"),
+    "verification": (*_BASE, "verification.py", "verification_report.py", "solvers",
+                     "model.py", "protocol.py", "plots"),
+    "twod": (*_BASE, "twod", "solvers", "model.py", "protocol.py", "plots"),
+    "network": (*_BASE, "network", "twod", "solvers", "model.py", "protocol.py", "plots"),
+    "design": (*_BASE, "design.py", "synth.py", "fit", "solvers", "model.py", "protocol.py"),
 }  # fmt: skip
 
 
 def source_hash(parts: tuple[str, ...], root: str | Path | None = None) -> str:
     """SHA-256 (16 hex digits) of the package's source files under ``parts``.
+
+    Every byte counts, comments and docstrings too: a rerun more than strictly needed rather
+    than results that silently belong to older code.
 
     ``parts``: subpackages or modules of ``rhofit`` (``"fit"``, ``"model.py"``); ``root``: the
     package directory (default: the imported one). The pipeline gives each rule the hash of

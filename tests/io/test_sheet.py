@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from rhofit.io.errors import InputError
-from rhofit.io.sheet import COLUMNS, REQUIRED, SCENES, parse_pulses, read_cell_sheet
+from rhofit.io.sheet import COLUMNS, REQUIRED, SCENES, Cell, parse_pulses, read_cell_sheet
 
 ROOT = Path(__file__).resolve().parents[2]
 SHEET = ROOT / "config" / "cells.tsv"
@@ -185,3 +185,24 @@ def test_optional_columns_in_any_order_and_left_out_at_the_end(tmp_path):
     )
     s, k = read_cell_sheet(p)
     assert (s.notes, s.width_um, k.notes, k.width_um) == ("first", 30.0, "", None)
+
+
+def test_a_strain_energy_row_with_an_infinite_history_is_refused(tmp_path):
+    p = tmp_path / "cells.tsv"
+    (tmp_path / "w.csv").write_text("t_s,strain_energy_pJ\n10,0.1\n20,0.2\n30,0.1\n")
+    p.write_text(
+        "cell_id\tcondition\tscene\tdata\tL_um\tl0_um\tpulses\twidth_um\thistory_s\n"
+        "s1\t3T3\tstrain_energy\tw.csv\t25\t8\t12:18\t30\tinf\n"
+    )
+    with pytest.raises(InputError, match=r"cells.tsv:2: column history_s: inf .* substrate"):
+        read_cell_sheet(p, root=tmp_path)
+
+
+def test_the_params_of_a_cell_leave_out_its_notes_and_round_trip():
+    cells = read_cell_sheet(SHEET, root=ROOT)
+    c = cells[0]
+    params = c.to_params(ROOT)
+    assert "notes" not in params and "sheet" not in params and "line" not in params
+    back = Cell.from_params(params)
+    assert back.data == Path(params["data"]) and back.pulses == c.pulses
+    assert back.history_s == c.history_s and back.time_axis == c.time_axis

@@ -21,7 +21,13 @@ validate(pd.DataFrame([c.as_row(Path.cwd()) for c in CELLS.values()]),
 KYMOGRAPH_CELLS = [cid for cid, c in CELLS.items() if c.scene == "kymograph"]
 # The code each kind of job runs, as a parameter: a change of it reruns the jobs it affects
 # (Snakemake's params rerun trigger), so results never silently belong to older code.
-CODE = {kind: source_hash(parts) for kind, parts in CODE_PARTS.items()}
+# The source hashed is the repository's own (src/rhofit beside the workflow), whatever rhofit
+# the Snakemake process imported.
+_SOURCE = Path(workflow.basedir).parent / "src" / "rhofit"
+if not _SOURCE.is_dir():
+    _SOURCE = Path(workflow.basedir) / "src" / "rhofit"
+CODE = {kind: source_hash(parts, _SOURCE if _SOURCE.is_dir() else None)
+        for kind, parts in CODE_PARTS.items()}
 ENERGY_CELLS = [cid for cid, c in CELLS.items() if c.scene == "strain_energy"]
 TRUTH = config.get("truth", "")
 HAS_TRUTH = bool(TRUTH) and Path(TRUTH).is_file()
@@ -31,18 +37,34 @@ wildcard_constraints:
     ecell="|".join(ENERGY_CELLS) or "__none__",
 
 
-def cell_params(wildcards):
-    """The cell of a per-cell job as plain values: editing its sheet row reruns it alone."""
+def _cell_id(wildcards):
     for key in ("cell", "kcell", "ecell"):
         cid = getattr(wildcards, key, None)
         if cid is not None:
-            return CELLS[cid].to_params(Path.cwd())
+            return cid
     raise KeyError(f"no cell wildcard in {dict(wildcards)}")
+
+
+def cell_params(wildcards):
+    """The cell of a per-cell job as plain values: editing its sheet row reruns it alone
+    (not its notes, nor its image, which only the figure reads)."""
+    return CELLS[_cell_id(wildcards)].to_params(Path.cwd(), drop=("notes", "image"))
+
+
+def figure_params(wildcards):
+    """The cell of a figure job: with its image."""
+    return CELLS[_cell_id(wildcards)].to_params(Path.cwd())
+
+
+def cell_image(wildcards):
+    """The kymograph image of a cell, an input of its figure (none: no input)."""
+    image = CELLS[_cell_id(wildcards)].image
+    return [str(image)] if image is not None and Path(image).is_file() else []
 
 
 def cells_params(cids):
     """Several cells as plain values, for the jobs that use them together."""
-    return {cid: CELLS[cid].to_params(Path.cwd()) for cid in cids}
+    return {cid: CELLS[cid].to_params(Path.cwd(), drop=("notes", "image")) for cid in cids}
 
 
 def cell_data(wildcards):

@@ -7,13 +7,14 @@ rule figure_kymograph:
         curves="results/fits/{kcell}.curves.parquet",
         residuals="results/fits/{kcell}.residuals.parquet",
         data=cell_data,
+        image=cell_image,
     output:
         png=report("results/figures/kymographs/{kcell}.png",
                    caption="../report/kymograph.rst", category="Cells",
                    subcategory="kymographs", labels={"cell": "{kcell}"}),
         svg="results/figures/kymographs/{kcell}.svg",
     params:
-        cell=cell_params,
+        cell=figure_params,
         code=CODE["figures"],
     log:
         "logs/figures/kymograph_{kcell}.log",

@@ -170,6 +170,7 @@ def fit_cell(
         )
     ev = raw.evaluate(best.x)  # outside the budget: the reported point is always evaluated
     status = best.status
+    f_starts = best.f  # the multistart's best, under independent errors (its waterfall)
     signal_p = _signal_p(raw, ev, len(coords.names) + raw.n_nuisance)
     rho = 0.0
     if options.error_model == "ar1" and status != "time_limit":
@@ -227,11 +228,12 @@ def fit_cell(
                 prof = _profile_combination(
                     obj, a, name, theta, ev.f, lo, hi, cov, options, threshold
                 )
-                _open_at_bounds(prof, a, at_lo, at_hi)
+                if np.count_nonzero(a) == 1:  # the coordinate itself; combinations of it
+                    _open_at_bounds(prof, a, at_lo, at_hi)  # keep what their profile found
                 profiles[name] = prof
         except FitTimeLimit as exc:
             timed_out = True
-            status = f"time_limit (profiles: {exc})"
+            status = _with_note(status, f"time_limit (profiles: {exc})")
     better = min((p.better for p in profiles.values()), default=0.0)
     if better < -0.05:
         status += f"; a profile found a better optimum (delta f = {better:.3g})"
@@ -265,7 +267,8 @@ def fit_cell(
                     if pts and max(abs(d) for _, d in pts) < 0.05:
                         structural.add(pids[j])
         except FitTimeLimit as exc:
-            status = f"time_limit (null directions: {exc})"
+            timed_out = True
+            status = _with_note(status, f"time_limit (null directions: {exc})")
             structural, flat, null = set(), {}, np.zeros((len(pids), 0))
     bounds_hit = _physical_bounds_hit(phys, pspecs, margin)
     sides = np.where(at_hi, "upper", np.where(at_lo, "lower", ""))
@@ -290,7 +293,8 @@ def fit_cell(
                     raw, obj, best, ev, lo, hi, options
                 )
             except FitTimeLimit as exc:
-                status = f"time_limit (drift: {exc})"
+                timed_out = True
+                status = _with_note(status, f"time_limit (drift: {exc})")
     rows = _rows(
         cell,
         obj,
@@ -356,7 +360,7 @@ def fit_cell(
     }
     starts_df = pd.DataFrame(
         [
-            dict(start=s.index, f=s.f, delta_f=s.f - best.f, nfev=s.nfev, status=s.status)
+            dict(start=s.index, f=s.f, delta_f=s.f - f_starts, nfev=s.nfev, status=s.status)
             for s in starts
         ]
     )
@@ -369,6 +373,11 @@ def fit_cell(
         pd.DataFrame(prof_rows),
         meta,
     )
+
+
+def _with_note(status: str, note: str) -> str:
+    """A status with a note appended (``converged`` is replaced: the note says more)."""
+    return note if status == "converged" else f"{status}; {note}"
 
 
 def _signal_p(obj, ev, n_par: int) -> float:
@@ -402,12 +411,21 @@ def _refit_ar1(raw, obj, best, ev, lo, hi, options, progress):
     raw.noise.rho = rho
     if progress:
         progress(f"error model: AR(1) with rho = {rho:.3f}; refining")
+    seen = {"x": np.asarray(best.x, dtype=float), "f": np.inf, "n": 0}
+
+    def tracked(x):
+        f = obj.evaluate(x).f
+        seen["n"] += 1
+        if f < seen["f"]:
+            seen["x"], seen["f"] = np.array(x, dtype=float), f
+        return f
+
     try:
         x, f, nfev, status, msg = nelder_mead(
-            lambda x: obj.evaluate(x).f, best.x, lo, hi, options, step=0.5 * options.simplex_step
+            tracked, best.x, lo, hi, options, step=0.5 * options.simplex_step
         )
-    except FitTimeLimit as exc:
-        x, status, msg, nfev = best.x, "time_limit", str(exc), 0
+    except FitTimeLimit as exc:  # keep the best point the refinement reached
+        x, status, msg, nfev = seen["x"], "time_limit", str(exc), seen["n"]
     ev = raw.evaluate(x)
     best = StartResult(best.index, best.x0, x, ev.f, best.nfev + nfev, status, msg)
     return best, ev, status
@@ -448,7 +466,7 @@ def _nuisance_test(raw, obj, best, ev, lo, hi, options) -> dict:
     nl = raw.nl_pos
     raw.drift = False
     try:
-        x, f0, *_ = nelder_mead(
+        _, f0, *_ = nelder_mead(
             lambda x: obj.evaluate(x).f,
             best.x,
             lo[nl],
@@ -456,8 +474,9 @@ def _nuisance_test(raw, obj, best, ev, lo, hi, options) -> dict:
             options,
             step=0.5 * options.simplex_step,
         )
-    except FitTimeLimit:
-        f0 = raw.evaluate(best.x).f
+    except FitTimeLimit:  # no optimum without the drift in time: no test (the no-drift f at
+        # this estimate only bounds that optimum from above and would inflate the ratio)
+        return {"lr": math.nan, "p": math.nan, "delta_aicc": math.nan, "time_limit": True}
     finally:
         raw.drift = True
     n, k = raw.n, len(raw.coords.names) + raw.n_nuisance

@@ -124,11 +124,9 @@ class EnergyObjective:
     def _remove_drift(self, raw: np.ndarray) -> tuple[np.ndarray, dict]:
         r"""The residuals less the best drift :math:`b\,t` (generalised least squares in b).
 
-                :math:`b = (A h)\cdot(A r) / \lVert A h
-        Vert^2` with h the time in hours and A the
-                error model's whitening; its standard error, conditional on the other parameters, is
-                :math:`\hat\sigma_{innov} / \lVert A h
-        Vert`.
+        :math:`b = (A h)\cdot(A r) / \lVert A h\rVert^2` with h the time in hours and A the
+        error model's whitening; its standard error, conditional on the other parameters, is
+        :math:`\hat\sigma_{innov} / \lVert A h\rVert` (a start for the drift's profile).
         """
         aw, rw = self.noise.whiten(self._hours), self.noise.whiten(raw)
         norm2 = float(aw @ aw)

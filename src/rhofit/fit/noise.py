@@ -9,11 +9,12 @@ order; the whole strain-energy trace),
 
     e_1 \sim N(0, \sigma^2), \qquad e_k = \rho\, e_{k-1} + \sqrt{1 - \rho^2}\,\epsilon_k,
 
-in the order of the marks (not of their times: marks are clicked in order, and the
-correlation is that of the hand). A constant offset per path is absorbed by the path's
-reference position. The likelihood is that of generalised least squares, with the
-Prais–Winsten transform :math:`W` (per series :math:`(We)_1 = \sqrt{1-\rho^2}\,e_1`,
-:math:`(We)_k = e_k - \rho e_{k-1}`), which makes the errors independent:
+in the order of the marks along each series (their time order: a hand clicks along a path
+in time, and the correlation is that of the hand, counted in marks, not in seconds). A
+constant offset per path is absorbed by the path's reference position. The likelihood is
+that of generalised least squares, with the Prais–Winsten transform :math:`W` (per
+series :math:`(We)_1 = \sqrt{1-\rho^2}\,e_1`, :math:`(We)_k = e_k - \rho e_{k-1}`), which
+makes the errors independent:
 
 .. math::
 

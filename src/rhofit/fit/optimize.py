@@ -184,9 +184,10 @@ def multistart(
         raise FitTimeLimit(msg)
     results.sort(key=lambda r: r.f)
     best = results[0]
-    if any(r.status == "time_limit" for r in results):
+    stopped = [r for r in results if r.status == "time_limit"]
+    if stopped:
         best = StartResult(
-            best.index, best.x0, best.x, best.f, best.nfev, "time_limit", results[-1].message
+            best.index, best.x0, best.x, best.f, best.nfev, "time_limit", stopped[0].message
         )
         if progress:
             progress(f"best: f = {best.f:.4f} (time_limit)")

@@ -13,6 +13,7 @@ Every file is written atomically, so an interrupted run leaves no partial output
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from rhofit.fit.cell import CellFit
@@ -83,4 +84,10 @@ def fit_options(cfg: dict | None) -> FitOptions:
         kw["history_s"] = {"kymograph": 0.0, "strain_energy": 0.0} | {
             scene: float(v) for scene, v in cfg["history_s"].items()
         }
+        if math.isinf(kw["history_s"]["strain_energy"]):
+            msg = (
+                "fit.history_s.strain_energy: .inf (a steady state) does not exist on a "
+                "substrate, where a Maxwell fluid on springs creeps for ever; give seconds"
+            )
+            raise ValueError(msg)
     return FitOptions(**kw)

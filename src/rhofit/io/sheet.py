@@ -87,12 +87,13 @@ class Cell:
 
     _PATHS = ("data", "image")
 
-    def to_params(self, root: Path | None = None) -> dict:
-        """Every field but the sheet and line, as builtins (paths as strings, relative to
-        ``root`` where they lie under it, so a moved checkout reruns nothing)."""
+    def to_params(self, root: Path | None = None, drop: tuple[str, ...] = ("notes",)) -> dict:
+        """Every field but the sheet, the line and ``drop`` (by default the free-text notes,
+        which change no number), as builtins: paths as strings, relative to ``root`` where
+        they lie under it, so a moved checkout reruns nothing."""
         out = {}
         for f in fields(self):
-            if f.name in ("sheet", "line"):
+            if f.name in ("sheet", "line", *drop):
                 continue
             v = getattr(self, f.name)
             out[f.name] = str(_relative(v, root)) if isinstance(v, Path) else v
@@ -363,6 +364,13 @@ def _parse_row(
     opt: dict = {}
     if rec.get("history_s"):
         opt["history_s"] = _history(path, line, rec["history_s"])
+        if math.isinf(opt["history_s"]) and scene == "strain_energy":
+            msg = (
+                "column history_s: inf (the steady state of the background stress) does not "
+                "exist on a substrate, where a Maxwell fluid on springs creeps for ever; give "
+                "the seconds the cell has been adhered before the record"
+            )
+            raise InputError(path, msg, line)
     if rec.get("image"):
         image = Path(rec["image"])
         opt["image"] = image if image.is_absolute() else root / image
