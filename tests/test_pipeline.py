@@ -211,15 +211,25 @@ def _dry_jobs(workdir: Path) -> list[tuple[str, str]]:
 
 
 def test_editing_one_row_reruns_that_cell_and_what_pools_it(tiny_run):
-    """Catalog-style dependencies: a per-cell job gets its row as a parameter, not the sheet."""
+    """Catalog-style dependencies: a per-cell job gets its row as a parameter, not the sheet;
+    the free-text notes change no number and rerun nothing."""
     assert _dry_jobs(tiny_run) == []  # a finished run is up to date
     sheet = tiny_run / "config/cells.tsv"
     text = sheet.read_text()
+    lines = text.splitlines()
+    header = next(ln for ln in lines if ln.startswith("cell_id\t")).split("\t")
+    i = next(k for k, ln in enumerate(lines) if ln.startswith("3T3_k02\t"))
+
+    def edited(column, value):
+        row = lines[i].split("\t")
+        row[header.index(column)] = value
+        return "\n".join(lines[:i] + ["\t".join(row)] + lines[i + 1 :]) + "\n"
+
     try:
-        lines = text.splitlines()
-        i = next(k for k, ln in enumerate(lines) if ln.startswith("3T3_k02\t"))
-        lines[i] = lines[i].replace("synthetic; tidy copy", "re-marked; tidy copy")  # notes
-        sheet.write_text("\n".join(lines) + "\n")
+        sheet.write_text(edited("notes", "re-marked by hand"))
+        assert _dry_jobs(tiny_run) == []
+        L = float(lines[i].split("\t")[header.index("L_um")])
+        sheet.write_text(edited("L_um", f"{L + 0.1:g}"))
         jobs = _dry_jobs(tiny_run)
     finally:
         sheet.write_text(text)
