@@ -32,13 +32,41 @@ displacements (marks are positions in the record).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from rhofit._checks import require_finite, require_nonnegative, require_positive
 
-__all__ = ["Pulse", "StressProtocol", "Segment"]
+__all__ = ["Pulse", "StressProtocol", "Segment", "parse_history"]
+
+
+def parse_history(value: object) -> float:
+    """A history in s: a number >= 0, or inf (a float, or the words ``inf``/``infinity``).
+
+    Shared by every reader of ``history_s`` (``P.yaml``, the cell sheet) and by
+    :class:`StressProtocol`, so that all of them accept and refuse the same values.
+    """
+    if isinstance(value, str):
+        text = value.strip()
+        if text.lower() in ("inf", "infinity", "+inf"):
+            return math.inf
+        try:
+            value = float(text)
+        except ValueError:
+            value = text
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        msg = f"history_s must be a number of seconds >= 0 or inf, got {value!r}"
+        raise ValueError(msg)
+    history = float(value)
+    if not (history >= 0.0):  # also NaN
+        msg = (
+            f"history_s must be >= 0 s (how long the background stress has acted before "
+            f"t = 0) or inf (its steady state), got {value!r}"
+        )
+        raise ValueError(msg)
+    return history
 
 
 @dataclass(frozen=True)
@@ -151,14 +179,7 @@ class StressProtocol:
         object.__setattr__(
             self, "sigma_out_Pa", require_nonnegative("sigma_out_Pa", self.sigma_out_Pa, "Pa")
         )
-        history = float(self.history_s)
-        if not (history >= 0.0):  # also NaN
-            msg = (
-                f"history_s must be >= 0 s (how long the background stress has acted before "
-                f"t = 0) or inf (its steady state), got {self.history_s!r}"
-            )
-            raise ValueError(msg)
-        object.__setattr__(self, "history_s", history)
+        object.__setattr__(self, "history_s", parse_history(self.history_s))
         pulses = tuple(self.pulses)
         for i, p in enumerate(pulses):
             if not isinstance(p, Pulse):

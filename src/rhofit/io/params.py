@@ -28,7 +28,7 @@ from pathlib import Path
 from rhofit.io.errors import InputError
 from rhofit.io.yamlfile import load_yaml
 from rhofit.model import MaxwellBar
-from rhofit.protocol import Pulse, StressProtocol
+from rhofit.protocol import Pulse, StressProtocol, parse_history
 from rhofit.solvers.base import check_history
 
 __all__ = ["read_parameters", "BAR_KEYS", "PULSE_KEYS"]
@@ -99,7 +99,10 @@ def read_parameters(path: str | Path, scene: str) -> tuple[MaxwellBar, StressPro
             key = _named_key(str(exc), PULSE_KEYS)
             line = _line_of(lines, "pulses", i, key) if key else where
             raise InputError(path, f"pulses[{i}]: {exc}", line or where) from None
-    history = _history(path, data.get("history_s", 0.0), _line_of(lines, "history_s"))
+    try:
+        history = parse_history(data.get("history_s", 0.0))
+    except ValueError as exc:
+        raise InputError(path, str(exc), _line_of(lines, "history_s")) from None
     try:
         protocol = StressProtocol(data.get("sigma_out_Pa", 0.0), tuple(pulses), history)
     except (TypeError, ValueError) as exc:
@@ -111,13 +114,3 @@ def read_parameters(path: str | Path, scene: str) -> tuple[MaxwellBar, StressPro
     except ValueError as exc:
         raise InputError(path, str(exc), _line_of(lines, "history_s")) from None
     return bar, protocol
-
-
-def _history(path: Path, value: object, line: int | None) -> float:
-    """``history_s``: a number of seconds, or inf (YAML ``.inf``, or the word ``inf``)."""
-    if isinstance(value, str) and value.strip().lower() in ("inf", "infinity"):
-        return float("inf")
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        msg = f"history_s must be a number of seconds >= 0 or inf, got {value!r}"
-        raise InputError(path, msg, line)
-    return float(value)

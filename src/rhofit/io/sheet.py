@@ -23,6 +23,7 @@ from pathlib import Path
 from rhofit.io.delimited import SEPARATOR_NAMES, check_header, numbered_lines, split_fields
 from rhofit.io.errors import InputError
 from rhofit.io.tables import read_text_checked
+from rhofit.protocol import parse_history
 
 __all__ = [
     "Cell",
@@ -256,13 +257,10 @@ def read_cell_sheet(
 
 def _history(path: Path, line: int, text: str) -> float:
     """Column history_s: seconds >= 0, or inf (the steady state of the background stress)."""
-    if text.strip().lower() in ("inf", "infinity"):
-        return math.inf
-    value = _number(path, line, "history_s", text, positive=False)
-    if value < 0:
-        msg = f"column history_s: must be >= 0 s or inf, got {text}"
-        raise InputError(path, msg, line)
-    return value
+    try:
+        return parse_history(text)
+    except ValueError as exc:
+        raise InputError(path, f"column history_s: {exc}", line) from None
 
 
 def _sheet_header(path: Path, n: int, line: str) -> tuple[int, list[str]]:
