@@ -160,20 +160,27 @@ def _mark_frames(spec: CohortSpec, frames: np.ndarray) -> np.ndarray:
     return np.interp(q, cdf, np.arange(n, dtype=float))
 
 
-def _marking_errors(spec: CohortSpec, rng: np.random.Generator, n: int) -> np.ndarray:
-    """Errors of n marks along a path (pixels): AR(1) with a per-path offset, as a hand marks.
+def ar1_errors(rng: np.random.Generator, n: int, sd: float, rho: float) -> np.ndarray:
+    """n stationary AR(1) errors: e_1 ~ N(0, sd^2), e_k = rho e_(k-1) + sqrt(1 - rho^2) eps_k.
 
-    e_1 ~ N(0, s^2), e_k = rho e_(k-1) + sqrt(1 - rho^2) N(0, s^2), plus one offset
-    N(0, offset^2) for the whole path; independent N(0, s^2) when both are 0.
+    The error model of :mod:`rhofit.fit.noise`; rho = 0 gives independent N(0, sd^2).
     """
-    sd, rho = spec.marking_noise_px, spec.marking_rho
-    if rho == 0.0 and spec.marking_offset_px == 0.0:
-        return rng.normal(0.0, sd, n)
     eps = rng.normal(0.0, sd, n)
+    if rho == 0.0:
+        return eps
     e = np.empty(n)
     e[0] = eps[0]
     for k in range(1, n):
         e[k] = rho * e[k - 1] + math.sqrt(1.0 - rho**2) * eps[k]
+    return e
+
+
+def _marking_errors(spec: CohortSpec, rng: np.random.Generator, n: int) -> np.ndarray:
+    """Errors of n marks along a path (pixels): AR(1) with a per-path offset, as a hand marks;
+    independent N(0, s^2) when both are 0 (the shipped cohort's draws)."""
+    e = ar1_errors(rng, n, spec.marking_noise_px, spec.marking_rho)
+    if spec.marking_rho == 0.0 and spec.marking_offset_px == 0.0:
+        return e
     return e + rng.normal(0.0, spec.marking_offset_px)
 
 

@@ -14,6 +14,7 @@ from rhofit.fit.optimize import FitOptions
 from rhofit.fit.parameters import read_parameter_table
 from rhofit.io.sheet import read_cell_sheet
 from rhofit.solvers import Request, SolverOptions, simulate
+from rhofit.synth import ar1_errors
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE = read_parameter_table(ROOT / "config" / "parameters.tsv")
@@ -28,15 +29,6 @@ TRUTH = dict(
     tau_rel_s=120.0,
 )
 SHEET_HEADER = "cell_id\tcondition\tscene\tdata\tL_um\tl0_um\tpulses\twidth_um\n"
-
-
-def _marking_errors(rng, n, sd, rho):
-    """AR(1) errors along a path (rho = 0: independent)."""
-    e = np.empty(n)
-    e[0] = rng.normal(0, sd)
-    for k in range(1, n):
-        e[k] = rho * e[k - 1] + np.sqrt(1 - rho**2) * rng.normal(0, sd)
-    return e
 
 
 def _kymograph_cell(
@@ -73,7 +65,7 @@ def _kymograph_cell(
                 "t_s": t,
                 "x_um": X[j]
                 + (u.displacement_um[:, j] if motion else 0.0)
-                + _marking_errors(rng, t.size, noise, rho),
+                + ar1_errors(rng, t.size, noise, rho),
             }
         )
         for j in range(X.size)
