@@ -5,7 +5,7 @@ Run by hand (not a test; about 13 s per cell and core):
     python bench/bench_interval_calibration.py --seed 777 --cells 16 --conditions 3T3 --jobs 2
 
 Draws a cohort with the shipped cohort's design and truth distributions but another seed
-(``rhofit.synth.CohortSpec``; written under ``--out``, default a temporary directory), fits
+(``rhofit.studies.synth.CohortSpec``; written under ``--out``, default a temporary directory), fits
 every cell with the settings of ``config/config.yaml``, and compares the intervals with the
 truth. Prints, per condition and quantity, for the pairs classified identifiable: the
 number, the median relative error and the coverage; then for all closed intervals the
@@ -31,8 +31,8 @@ from rhofit.fit.cell import fit_cell
 from rhofit.fit.output import fit_options
 from rhofit.fit.parameters import read_parameter_table
 from rhofit.io.sheet import read_cell_sheet
-from rhofit.pool import overall_coverage, recovery
-from rhofit.synth import CohortSpec, make_cohort
+from rhofit.studies.pool import overall_coverage, recovery
+from rhofit.studies.synth import CohortSpec, make_cohort
 
 ROOT = Path(__file__).resolve().parents[1]
 

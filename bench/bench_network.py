@@ -15,10 +15,10 @@ import time
 
 import numpy as np
 
-import rhofit.network.run as run_module
-from rhofit.network import Activation, NetworkParameters
-from rhofit.network.run import build_cell, run_network
-from rhofit.protocol import Pulse, StressProtocol
+import rhofit.solvers.network as run_module
+from rhofit.models.network import Activation, NetworkParameters
+from rhofit.models.protocol import Pulse, StressProtocol
+from rhofit.solvers.network import build_cell, run_network
 
 
 def main(repeats: int = 3) -> None:

@@ -6,7 +6,7 @@ c = 5.5, L = 25 um (a 50 x 20 um cell at 1 um spacing, background 1 % of the fib
 run, the inward displacement of the tracer at X = 3.5 um at 1200 s, its flow back between
 1200 s and 1800 s (outwards positive), the RMS distance from the bar's paths of the tracers
 outside the region (|X| = 3.5, 6, 10, 20 um, every 10 s) and the remeshing counts; the dipole
-of the cable network fitted to the bar (rhofit.network.scenarios.fit_dipole); and the
+of the cable network fitted to the bar (rhofit.studies.network.fit_dipole); and the
 largest distance between the remeshing-on and -off paths outside the region.
 """
 
@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from rhofit.model import MaxwellBar
-from rhofit.network import Activation, NetworkParameters
-from rhofit.network.run import build_cell, run_network
-from rhofit.network.scenarios import fit_dipole, mapping_dipole, outside_rms, scaled
-from rhofit.protocol import Pulse, StressProtocol
+from rhofit.models.bar import MaxwellBar
+from rhofit.models.network import Activation, NetworkParameters
+from rhofit.models.protocol import Pulse, StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
+from rhofit.solvers.network import build_cell, run_network
+from rhofit.studies.network import fit_dipole, mapping_dipole, outside_rms, scaled
 
 X = np.array([-20.0, -10.0, -6.0, -3.5, 3.5, 6.0, 10.0, 20.0])
 J = 4  # the tracer at X = 3.5 um

@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from rhofit.solvers import SolverOptions, simulate
-from rhofit.verification import kymograph_problem, relative_error, strain_energy_problem
+from rhofit.verification.bar import kymograph_problem, relative_error, strain_energy_problem
 
 TARGETS = (1e-4, 1e-6)
 REPEATS = 30

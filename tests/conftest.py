@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import matplotlib
 import numpy as np
 import pytest
 
 matplotlib.use("Agg")
 np.seterr(all="raise", under="ignore")
-sys.path.insert(0, str(Path(__file__).parent))  # tests/laplace_reference.py and helpers
 
 
 @pytest.fixture

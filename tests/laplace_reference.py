@@ -1,6 +1,6 @@
 r"""An independent closed-form solution of the stress PDE, for the tests.
 
-In the Laplace domain (zero state before t = 0) the PDE of :mod:`rhofit.model` becomes an
+In the Laplace domain (zero state before t = 0) the PDE of :mod:`rhofit.models.bar` becomes an
 ODE in x,
 
 .. math::
@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from rhofit.model import MaxwellBar
-from rhofit.protocol import StressProtocol
+from rhofit.models.bar import MaxwellBar
+from rhofit.models.protocol import StressProtocol
 
 
 def switched_terms(protocol: StressProtocol) -> list[tuple[float, float, float, str]]:

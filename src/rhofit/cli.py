@@ -107,7 +107,7 @@ def _check_inputs(args: argparse.Namespace) -> int:
 
 
 def _synth(args: argparse.Namespace) -> int:
-    from rhofit.synth import CohortSpec, make_cohort
+    from rhofit.studies.synth import CohortSpec, make_cohort
 
     spec = CohortSpec(seed=args.seed, n_paths=args.paths, n_points=args.points)
     truth = make_cohort(args.out, args.sheet, spec, root=args.root)
@@ -162,7 +162,7 @@ def _fit(args: argparse.Namespace) -> int:
 
 
 def _verify(args: argparse.Namespace) -> int:
-    from rhofit.verification_report import build_report
+    from rhofit.verification.report import build_report
 
     build_report(args.out, quick=args.quick, repeats=args.repeats)
     print(f"verification report in {args.out}")

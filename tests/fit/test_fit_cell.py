@@ -14,7 +14,7 @@ from rhofit.fit.optimize import FitOptions
 from rhofit.fit.parameters import read_parameter_table
 from rhofit.io.sheet import read_cell_sheet
 from rhofit.solvers import Request, SolverOptions, simulate
-from rhofit.synth import ar1_errors
+from rhofit.studies.synth import ar1_errors
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE = read_parameter_table(ROOT / "config" / "parameters.tsv")

@@ -1,12 +1,15 @@
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
-from test_fit_cell import ROOT
 
 from rhofit.fit.parameters import read_parameter_table
 from rhofit.io.errors import InputError
-from rhofit.pool import coverage_by_condition, overall_coverage, recovery, scaled_truth
-from rhofit.report_text import recovery_markdown
+from rhofit.studies.pool import coverage_by_condition, overall_coverage, recovery, scaled_truth
+from rhofit.studies.report_text import recovery_markdown
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_shipped_table():
@@ -119,7 +122,7 @@ def test_substrate_observable_is_the_substrates_share_of_the_coupling_energy():
     from rhofit.fit.coords import EnergyCoords
     from rhofit.fit.energy import EnergyObjective
     from rhofit.io.sheet import Cell
-    from rhofit.model import BanerjeeMarchetti
+    from rhofit.models.bar import BanerjeeMarchetti
 
     share = BanerjeeMarchetti().substrate_share()
     assert share == pytest.approx(0.0178, abs=5e-4)
@@ -140,7 +143,7 @@ def test_substrate_observable_is_the_substrates_share_of_the_coupling_energy():
 
 
 def test_the_fit_summary_counts_every_status():
-    from rhofit.report_text import fits_markdown, status_counts
+    from rhofit.studies.report_text import fits_markdown, status_counts
 
     fits = pd.DataFrame(
         {

@@ -5,7 +5,7 @@ import pytest
 
 from params import bar, protocol
 from rhofit.solvers import Request, SolverOptions, simulate
-from rhofit.verification import relative_error, stiff_cases
+from rhofit.verification.bar import relative_error, stiff_cases
 
 T = np.linspace(0.0, 2400.0, 13)
 X = np.array([-20.0, -10.0, -4.0, 3.0, 6.0, 10.0, 15.0, 24.0])

@@ -5,7 +5,7 @@ import pandas as pd
 from snakemake.utils import validate
 
 from rhofit.io.sheet import read_cell_sheet
-from rhofit.provenance import CODE_PARTS, source_hash
+from rhofit.pipeline.provenance import CODE_PARTS, source_hash
 
 validate(config, "../schemas/config.schema.yaml")
 

@@ -3,7 +3,7 @@
 from rhofit.io.cells import describe, read_cell_data
 from rhofit.io.sheet import Cell
 from rhofit.io.tables import write_text
-from rhofit.scripting import logged
+from rhofit.pipeline.scripting import logged
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

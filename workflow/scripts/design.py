@@ -1,10 +1,10 @@
 """Design advice: interval widths for more points, more paths, less noise (thin)."""
 
-from rhofit.design import design_markdown, design_study
 from rhofit.fit.output import fit_options
 from rhofit.fit.parameters import read_parameter_table
 from rhofit.io.tables import write_parquet, write_text
-from rhofit.scripting import logged
+from rhofit.pipeline.scripting import logged
+from rhofit.studies.design import design_markdown, design_study
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -2,9 +2,9 @@
 
 import pandas as pd
 
+from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
 from rhofit.plots.boxplots import COMBINATIONS, PARAMETERS, boxplots
-from rhofit.scripting import logged
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

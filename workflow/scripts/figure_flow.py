@@ -2,13 +2,13 @@
 
 import pandas as pd
 
-from rhofit.flow import flow_from_curves, flow_from_marks
 from rhofit.io.cells import read_cell_data
 from rhofit.io.sheet import Cell
 from rhofit.io.tables import write_parquet
+from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
 from rhofit.plots.flow import flow_figure
-from rhofit.scripting import logged
+from rhofit.studies.flow import flow_from_curves, flow_from_marks
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -5,9 +5,9 @@ import pandas as pd
 from rhofit.io.cells import read_cell_data
 from rhofit.io.sheet import Cell
 from rhofit.io.tables import read_metadata
+from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
 from rhofit.plots.cells import kymograph_figure
-from rhofit.scripting import logged
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -4,11 +4,11 @@ import pandas as pd
 
 from rhofit.fit.output import fit_options
 from rhofit.fit.parameters import read_parameter_table
-from rhofit.fit.stiffening import stiffening
 from rhofit.io.sheet import Cell
+from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
 from rhofit.plots.cells import stiffening_figure
-from rhofit.scripting import logged
+from rhofit.studies.stiffening import stiffening
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -6,7 +6,7 @@ from rhofit.fit.cell import fit_cell
 from rhofit.fit.output import fit_options, write_fit
 from rhofit.fit.parameters import read_parameter_table
 from rhofit.io.sheet import Cell
-from rhofit.scripting import logged
+from rhofit.pipeline.scripting import logged
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -1,12 +1,12 @@
 """The seed's Fig. 3e,f: fibres in a passive versus a contractile background (thin)."""
 
 from rhofit.io.tables import write_parquet
-from rhofit.network import NetworkParameters
-from rhofit.network.scenarios import background_contraction
+from rhofit.models.network import NetworkParameters
+from rhofit.models.protocol import Pulse
+from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
 from rhofit.plots.network import background_figure
-from rhofit.protocol import Pulse
-from rhofit.scripting import logged
+from rhofit.studies.network import background_contraction
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -1,11 +1,11 @@
 """The seed's Fig. 3d: the flow of the discrete network against its continuum twin (thin)."""
 
 from rhofit.io.tables import write_parquet
-from rhofit.network.scenarios import flow_calibration
+from rhofit.models.protocol import Pulse
+from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
 from rhofit.plots.network import calibration_figure
-from rhofit.protocol import Pulse
-from rhofit.scripting import logged
+from rhofit.studies.network import flow_calibration
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

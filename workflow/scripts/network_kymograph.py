@@ -4,15 +4,15 @@ import pandas as pd
 
 from rhofit.io.sheet import Cell
 from rhofit.io.tables import write_parquet
-from rhofit.network.scenarios import (
+from rhofit.pipeline.scripting import logged
+from rhofit.plots import save
+from rhofit.plots.network import kymograph_figure
+from rhofit.studies.network import (
     bar_from_fit,
     fibre_flow,
     fibre_kymograph,
     kymograph_summary,
 )
-from rhofit.plots import save
-from rhofit.plots.network import kymograph_figure
-from rhofit.scripting import logged
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

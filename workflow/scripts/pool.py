@@ -5,10 +5,10 @@ import json
 import pandas as pd
 
 from rhofit.io.tables import write_parquet, write_text
-from rhofit.pool import pool_meta, pool_parameters
-from rhofit.provenance import provenance
-from rhofit.report_text import fits_markdown
-from rhofit.scripting import logged
+from rhofit.pipeline.provenance import provenance
+from rhofit.pipeline.scripting import logged
+from rhofit.studies.pool import pool_meta, pool_parameters
+from rhofit.studies.report_text import fits_markdown
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -3,9 +3,9 @@
 import pandas as pd
 
 from rhofit.io.tables import write_parquet, write_text
-from rhofit.pool import coverage_by_condition, overall_coverage, recovery
-from rhofit.report_text import recovery_markdown
-from rhofit.scripting import logged
+from rhofit.pipeline.scripting import logged
+from rhofit.studies.pool import coverage_by_condition, overall_coverage, recovery
+from rhofit.studies.report_text import recovery_markdown
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -2,11 +2,12 @@
 
 from rhofit import Pulse, StressProtocol
 from rhofit.io.tables import write_parquet
+from rhofit.models.halfcell import HalfCell2D
+from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
 from rhofit.plots.twod import flow_figure
-from rhofit.scripting import logged
-from rhofit.twod import HalfCell2D, Options2D
-from rhofit.twod.flow import flow_comparison
+from rhofit.solvers.twod import Options2D
+from rhofit.studies.twod_flow import flow_comparison
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -3,7 +3,7 @@
 import contextlib
 from pathlib import Path
 
-from rhofit.verification_report import build_report
+from rhofit.verification.report import build_report
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -1,10 +1,10 @@
 """The 2D solver's error against run time (thin)."""
 
 from rhofit.io.tables import write_parquet
+from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
 from rhofit.plots.twod import work_precision_2d_figure
-from rhofit.scripting import logged
-from rhofit.twod.flow import work_precision_2d
+from rhofit.verification.twod import work_precision_2d
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

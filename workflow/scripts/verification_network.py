@@ -1,10 +1,10 @@
 """The network's error against run time, for the verification report (thin)."""
 
 from rhofit.io.tables import write_parquet
-from rhofit.network.scenarios import network_work_precision
+from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
 from rhofit.plots.network import work_precision_network_figure
-from rhofit.scripting import logged
+from rhofit.verification.network import network_work_precision
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rhofit.fit.parameters import ParameterSpec
-from rhofit.model import BanerjeeMarchetti, lame_factor
+from rhofit.models.bar import BanerjeeMarchetti, lame_factor
 
 __all__ = [
     "Coordinate",

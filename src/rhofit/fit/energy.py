@@ -8,7 +8,7 @@ with W from the modal solution (:func:`rhofit.solvers.simulate`, ``exact``) for 
 parameters of the coordinates (:class:`~rhofit.fit.coords.EnergyCoords`), after the cell's
 history of the background stress. ``observable="substrate"`` compares the data with the
 substrate's share of W (what traction-force microscopy measures,
-:meth:`rhofit.model.BanerjeeMarchetti.substrate_share`), ``"coupling"`` with all of it.
+:meth:`rhofit.models.bar.BanerjeeMarchetti.substrate_share`), ``"coupling"`` with all of it.
 Every coordinate is a Nelder–Mead dimension. :math:`f` is :math:`-2\log` of the Gaussian
 likelihood with the noise variance profiled out (up to a constant); A is the Prais–Winsten
 transform of the AR(1) error model in time (:mod:`rhofit.fit.noise`; the identity while its
@@ -26,8 +26,8 @@ from rhofit.fit.coords import EnergyCoords
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.fit.noise import AR1
 from rhofit.io.sheet import Cell
-from rhofit.model import BanerjeeMarchetti, MaxwellBar
-from rhofit.protocol import Pulse, StressProtocol
+from rhofit.models.bar import BanerjeeMarchetti, MaxwellBar
+from rhofit.models.protocol import Pulse, StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
 
 __all__ = ["EnergyObjective", "OBSERVABLES"]

@@ -33,8 +33,8 @@ from rhofit.fit.coords import STRESSES, KymographCoords, friction_name
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.fit.noise import AR1
 from rhofit.io.sheet import Cell
-from rhofit.model import MaxwellBar
-from rhofit.protocol import Pulse, StressProtocol
+from rhofit.models.bar import MaxwellBar
+from rhofit.models.protocol import Pulse, StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
 from rhofit.solvers.exact import ModalField
 

@@ -27,8 +27,8 @@ from pathlib import Path
 
 from rhofit.io.errors import InputError
 from rhofit.io.yamlfile import load_yaml
-from rhofit.model import MaxwellBar
-from rhofit.protocol import Pulse, StressProtocol, parse_history
+from rhofit.models.bar import MaxwellBar
+from rhofit.models.protocol import Pulse, StressProtocol, parse_history
 from rhofit.solvers.base import check_history
 
 __all__ = ["read_parameters", "BAR_KEYS", "PULSE_KEYS"]

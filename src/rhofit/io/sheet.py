@@ -23,7 +23,7 @@ from pathlib import Path
 from rhofit.io.delimited import SEPARATOR_NAMES, check_header, numbered_lines, split_fields
 from rhofit.io.errors import InputError
 from rhofit.io.tables import read_text_checked
-from rhofit.protocol import parse_history
+from rhofit.models.protocol import parse_history
 
 __all__ = [
     "Cell",
@@ -112,7 +112,7 @@ class Cell:
 
     @property
     def model_scene(self) -> str:
-        """The scene of :class:`rhofit.model.MaxwellBar`: glass or substrate."""
+        """The scene of :class:`rhofit.models.bar.MaxwellBar`: glass or substrate."""
         return "glass" if self.scene == "kymograph" else "substrate"
 
     @property

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from rhofit.flow import WINDOWS
+from rhofit.studies.flow import WINDOWS
 
 __all__ = ["flow_figure"]
 

@@ -15,8 +15,8 @@ True
 
 from __future__ import annotations
 
-from rhofit.model import MaxwellBar
-from rhofit.protocol import StressProtocol
+from rhofit.models.bar import MaxwellBar
+from rhofit.models.protocol import StressProtocol
 from rhofit.solvers.base import NonFiniteSolutionError, Request, Solution, SolverOptions
 from rhofit.solvers.exact import TruncationError, solve_exact
 from rhofit.solvers.fe import solve_fe

@@ -1,7 +1,7 @@
 r"""What every solver takes and gives: the request, the options and the solution.
 
 All solvers evaluate the same observables of the 1D active Maxwell bar
-(:mod:`rhofit.model`): displacement :math:`u(X, t)` of material points X (signed, measured
+(:mod:`rhofit.models.bar`): displacement :math:`u(X, t)` of material points X (signed, measured
 from the centre of the activation region), material paths :math:`X + u(X, t)`, flow velocity
 :math:`\dot u(X, t)`, stress profiles :math:`\Sigma(x, t)` and the strain energy
 :math:`W(t)` in pJ. The displacement is computed from the integrated Maxwell law
@@ -36,9 +36,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rhofit._checks import require_positive
-from rhofit.model import MaxwellBar
-from rhofit.protocol import StressProtocol
+from rhofit.models._checks import require_positive
+from rhofit.models.bar import MaxwellBar
+from rhofit.models.protocol import StressProtocol
 
 __all__ = [
     "Request",

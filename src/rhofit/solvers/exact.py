@@ -48,8 +48,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from rhofit.model import PJ_PER_PA_UM3, MaxwellBar
-from rhofit.protocol import StressProtocol
+from rhofit.models.bar import PJ_PER_PA_UM3, MaxwellBar
+from rhofit.models.protocol import StressProtocol
 from rhofit.solvers.base import (
     Request,
     Solution,

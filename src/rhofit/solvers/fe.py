@@ -1,6 +1,6 @@
 r"""P1 finite elements with backward differences for the stress PDE (``fe-bdf1``, ``fe-bdf2``).
 
-Weak form of the stress PDE of :mod:`rhofit.model` on :math:`V_h` (P1 on [0, L], node at
+Weak form of the stress PDE of :mod:`rhofit.models.bar` on :math:`V_h` (P1 on [0, L], node at
 :math:`l_0`, :math:`\Sigma_h(L) = 0` for a free end): with mass and stiffness matrices
 :math:`M, K`, :math:`C = M + l_p^2 K`, :math:`A = M + \ell^2 K` and the load
 :math:`b_i(t) = \int \sigma_m \varphi_i` (exact: :math:`\sigma_m` is piecewise constant with a
@@ -44,8 +44,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import eigh, lapack, solve
 
-from rhofit.model import PJ_PER_PA_UM3, MaxwellBar
-from rhofit.protocol import StressProtocol
+from rhofit.models.bar import PJ_PER_PA_UM3, MaxwellBar
+from rhofit.models.protocol import StressProtocol
 from rhofit.solvers.base import (
     NonFiniteSolutionError,
     Request,

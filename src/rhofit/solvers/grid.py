@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rhofit.model import MaxwellBar
-from rhofit.protocol import StressProtocol
+from rhofit.models.bar import MaxwellBar
+from rhofit.models.protocol import StressProtocol
 
 __all__ = ["Mesh", "make_mesh", "make_time_grid", "default_resolution", "Tridiagonal"]
 

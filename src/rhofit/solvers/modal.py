@@ -21,8 +21,8 @@ import math
 
 import numpy as np
 
-from rhofit.model import MaxwellBar
-from rhofit.protocol import StressProtocol
+from rhofit.models.bar import MaxwellBar
+from rhofit.models.protocol import StressProtocol
 
 __all__ = ["Timeline", "Modes", "coefficients", "initial_state"]
 

@@ -1,0 +1,344 @@
+r"""Finite elements for the 2D half cell (:mod:`rhofit.models.halfcell`), with scikit-fem.
+
+Vector P2 (or P1) triangles on a tensor mesh with node lines at x = l0 and at the edges of
+the flow box. Time: BDF2 (first step BDF1) on a uniform step, fully implicit, so the
+Newtonian (viscous) region and stiff Maxwell times are stable for any step. With the BDF
+derivative :math:`\dot y \approx (a_0 y^{n+1} + a_1 y^n + a_2 y^{n-1})/\Delta t`, the
+constitutive laws (seed eq. 1.28–1.29) give the passive stress at every quadrature point
+
+.. math::
+
+    \sigma^{n+1} = s\,\frac{\eta a_0}{\Delta t} D(\epsilon^{n+1}) + h^n, \qquad
+    h^n = s\left[\frac{\eta}{\Delta t} D(a_1\epsilon^n + a_2\epsilon^{n-1})
+        - \frac{\tau}{\Delta t}(a_1\sigma^n + a_2\sigma^{n-1})\right],
+    \qquad s = \frac{\Delta t}{\tau a_0 + \Delta t}
+
+(τ = 0 in the Newtonian region).
+
+**Weak form.** The force balance is :math:`\nabla\cdot\sigma + \nabla\sigma_a = \gamma\dot u`
+with the passive stress σ of eq. 1.28–1.29 and the active stress
+:math:`\sigma_a(x, t) = \sigma_{out}(t) + \sigma_0(t)[x < l_0]` entering as the body force
+:math:`\nabla\sigma_a = \partial_x\sigma_a\,e_x` (seed eq. 1.38: the term
+:math:`\int\nabla\sigma_0\cdot v`; eq. 1.31–1.32 follow from it with eq. 1.28–1.29). Tested with
+:math:`v` (zero where u is held: x = L_x, eq. 1.35; y = ±L_y, eq. 1.36, or only
+:math:`v_y` there with ``sides="slip"``) and integrated by parts,
+
+.. math::
+
+    \int_\Omega \sigma : \epsilon(v) + \gamma\int_\Omega \dot u\cdot v
+    = \int_\Omega \partial_x\sigma_a\, v_x + \int_{x=0} (\sigma n)\cdot v\,ds
+    = -\int_\Omega \sigma_a\,\partial_x v_x - \int_{x=0}\sigma_a v_x\,ds
+      + \int_{x=0} (\sigma n)\cdot v\,ds ,
+
+with :math:`n = -e_x` at the open cut x = 0. The seed leaves the cut "unspecified" and
+writes no boundary term in eq. 1.38, so its natural condition is zero *passive* traction,
+:math:`\sigma n = 0` at x = 0 (``cut="passive"``, the default): the active stress's
+boundary term :math:`-\int_{x=0}\sigma_a v_x\,ds` stays, and with :math:`\sigma_a`
+piecewise constant on elements (node line at l0) the right-hand side is exactly the line
+force :math:`-\sigma_0\int_{x=l_0} v_x\,ds` of :math:`\nabla\sigma_0` at the edge of the
+region; a uniform :math:`\sigma_{out}` exerts no force. ``cut="total"`` (the condition
+rhofit used before, not the seed's) sets the *total* traction to zero,
+:math:`(\sigma + \sigma_a e_x\otimes e_x)n = 0`: the boundary term is dropped, which adds a
+line force :math:`+\sigma_a(0, t)` at the cut that pulls it into the cell (the passive
+stress at the cut is then :math:`-\sigma_a`). With ``left="symmetric"`` the x component is
+held at x = 0 and the two conditions coincide. Discretised (BDF on the time grid of eq. 1.19):
+
+.. math::
+
+    \int s\frac{\eta a_0}{\Delta t} D(\epsilon(u^{n+1})) : \epsilon(v)
+      + \frac{\gamma a_0}{\Delta t}\int u^{n+1}\cdot v
+    = -\int (h^n + \sigma_a^{n+1} e_x\otimes e_x) : \epsilon(v)
+      - \frac{\gamma}{\Delta t}\int (a_1 u^n + a_2 u^{n-1})\cdot v
+      - \kappa\,\sigma_a^{n+1}(0)\int_{x=0} v_x\,ds ,
+
+:math:`\kappa = 1` for ``cut="passive"`` and 0 for ``cut="total"``; the cut integral is
+assembled once on a scikit-fem :class:`~skfem.FacetBasis` of the facets at x = 0.
+
+The matrix is the same at every step: it is assembled (``B^T W D B`` from the strain
+operator ``B`` at the quadrature points, and the mass matrix) and factorised once per
+scheme (two LU factorisations: the BDF1 start and BDF2); a step costs two sparse
+mat-vecs, one triangular solve pair and a few vector operations.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from rhofit.models._checks import require_choice, require_positive
+from rhofit.models.halfcell import HalfCell2D
+from rhofit.models.protocol import StressProtocol
+
+__all__ = ["Options2D", "Result2D", "simulate_2d", "default_box"]
+
+_BDF = {1: (1.0, -1.0, 0.0), 2: (1.5, -2.0, 0.5)}
+
+
+@dataclass(frozen=True)
+class Options2D:
+    """Resolution of the 2D solver.
+
+    ``h_um``: element size (default: the smaller of l0/4, Ly/8 and Lx/40); ``dt_s``: time
+    step (default: the record / 600, at most 5 s and 1/30 of the fastest protocol time);
+    ``order``: 1 or 2 (P1 or P2 vector elements); ``scheme``: ``bdf2`` or ``bdf1``.
+    """
+
+    h_um: float | None = None
+    dt_s: float | None = None
+    order: int = 2
+    scheme: str = "bdf2"
+
+    def __post_init__(self) -> None:
+        if self.h_um is not None:
+            require_positive("h_um", self.h_um, "um")
+        if self.dt_s is not None:
+            require_positive("dt_s", self.dt_s, "s")
+        if self.order not in (1, 2):
+            msg = f"order must be 1 or 2 (P1 or P2 elements), got {self.order!r}"
+            raise ValueError(msg)
+        require_choice("scheme", self.scheme, ("bdf1", "bdf2"))
+
+
+def default_box(cell: HalfCell2D, width_um: float = 3.0) -> tuple[float, float, float, float]:
+    """The flow box next to the activation region: x in [l0, l0 + w], |y| <= Ly/2."""
+    x1 = min(cell.l0_um + width_um, cell.Lx_um)
+    return (cell.l0_um, x1, -cell.Ly_um / 2, cell.Ly_um / 2)
+
+
+@dataclass
+class Result2D:
+    """Solution of :func:`simulate_2d`.
+
+    ``t_s``: the time steps (from 0); ``box_flow_um_per_s``: the mean x velocity in the flow
+    box at every step (negative: towards the activation region at x < l0); ``probe_u_um``:
+    displacement (n_t, n_points, 2) at the probe points; ``snapshot_t_s`` and
+    ``snapshot_u_um``/``snapshot_v_um_per_s``: fields at the mesh vertices, (n_snap, 2,
+    n_vertices); ``vertices_um``: (2, n_vertices).
+    """
+
+    t_s: np.ndarray
+    box_flow_um_per_s: np.ndarray
+    box_um: tuple[float, float, float, float]
+    probe_points_um: np.ndarray
+    probe_u_um: np.ndarray
+    snapshot_t_s: np.ndarray
+    snapshot_u_um: np.ndarray
+    snapshot_v_um_per_s: np.ndarray
+    vertices_um: np.ndarray
+    triangles: np.ndarray
+    n_dofs: int
+    h_um: float
+    dt_s: float
+    timings: dict = field(default_factory=dict)
+
+
+def _nodes(a: float, b: float, h: float) -> np.ndarray:
+    n = max(2, math.ceil((b - a) / h - 1e-9))
+    return np.linspace(a, b, n + 1)
+
+
+def _mesh(cell: HalfCell2D, h: float, box):
+    from skfem import MeshTri
+
+    xs = [0.0, cell.l0_um, cell.Lx_um, *[v for v in box[:2] if 0 < v < cell.Lx_um]]
+    ys = [-cell.Ly_um, cell.Ly_um, *[v for v in box[2:] if -cell.Ly_um < v < cell.Ly_um]]
+    xs, ys = sorted(set(xs)), sorted(set(ys))
+    x = np.unique(np.concatenate([_nodes(a, b, h) for a, b in zip(xs, xs[1:], strict=False)]))
+    y = np.unique(np.concatenate([_nodes(a, b, h) for a, b in zip(ys, ys[1:], strict=False)]))
+    return MeshTri.init_tensor(x, y)
+
+
+def _strain_operator(basis):
+    """B with B @ u = (eps_xx, eps_yy, eps_xy) at every quadrature point, stacked."""
+    nel, nq = basis.nelems, basis.X.shape[1]
+    npts = nel * nq
+    point = (np.arange(nel)[:, None] * nq + np.arange(nq)[None, :]).ravel()
+    rows, cols, vals = [], [], []
+    for i in range(basis.Nbfun):
+        g = basis.basis[i][0].grad  # (2, 2, nel, nq): d u_c / d x_d
+        comps = (g[0, 0], g[1, 1], 0.5 * (g[0, 1] + g[1, 0]))
+        dof = np.repeat(basis.element_dofs[i], nq)
+        for k, comp in enumerate(comps):
+            rows.append(k * npts + point)
+            cols.append(dof)
+            vals.append(comp.ravel())
+    B = sp.coo_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(3 * npts, basis.N),
+    ).tocsr()
+    B.sum_duplicates()
+    return B
+
+
+def simulate_2d(
+    cell: HalfCell2D,
+    protocol: StressProtocol,
+    t_end_s: float,
+    options: Options2D | None = None,
+    probe_points_um: np.ndarray | None = None,
+    snapshots_s: tuple[float, ...] = (),
+    box_um: tuple[float, float, float, float] | None = None,
+) -> Result2D:
+    """Solve the half cell from rest to ``t_end_s`` (see the module docstring)."""
+    from skfem import (
+        Basis,
+        BilinearForm,
+        ElementTriP1,
+        ElementTriP2,
+        ElementVector,
+        FacetBasis,
+        LinearForm,
+    )
+
+    options = options or Options2D()
+    t_end_s = require_positive("t_end_s", t_end_s, "s")
+    t0 = time.perf_counter()
+    h = options.h_um or min(cell.l0_um / 4, cell.Ly_um / 8, cell.Lx_um / 40)
+    dt = options.dt_s or min(t_end_s / 600, 5.0, protocol.fastest_time_s / 30)
+    n_steps = max(1, math.ceil(t_end_s / dt - 1e-9))
+    dt = t_end_s / n_steps
+    box = box_um or default_box(cell)
+    mesh = _mesh(cell, h, box)
+    elem = ElementTriP2() if options.order == 2 else ElementTriP1()
+    basis = Basis(mesh, ElementVector(elem))
+    B = _strain_operator(basis)
+    nel, nq = basis.nelems, basis.X.shape[1]
+    npts = nel * nq
+    w = basis.dx.ravel()
+    Wk = np.concatenate([w, w, 2.0 * w])  # sigma : eps(v) = sxx exx + syy eyy + 2 sxy exy
+    centroid_x = mesh.p[0, mesh.t].mean(axis=0)
+    inside_el = centroid_x < cell.l0_um
+    inside = np.repeat(inside_el, nq)
+    tau = np.full(npts, cell.tau_s)
+    if cell.activation == "newtonian":
+        tau[inside] = 0.0
+    lam, mu2 = cell.lam, 2.0 * cell.mu
+    c = lam + mu2
+
+    def D(e):  # (3, npts) -> (3, npts)
+        return np.stack([c * e[0] + lam * e[1], lam * e[0] + c * e[1], mu2 * e[2]])
+
+    eye = sp.identity(npts, format="csr")
+    Dsp = sp.bmat([[c * eye, lam * eye, None], [lam * eye, c * eye, None], [None, None, mu2 * eye]])
+    M = BilinearForm(lambda u, v, _: u[0] * v[0] + u[1] * v[1]).assemble(basis)
+    x0, x1, y0, y1 = box
+
+    @LinearForm
+    def box_form(v, wq):
+        x, y = wq.x
+        ind = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+        return ind * v[0]
+
+    area = (x1 - x0) * (y1 - y0)
+    q_box = box_form.assemble(basis) / area
+    # the open cut: int_{x=0} v_x ds, the boundary term of the active stress (see above)
+    keep_cut_term = cell.left == "open" and cell.cut == "passive"
+    if keep_cut_term:
+        cut_facets = mesh.facets_satisfying(lambda x: np.isclose(x[0], 0.0), boundaries_only=True)
+        cut_basis = FacetBasis(mesh, basis.elem, facets=cut_facets)
+        f_cut = LinearForm(lambda v, _: v[0]).assemble(cut_basis)
+    # held unknowns (u^1 = u_x, u^2 = u_y): far end (eq. 1.35), sides (eq. 1.36 or slip),
+    # u_x at a mirrored left side; the open cut is natural (see the module docstring)
+    tol = 1e-9 * max(cell.Lx_um, cell.Ly_um)
+    end = basis.get_dofs(lambda x: np.isclose(x[0], cell.Lx_um, atol=tol))
+    sides = basis.get_dofs(lambda x: np.isclose(np.abs(x[1]), cell.Ly_um, atol=tol))
+    held = [end.all(), sides.all() if cell.sides == "fixed" else sides.all("u^2")]
+    if cell.left == "symmetric":
+        held.append(basis.get_dofs(lambda x: np.isclose(x[0], 0.0, atol=tol)).all("u^1"))
+    free = np.setdiff1d(np.arange(basis.N), np.concatenate(held))
+    t_setup = time.perf_counter()
+
+    def system(order):
+        a0 = _BDF[order][0]
+        s = dt / (tau * a0 + dt)
+        coef = s * cell.eta_Pa_s * a0 / dt
+        W = sp.diags(Wk * np.tile(coef, 3))
+        K = (B.T @ (W @ Dsp) @ B + (cell.gamma_Pa_s_per_um2 * a0 / dt) * M).tocsc()
+        return splu(K[free][:, free]), s, coef
+
+    schemes = {1: system(1)}
+    order_max = 2 if options.scheme == "bdf2" else 1
+    if order_max == 2:
+        schemes[2] = system(2)
+    t_factor = time.perf_counter()
+    # time loop
+    t = np.linspace(0.0, t_end_s, n_steps + 1)
+    probes = None
+    if probe_points_um is not None:
+        probe_points_um = np.atleast_2d(np.asarray(probe_points_um, dtype=float))
+        probes = basis.probes(probe_points_um.T)
+        probe_u = np.zeros((t.size, probe_points_um.shape[0], 2))
+    else:
+        probe_points_um = np.zeros((0, 2))
+        probe_u = np.zeros((t.size, 0, 2))
+    snap_idx = sorted({int(round(s / dt)) for s in snapshots_s if 0 <= s <= t_end_s + 1e-9})
+    vert = basis.nodal_dofs  # (2, n_vertices): the dofs at the mesh vertices
+    snaps_u, snaps_v = [], []
+    flow = np.zeros(t.size)
+    u = [np.zeros(basis.N), np.zeros(basis.N)]  # u^n, u^{n-1}
+    eps = [np.zeros((3, npts)), np.zeros((3, npts))]
+    sig = [np.zeros((3, npts)), np.zeros((3, npts))]
+    v = np.zeros(basis.N)
+    if 0 in snap_idx:
+        snaps_u.append(u[0][vert].copy())
+        snaps_v.append(v[vert].copy())
+    for n in range(1, n_steps + 1):
+        order = min(n, order_max)
+        a0, a1, a2 = _BDF[order]
+        lu, s, coef = schemes[order]
+        hist = s * (
+            (cell.eta_Pa_s / dt) * D(a1 * eps[0] + a2 * eps[1])
+            - (tau / dt) * (a1 * sig[0] + a2 * sig[1])
+        )
+        act = protocol.sigma_out(t[n]) + protocol.sigma_0(t[n]) * inside
+        total = hist.copy()
+        total[0] += act
+        rhs = -(B.T @ (Wk * total.ravel())) - (cell.gamma_Pa_s_per_um2 / dt) * (
+            M @ (a1 * u[0] + a2 * u[1])
+        )
+        if keep_cut_term:  # sigma_a at x = 0 (inside the activation region)
+            rhs -= (protocol.sigma_out(t[n]) + protocol.sigma_0(t[n])) * f_cut
+        u_new = np.zeros(basis.N)
+        u_new[free] = lu.solve(rhs[free])
+        if not np.all(np.isfinite(u_new)):
+            msg = f"2D solver: non-finite displacement at t = {t[n]:g} s (step {n})"
+            raise FloatingPointError(msg)
+        e_new = (B @ u_new).reshape(3, npts)
+        s_new = coef * D(e_new) + hist
+        v = (a0 * u_new + a1 * u[0] + a2 * u[1]) / dt
+        u = [u_new, u[0]]
+        eps = [e_new, eps[0]]
+        sig = [s_new, sig[0]]
+        flow[n] = q_box @ v
+        if probes is not None:
+            probe_u[n] = (probes @ u_new).reshape(2, -1).T
+        if n in snap_idx:
+            snaps_u.append(u_new[vert].copy())
+            snaps_v.append(v[vert].copy())
+    t_end = time.perf_counter()
+    return Result2D(
+        t_s=t,
+        box_flow_um_per_s=flow,
+        box_um=box,
+        probe_points_um=probe_points_um,
+        probe_u_um=probe_u,
+        snapshot_t_s=t[snap_idx] if snap_idx else np.zeros(0),
+        snapshot_u_um=np.array(snaps_u).reshape(len(snaps_u), 2, vert.shape[1]),
+        snapshot_v_um_per_s=np.array(snaps_v).reshape(len(snaps_v), 2, vert.shape[1]),
+        vertices_um=mesh.p.copy(),
+        triangles=mesh.t.copy(),
+        n_dofs=basis.N,
+        h_um=h,
+        dt_s=dt,
+        timings={
+            "setup_s": t_setup - t0,
+            "factorise_s": t_factor - t_setup,
+            "steps_s": t_end - t_factor,
+            "per_step_ms": 1e3 * (t_end - t_factor) / n_steps,
+        },
+    )

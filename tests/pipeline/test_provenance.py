@@ -1,0 +1,41 @@
+"""The code hashes that make the pipeline rerun what a code change affects."""
+
+import shutil
+from pathlib import Path
+
+from rhofit.pipeline.provenance import CODE_PARTS, source_hash
+
+PACKAGE = Path(__file__).resolve().parents[2] / "src" / "rhofit"
+
+
+def test_a_solver_change_reruns_the_jobs_that_solve_and_no_others(tmp_path):
+    copy = tmp_path / "rhofit"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    before = {kind: source_hash(parts, copy) for kind, parts in CODE_PARTS.items()}
+    assert before == {kind: source_hash(parts, PACKAGE) for kind, parts in CODE_PARTS.items()}
+    exact = copy / "solvers" / "exact.py"
+    exact.write_text(exact.read_text() + "\n# a change\n")
+    after = {kind: source_hash(parts, copy) for kind, parts in CODE_PARTS.items()}
+    changed = {kind for kind in CODE_PARTS if after[kind] != before[kind]}
+    assert changed == {"fit", "figures", "verification", "twod", "network", "design"}
+    script = copy / "pipeline" / "scripting.py"  # imported by every job's script
+    script.write_text(script.read_text() + "\n# a change\n")
+    assert all(source_hash(p, copy) != after[k] for k, p in CODE_PARTS.items())
+    after = {kind: source_hash(parts, copy) for kind, parts in CODE_PARTS.items()}
+    reader = copy / "io" / "sheet.py"
+    reader.write_text(reader.read_text() + "\n# a change\n")
+    again = {kind: source_hash(parts, copy) for kind, parts in CODE_PARTS.items()}
+    assert all(again[k] != after[k] for k in CODE_PARTS)  # every job reads through io
+
+
+def test_the_rules_carry_the_code_hash_of_what_they_run():
+    root = PACKAGE.parents[1]
+    rules = "".join(p.read_text() for p in (root / "workflow" / "rules").glob("*.smk"))
+    for kind in ("inputs", "fit", "pool", "figures", "verification", "twod", "network", "design"):
+        assert f'code=CODE["{kind}"]' in rules, kind
+
+
+def test_every_code_part_names_a_file_or_folder_of_the_package():
+    for kind, parts in CODE_PARTS.items():
+        for part in parts:
+            assert (PACKAGE / part).exists(), f"CODE_PARTS[{kind!r}]: {part} does not exist"
