@@ -28,8 +28,9 @@ import pandas as pd
 import yaml
 
 from rhofit.fit.cell import fit_cell
-from rhofit.fit.output import fit_options
-from rhofit.fit.parameters import read_parameter_table
+from rhofit.fit.optimize import fit_options
+from rhofit.io.cells import read_cell_data
+from rhofit.io.parameter_table import read_parameter_table
 from rhofit.io.sheet import read_cell_sheet
 from rhofit.studies.pool import overall_coverage, recovery
 from rhofit.studies.synth import CohortSpec, make_cohort
@@ -39,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _fit(args: tuple) -> tuple[pd.DataFrame, dict]:
     cell, table, options = args
-    fit = fit_cell(cell, table, options)
+    fit = fit_cell(read_cell_data(cell).record, table, options)
     return fit.parameters, fit.meta
 
 

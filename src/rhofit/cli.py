@@ -121,8 +121,10 @@ def _fit(args: argparse.Namespace) -> int:
     import yaml
 
     from rhofit.fit.cell import fit_cell
-    from rhofit.fit.output import fit_options, write_fit
-    from rhofit.fit.parameters import read_parameter_table
+    from rhofit.fit.optimize import fit_options
+    from rhofit.io.cells import read_cell_data
+    from rhofit.io.fit_tables import write_fit
+    from rhofit.io.parameter_table import read_parameter_table
     from rhofit.io.sheet import DEFAULT_CONDITIONS, read_cell_sheet
 
     cfg = {}
@@ -151,7 +153,7 @@ def _fit(args: argparse.Namespace) -> int:
                 flush=True,
             )
 
-    fit = fit_cell(cells[args.cell], table, options, progress)
+    fit = fit_cell(read_cell_data(cells[args.cell]).record, table, options, progress)
     write_fit(fit, args.out, {"parameters_file": str(params), "sheet": str(args.sheet)})
     m = fit.meta
     print(

@@ -1,6 +1,7 @@
 """Per-cell fits on small synthetic cells: recovery, the flat scale direction, seeded
 reproducibility and the failure statuses."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +12,8 @@ from rhofit import MaxwellBar, Pulse, StressProtocol
 from rhofit.fit.cell import fit_cell
 from rhofit.fit.evaluation import NonFiniteObjectiveError
 from rhofit.fit.optimize import FitOptions
-from rhofit.fit.parameters import read_parameter_table
-from rhofit.io.sheet import read_cell_sheet
+from rhofit.fit.record import CellRecord
+from rhofit.io.parameter_table import read_parameter_table
 from rhofit.solvers import Request, SolverOptions, simulate
 from rhofit.studies.synth import ar1_errors
 
@@ -28,12 +29,9 @@ TRUTH = dict(
     tau_act_s=60.0,
     tau_rel_s=120.0,
 )
-SHEET_HEADER = "cell_id\tcondition\tscene\tdata\tL_um\tl0_um\tpulses\twidth_um\n"
 
 
-def _kymograph_cell(
-    tmp_path, rng, noise=0.05, n_paths=6, n_points=10, truth=TRUTH, rho=0.0, motion=True
-):
+def _kymograph_cell(rng, noise=0.05, n_paths=6, n_points=10, truth=TRUTH, rho=0.0, motion=True):
     bar = MaxwellBar(
         "glass",
         E_Pa=truth["E_Pa"],
@@ -70,14 +68,11 @@ def _kymograph_cell(
         )
         for j in range(X.size)
     ]
-    pd.concat(rows).to_csv(tmp_path / "paths.csv", index=False)
-    sheet = tmp_path / "cells.tsv"
-    sheet.write_text(SHEET_HEADER + "k1\t3T3\tkymograph\tpaths.csv\t25\t2.5\t600:1500\t\n")
-    (cell,) = read_cell_sheet(sheet, root=tmp_path)
-    return cell
+    table = pd.concat(rows, ignore_index=True)
+    return CellRecord("k1", "3T3", "kymograph", 25.0, 2.5, ((600.0, 1500.0),), table)
 
 
-def _energy_cell(tmp_path, rng, noise=0.005, tau_s=5454.0, drift=0.0, scale=1.0, offset=0.0):
+def _energy_cell(rng, noise=0.005, tau_s=5454.0, drift=0.0, scale=1.0, offset=0.0):
     bar = MaxwellBar(
         "substrate",
         E_Pa=2300.0,
@@ -92,21 +87,16 @@ def _energy_cell(tmp_path, rng, noise=0.005, tau_s=5454.0, drift=0.0, scale=1.0,
     t = np.arange(10.0, 2700.0, 10.0)
     w = simulate(bar, prot, Request(t_s=t, strain_energy=True), "exact").strain_energy_pJ
     w = offset + scale * w * (1.0 + drift * np.sin(np.pi * t / t[-1]))  # a drift the model lacks
-    pd.DataFrame({"t_s": t, "strain_energy_pJ": w + rng.normal(0, noise, t.size)}).to_csv(
-        tmp_path / "w.csv", index=False
-    )
-    sheet = tmp_path / "cells.tsv"
-    sheet.write_text(SHEET_HEADER + "s1\t3T3\tstrain_energy\tw.csv\t25\t8\t300:600;1500:1800\t30\n")
-    (cell,) = read_cell_sheet(sheet, root=tmp_path)
-    return cell
+    table = pd.DataFrame({"t_s": t, "strain_energy_pJ": w + rng.normal(0, noise, t.size)})
+    pulses = ((300.0, 600.0), (1500.0, 1800.0))
+    return CellRecord("s1", "3T3", "strain_energy", 25.0, 8.0, pulses, table, width_um=30.0)
 
 
 @pytest.fixture(scope="module")
-def kymo_fit(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("k")
+def kymo_fit():
     # 6 paths x 12 points: with the small-sample threshold (4.7 for 72 points and 13 fitted
     # values) 10 points per path bound ell only to a factor 2.2, not identifiable
-    cell = _kymograph_cell(tmp, np.random.default_rng(7), n_points=12)
+    cell = _kymograph_cell(np.random.default_rng(7), n_points=12)
     return fit_cell(cell, TABLE, FitOptions(n_starts=2))
 
 
@@ -158,8 +148,8 @@ def test_waterfall_and_meta(kymo_fit):
     assert kymo_fit.meta["status"] == "converged"
 
 
-def test_same_seed_same_numbers(tmp_path):
-    cell = _kymograph_cell(tmp_path, np.random.default_rng(3), n_paths=4, n_points=8)
+def test_same_seed_same_numbers():
+    cell = _kymograph_cell(np.random.default_rng(3), n_paths=4, n_points=8)
     opts = FitOptions(n_starts=2, profiles=False, seed=11)
     a, b = fit_cell(cell, TABLE, opts), fit_cell(cell, TABLE, opts)
     pd.testing.assert_frame_equal(a.parameters, b.parameters)
@@ -171,17 +161,17 @@ def test_same_seed_same_numbers(tmp_path):
     )
 
 
-def test_iteration_limit_is_a_status_not_a_crash(tmp_path):
-    cell = _kymograph_cell(tmp_path, np.random.default_rng(4), n_paths=4, n_points=8)
+def test_iteration_limit_is_a_status_not_a_crash():
+    cell = _kymograph_cell(np.random.default_rng(4), n_paths=4, n_points=8)
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=1, profiles=False, maxfev_per_dim=3))
     assert fit.meta["status"] == "max_evaluations"
     assert len(fit.parameters) > 0
 
 
-def test_landing_on_a_bound_is_flagged(tmp_path):
+def test_landing_on_a_bound_is_flagged():
     import dataclasses
 
-    cell = _kymograph_cell(tmp_path, np.random.default_rng(5), n_paths=4, n_points=8)
+    cell = _kymograph_cell(np.random.default_rng(5), n_paths=4, n_points=8)
     table = {k: dict(v) for k, v in TABLE.items()}
     spec = table["kymograph"]["tau_act_s"]
     # tau_act is 60 s in truth; allow only 200 s and more
@@ -190,17 +180,17 @@ def test_landing_on_a_bound_is_flagged(tmp_path):
     assert fit.meta["status"] == "at_bound"
 
 
-def test_too_few_points_for_the_fitted_values_is_a_status_with_open_intervals(tmp_path):
+def test_too_few_points_for_the_fitted_values_is_a_status_with_open_intervals():
     # 3 paths x 3 points = 9 marks for 6 coordinates (sigma_rel fixed) and 3 reference positions
-    cell = _kymograph_cell(tmp_path, np.random.default_rng(3), n_paths=3, n_points=3)
+    cell = _kymograph_cell(np.random.default_rng(3), n_paths=3, n_points=3)
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=1, profile_max_steps=2))
     assert "9 points for 9 fitted values: intervals open" in fit.meta["status"]
     assert fit.meta["interval_threshold"] == np.inf
     assert "identifiable" not in set(fit.parameters.identifiability)
 
 
-def test_non_finite_objective_names_cell_and_parameters(tmp_path, monkeypatch):
-    cell = _kymograph_cell(tmp_path, np.random.default_rng(6), n_paths=4, n_points=8)
+def test_non_finite_objective_names_cell_and_parameters(monkeypatch):
+    cell = _kymograph_cell(np.random.default_rng(6), n_paths=4, n_points=8)
     import rhofit.fit.kymograph as kym
 
     def broken(self, x_um, strain=True, trig=None):
@@ -216,8 +206,8 @@ def test_non_finite_objective_names_cell_and_parameters(tmp_path, monkeypatch):
         fit_cell(cell, TABLE, FitOptions(n_starts=1, profiles=False))
 
 
-def test_strain_energy_recovers_tau_and_stress_ratios(tmp_path):
-    cell = _energy_cell(tmp_path, np.random.default_rng(8))
+def test_strain_energy_recovers_tau_and_stress_ratios():
+    cell = _energy_cell(np.random.default_rng(8))
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=2))
     p = fit.parameters.set_index("parameter")
     assert p.loc["tau_s", "identifiability"] == "identifiable"
@@ -237,26 +227,23 @@ def test_sigma_rel_is_fixed_at_zero_by_default(kymo_fit):
     assert not kymo_fit.parameters.parameter.str.startswith("sigma_rel_over").any()
 
 
-def test_the_fit_uses_the_cells_history(tmp_path):
+def test_the_fit_uses_the_cells_history():
     from rhofit.fit.cell import _objective, cell_history
 
-    cell = _kymograph_cell(tmp_path, np.random.default_rng(5), n_paths=3, n_points=6)
+    cell = _kymograph_cell(np.random.default_rng(5), n_paths=3, n_points=6)
     opts = FitOptions(history_s={"kymograph": np.inf, "strain_energy": 100.0})
     assert cell_history(cell, opts) == np.inf  # the config's default for its scene
-    sheet = tmp_path / "cells2.tsv"
-    header = SHEET_HEADER.rstrip("\n") + "\thistory_s\n"
-    sheet.write_text(header + "k1\t3T3\tkymograph\tpaths.csv\t25\t2.5\t600:1500\t\t3600\n")
-    (own,) = read_cell_sheet(sheet, root=tmp_path)
-    assert cell_history(own, opts) == 3600.0  # the sheet's column wins
-    obj, _ = _objective(own, TABLE, opts)
+    own = dataclasses.replace(cell, history_s=3600.0)
+    assert cell_history(own, opts) == 3600.0  # the record's (the sheet's column) wins
+    obj = _objective(own, TABLE, opts)
     bar, prot = obj.model(obj.coords.to_physical(np.array([c.nominal for c in obj.coords.coords])))
     assert prot.history_s == 3600.0
 
 
-def test_a_trace_without_creep_puts_tau_at_its_bound_and_never_calls_it_identifiable(tmp_path):
+def test_a_trace_without_creep_puts_tau_at_its_bound_and_never_calls_it_identifiable():
     """No creep over the record (tau = 1e9 s >> record): tau is bounded from below only. With
     E the scale choice, eta's table bound (1e12 Pa s) bounds tau at 1e12/2300 s."""
-    cell = _energy_cell(tmp_path, np.random.default_rng(8), tau_s=1e9)
+    cell = _energy_cell(np.random.default_rng(8), tau_s=1e9)
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=2))
     params = fit.parameters.set_index("parameter")
     spec = TABLE["strain_energy"]
@@ -271,8 +258,8 @@ def test_a_trace_without_creep_puts_tau_at_its_bound_and_never_calls_it_identifi
     assert fit.meta["bounds_hit"]["tau_s"] == "upper"
 
 
-def test_a_fit_ends_within_its_time_budget_with_its_best_point(tmp_path):
-    cell = _kymograph_cell(tmp_path, np.random.default_rng(4), n_paths=4, n_points=8)
+def test_a_fit_ends_within_its_time_budget_with_its_best_point():
+    cell = _kymograph_cell(np.random.default_rng(4), n_paths=4, n_points=8)
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=4, time_budget_s=0.5))
     assert fit.meta["status"].startswith("time_limit") and "fit.time_budget_s" in fit.meta["status"]
     assert fit.meta["time_total_s"] < 5.0
@@ -282,15 +269,15 @@ def test_a_fit_ends_within_its_time_budget_with_its_best_point(tmp_path):
     assert (combos.ci_high == np.inf).all()
 
 
-def test_one_slow_evaluation_ends_the_fit(tmp_path):
-    cell = _kymograph_cell(tmp_path, np.random.default_rng(4), n_paths=4, n_points=8)
+def test_one_slow_evaluation_ends_the_fit():
+    cell = _kymograph_cell(np.random.default_rng(4), n_paths=4, n_points=8)
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=2, evaluation_budget_s=1e-6))
     assert "fit.evaluation_budget_s" in fit.meta["status"]
     assert fit.meta["nfev"] <= 3
 
 
-def test_correlated_marking_errors_are_estimated_and_not_a_misfit(tmp_path):
-    cell = _kymograph_cell(tmp_path, np.random.default_rng(21), n_points=13, rho=0.7)
+def test_correlated_marking_errors_are_estimated_and_not_a_misfit():
+    cell = _kymograph_cell(np.random.default_rng(21), n_points=13, rho=0.7)
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=2))
     assert fit.meta["error_model"] == "ar1"
     assert 0.4 < fit.meta["rho"] < 0.9
@@ -300,41 +287,41 @@ def test_correlated_marking_errors_are_estimated_and_not_a_misfit(tmp_path):
     assert iid.meta["rho"] == 0.0
 
 
-def test_a_drift_the_model_does_not_have_is_a_misfit(tmp_path):
-    cell = _energy_cell(tmp_path, np.random.default_rng(22), drift=0.15)
+def test_a_drift_the_model_does_not_have_is_a_misfit():
+    cell = _energy_cell(np.random.default_rng(22), drift=0.15)
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=1, profiles=False))
     assert fit.meta["misfit"] and "misfit" in fit.meta["status"]
     assert fit.meta["misfit_p"] < 0.01 and fit.meta["rho"] > 0.3  # AR(1) alone cannot hide it
 
 
-def test_a_flat_trace_has_no_signal_and_nothing_identifiable(tmp_path):
-    cell = _energy_cell(tmp_path, np.random.default_rng(23), scale=0.0, offset=0.1)
+def test_a_flat_trace_has_no_signal_and_nothing_identifiable():
+    cell = _energy_cell(np.random.default_rng(23), scale=0.0, offset=0.1)
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=2, time_budget_s=60))
     assert fit.meta["status"].startswith("no_signal")
     assert not (fit.parameters.identifiability == "identifiable").any()
     assert fit.meta["time_total_s"] < 60
 
 
-def test_a_motionless_kymograph_has_no_signal_within_a_minute(tmp_path):
-    cell = _kymograph_cell(tmp_path, np.random.default_rng(24), n_points=13, motion=False)
+def test_a_motionless_kymograph_has_no_signal_within_a_minute():
+    cell = _kymograph_cell(np.random.default_rng(24), n_points=13, motion=False)
     fit = fit_cell(cell, TABLE, FitOptions(n_starts=4, time_budget_s=60))
     assert "no_signal" in fit.meta["status"] or "time_limit" in fit.meta["status"]
     assert not (fit.parameters.identifiability == "identifiable").any()
     assert fit.meta["time_total_s"] < 65
 
 
-def test_a_baseline_drift_is_found_by_the_optional_drift_term(tmp_path):
+def test_a_baseline_drift_is_found_by_the_optional_drift_term():
     """A trace that runs down by 20 % of its mean an hour. With the drift term (the optional
     row of the parameter table) the drift is found within its profile interval and the
     likelihood ratio and AICc say it improves the fit. (Without it the Maxwell fluid's creep
     on the springs absorbs much of a linear drift: the two are confounded over one record.)"""
-    from rhofit.fit.parameters import ParameterSpec
+    from rhofit.models.parameters import ParameterSpec
 
-    cell = _energy_cell(tmp_path, np.random.default_rng(31), noise=0.002)
-    data = pd.read_csv(tmp_path / "w.csv")
+    clean = _energy_cell(np.random.default_rng(31), noise=0.002)
+    data = clean.table.copy()
     drift = -0.2 * data.strain_energy_pJ.mean()
     data["strain_energy_pJ"] += drift * data.t_s / 3600.0
-    data.to_csv(tmp_path / "w.csv", index=False)
+    cell = dataclasses.replace(clean, table=data)
     spec = ParameterSpec("drift_pJ_per_h", "strain_energy", "lin", -1e3, 1e3, 0.0, True, "pJ/h")
     table = {k: dict(v) for k, v in TABLE.items()}
     table["strain_energy"]["drift_pJ_per_h"] = spec

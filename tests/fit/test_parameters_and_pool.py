@@ -4,8 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rhofit.fit.parameters import read_parameter_table
 from rhofit.io.errors import InputError
+from rhofit.io.parameter_table import read_parameter_table
 from rhofit.studies.pool import coverage_by_condition, overall_coverage, recovery, scaled_truth
 from rhofit.studies.report_text import recovery_markdown
 
@@ -114,32 +114,30 @@ def test_substrate_observable_is_the_substrates_share_of_the_coupling_energy():
     """Traction-force microscopy sees the substrate's share s = l_sub^2/l_p^2 of W (seed eq.
     1.26); W scales as sigma^2/E, so fitting a measured substrate energy as if it were the
     whole coupling's gives sigma^2/E too small by the factor s (1.8 % with the defaults)."""
-    from pathlib import Path
 
     import numpy as np
     import pandas as pd
 
     from rhofit.fit.coords import EnergyCoords
     from rhofit.fit.energy import EnergyObjective
-    from rhofit.io.sheet import Cell
+    from rhofit.fit.record import CellRecord
     from rhofit.models.bar import BanerjeeMarchetti
 
     share = BanerjeeMarchetti().substrate_share()
     assert share == pytest.approx(0.0178, abs=5e-4)
-    cell = Cell("s1", "3T3", "strain_energy", Path("w.csv"), 25.0, 8.0, ((300.0, 600.0),),
-                Path("cells.tsv"), 2, width_um=30.0)  # fmt: skip
     trace = pd.DataFrame({"t_s": np.arange(10.0, 1200.0, 10.0), "strain_energy_pJ": 0.0})
+    cell = CellRecord("s1", "3T3", "strain_energy", 25.0, 8.0, ((300.0, 600.0),), trace, 30.0)
     table = read_parameter_table(ROOT / "config" / "parameters.tsv")
     coords = EnergyCoords(table["strain_energy"], ("E_Pa", 2300.0), 1)
-    sub = EnergyObjective(cell, trace, coords, 1e-7, 7200.0, "substrate")
-    coup = EnergyObjective(cell, trace, coords, 1e-7, 7200.0, "coupling")
+    sub = EnergyObjective(cell, coords, 1e-7, 7200.0, "substrate")
+    coup = EnergyObjective(cell, coords, 1e-7, 7200.0, "coupling")
     phys = coords.to_physical(np.array([c.nominal for c in coords.coords]))
     k = np.sqrt(share)
     scaled = {key: v * k if key.startswith("sigma_") else v for key, v in phys.items()}
     np.testing.assert_allclose(sub.predict(phys), coup.predict(scaled), rtol=1e-6)
     np.testing.assert_allclose(sub.predict(phys), share * coup.predict(phys), rtol=1e-12)
     with pytest.raises(ValueError, match="observable must be one of coupling, substrate"):
-        EnergyObjective(cell, trace, coords, observable="traction")
+        EnergyObjective(cell, coords, observable="traction")
 
 
 def test_the_fit_summary_counts_every_status():

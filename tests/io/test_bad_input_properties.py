@@ -22,9 +22,9 @@ import roifile
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rhofit.fit.parameters import read_parameter_table
 from rhofit.io.energy import read_strain_energy
 from rhofit.io.errors import InputError
+from rhofit.io.parameter_table import read_parameter_table
 from rhofit.io.params import read_parameters
 from rhofit.io.paths import read_paths
 from rhofit.io.sheet import read_cell_sheet

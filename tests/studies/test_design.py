@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rhofit.fit.optimize import FitOptions
-from rhofit.fit.parameters import read_parameter_table
+from rhofit.io.parameter_table import read_parameter_table
 from rhofit.studies.design import design_markdown, design_study
 
 ROOT = Path(__file__).resolve().parents[2]

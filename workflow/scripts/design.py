@@ -1,7 +1,7 @@
 """Design advice: interval widths for more points, more paths, less noise (thin)."""
 
-from rhofit.fit.output import fit_options
-from rhofit.fit.parameters import read_parameter_table
+from rhofit.fit.optimize import fit_options
+from rhofit.io.parameter_table import read_parameter_table
 from rhofit.io.tables import write_parquet, write_text
 from rhofit.pipeline.scripting import logged
 from rhofit.studies.design import design_markdown, design_study

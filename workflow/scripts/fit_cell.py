@@ -3,8 +3,10 @@
 import time
 
 from rhofit.fit.cell import fit_cell
-from rhofit.fit.output import fit_options, write_fit
-from rhofit.fit.parameters import read_parameter_table
+from rhofit.fit.optimize import fit_options
+from rhofit.io.cells import read_cell_data
+from rhofit.io.fit_tables import write_fit
+from rhofit.io.parameter_table import read_parameter_table
 from rhofit.io.sheet import Cell
 from rhofit.pipeline.scripting import logged
 
@@ -16,7 +18,7 @@ with logged(snakemake.log[0]):
     options = fit_options(snakemake.params.fit)
     t0 = time.perf_counter()
     fit = fit_cell(
-        cell,
+        read_cell_data(cell).record,
         table,
         options,
         progress=lambda m: print(f"[{time.perf_counter() - t0:6.1f} s] {m}", flush=True),

@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -52,7 +52,6 @@ from rhofit.fit.energy import EnergyObjective
 from rhofit.fit.kymograph import KymographObjective
 from rhofit.fit.noise import AR1, diagnostics
 from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart, nelder_mead
-from rhofit.fit.parameters import NUISANCE_IDS, PULSE_IDS, ParameterSpec
 from rhofit.fit.profiles import (
     flat_profile,
     gauss_newton_hessian,
@@ -60,41 +59,15 @@ from rhofit.fit.profiles import (
     null_directions,
     profile,
 )
-from rhofit.io.cells import read_cell_data
-from rhofit.io.sheet import Cell
+from rhofit.fit.record import CellRecord
+from rhofit.models.parameters import NUISANCE_IDS, PULSE_IDS, ParameterSpec, base_id, unit_of
 
-__all__ = ["CellFit", "fit_cell", "UNITS"]
-
-UNITS = {
-    "E_Pa": "Pa",
-    "eta_Pa_s": "Pa s",
-    "gamma_Pa_s_per_um2": "Pa s/um^2",
-    "sigma_act_Pa": "Pa",
-    "sigma_rel_Pa": "Pa",
-    "sigma_out_Pa": "Pa",
-    "tau_act_s": "s",
-    "tau_rel_s": "s",
-    "tau_s": "s",
-    "ell_um": "um",
-    "lp_um": "um",
-}
-
-
-def unit_of(name: str) -> str:
-    head, _, tail = name.rpartition("_")
-    base = head if tail.isdigit() else name
-    if base.endswith("_um2_per_s"):
-        return "um^2/s"
-    if base.endswith("_c_eta_per_s"):
-        return "1/s"
-    if base.endswith("_sq_over_E_Pa"):
-        return "Pa"
-    return UNITS.get(base, "")
+__all__ = ["CellFit", "fit_cell"]
 
 
 @dataclass(frozen=True, eq=False)
 class CellFit:
-    cell: Cell
+    record: CellRecord
     parameters: pd.DataFrame
     curves: pd.DataFrame
     starts: pd.DataFrame
@@ -103,60 +76,94 @@ class CellFit:
     meta: dict
 
 
-def cell_history(cell: Cell, options: FitOptions) -> float:
-    """The cell's history_s: its sheet column, or the config's default for its scene."""
-    if cell.history_s is not None:
-        return cell.history_s
-    return float(options.history_s.get(cell.scene, 0.0))
+def cell_history(record: CellRecord, options: FitOptions) -> float:
+    """The record's history_s, or the config's default for its scene."""
+    if record.history_s is not None:
+        return record.history_s
+    return float(options.history_s.get(record.scene, 0.0))
 
 
-def _objective(cell: Cell, specs: dict, options: FitOptions):
-    data = read_cell_data(cell)
-    history = cell_history(cell, options)
-    if cell.scene == "kymograph":
+def _objective(record: CellRecord, specs: dict, options: FitOptions):
+    history = cell_history(record, options)
+    if record.scene == "kymograph":
         coords = KymographCoords(specs["kymograph"], options.scale["kymograph"])
-        obj = KymographObjective(cell, data.table, coords, options.solver_tol, history)
-        return obj, data
+        return KymographObjective(record, coords, options.solver_tol, history)
     coords = EnergyCoords(
-        specs["strain_energy"], options.scale["strain_energy"], len(cell.pulses), lp=options.lp
+        specs["strain_energy"], options.scale["strain_energy"], len(record.pulses), lp=options.lp
     )
-    obj = EnergyObjective(
-        cell, data.table, coords, options.solver_tol, history, options.strain_energy
-    )
-    return obj, data
-
-
-def _base(pid: str) -> str:
-    """``tau_act_s_2`` -> ``tau_act_s``; other ids unchanged."""
-    head, _, tail = pid.rpartition("_")
-    return head if tail.isdigit() and head in PULSE_IDS else pid
+    return EnergyObjective(record, coords, options.solver_tol, history, options.strain_energy)
 
 
 def _physical_specs(obj, specs: dict[str, ParameterSpec]) -> dict[str, ParameterSpec]:
     """Specs per physical id (strain energy: one per pulse)."""
-    return {pid: specs[_base(pid)] for pid in obj.coords.physical_ids}
+    return {pid: specs[base_id(pid)] for pid in obj.coords.physical_ids}
 
 
 def fit_cell(
-    cell: Cell,
+    record: CellRecord,
     specs: dict[str, dict[str, ParameterSpec]],
     options: FitOptions | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> CellFit:
-    """Fit one cell of the sheet (see the module docstring for what is returned)."""
+    """Fit one cell's record (see the module docstring for what is returned).
+
+    ``specs``: the parameter table, ``{scene: {parameter_id: ParameterSpec}}``
+    (:func:`rhofit.io.parameter_table.read_parameter_table`). Four stages: estimate
+    (multistart, error model, signal and adequacy tests), profile (intervals, null
+    directions of the physical parameters, nuisance terms), classify (bounds, misfit:
+    the status) and tabulate.
+    """
     options = options or FitOptions()
+    if options.error_model not in ("ar1", "iid"):
+        msg = f"fit.error_model must be ar1 or iid, got {options.error_model!r}"
+        raise ValueError(msg)
     t_start = time.perf_counter()
-    raw, _ = _objective(cell, specs, options)
+    raw = _objective(record, specs, options)
     budget = Budget(options.time_budget_s, options.evaluation_budget_s, progress)
     obj = Budgeted(raw, budget)
-    coords = obj.coords
-    scene_specs = specs[cell.scene]
-    allc = coords.coords
+    est = _estimate(raw, obj, budget, record, options, progress)
+    t_prof = time.perf_counter()
+    prof = _profile_all(raw, obj, est, specs[record.scene], options, progress)
+    status, bounds_hit = _classify(obj, est, prof, options.bound_margin)
+    t_end = time.perf_counter()
+    times = {"time_fit_s": est.t_fit, "time_profiles_s": t_end - t_prof,
+             "time_total_s": time.perf_counter() - t_start}  # fmt: skip
+    tables = _tabulate(record, raw, obj, est, prof, bounds_hit, specs[record.scene], options)
+    tables.meta.update(status=status, **times)
+    return tables
+
+
+@dataclass(eq=False)
+class _Estimate:
+    """What the estimate stage found: the optimum, its tests and its status so far."""
+
+    best: StartResult
+    starts: list
+    ev: object  # Evaluation at the reported point
+    f_starts: float  # the multistart's best f, under independent errors (its waterfall)
+    status: str
+    signal_p: float
+    no_signal: bool
+    rho: float
+    adequacy: dict
+    misfit: bool
+    at_lo: np.ndarray
+    at_hi: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    seed: object
+    t_fit: float
+
+
+def _estimate(raw, obj, budget, record, options, progress) -> _Estimate:
+    """Multistart Nelder–Mead, the AR(1) refinement, the signal test, residual diagnostics
+    and the coordinates at their bounds."""
+    allc = obj.coords.coords
     lo = np.array([c.lower for c in allc])
     hi = np.array([c.upper for c in allc])
     nom = np.array([c.nominal for c in allc])
-    nl, lin = obj.nl_pos, obj.lin_pos
-    seed = cell_seed(options.seed, cell.cell_id)
+    nl = obj.nl_pos
+    seed = cell_seed(options.seed, record.cell_id)
 
     def f_nl(theta_nl):
         return obj.evaluate(theta_nl).f
@@ -170,42 +177,52 @@ def fit_cell(
         )
     ev = raw.evaluate(best.x)  # outside the budget: the reported point is always evaluated
     status = best.status
-    f_starts = best.f  # the multistart's best, under independent errors (its waterfall)
-    signal_p = _signal_p(raw, ev, len(coords.names) + raw.n_nuisance)
+    f_starts = best.f
+    signal_p = _signal_p(raw, ev, len(obj.coords.names) + raw.n_nuisance)
     rho = 0.0
     if options.error_model == "ar1" and status != "time_limit":
         best, ev, status = _refit_ar1(raw, obj, best, ev, lo[nl], hi[nl], options, progress)
         rho = raw.noise.rho
-    elif options.error_model not in ("ar1", "iid"):
-        msg = f"fit.error_model must be ar1 or iid, got {options.error_model!r}"
-        raise ValueError(msg)
-    theta = ev.theta
     if status == "time_limit":
         status = f"time_limit ({budget.exceeded})"
     no_signal = signal_p > options.signal_alpha
     if no_signal:
         status = "no_signal" if status == "converged" else f"no_signal; {status}"
     adequacy = diagnostics(raw.noise, ev.residuals)
-    misfit = adequacy["misfit_p"] < options.misfit_alpha
-    margin = options.bound_margin
+    theta, margin = ev.theta, options.bound_margin
     at_lo, at_hi = theta - lo < margin, hi - theta < margin
     if np.any(at_lo | at_hi) and status == "converged":
         status = "at_bound"
+    return _Estimate(
+        best, starts, ev, f_starts, status, signal_p, no_signal, rho, adequacy,
+        bool(adequacy["misfit_p"] < options.misfit_alpha), at_lo, at_hi, lo, hi, seed, t_fit,
+    )  # fmt: skip
 
-    def res_full(th):
-        fixed = {name: 10.0 ** th[pos] for name, pos in zip(obj.linear, lin, strict=True)}
-        return obj.evaluate(th[nl], fixed=fixed).residuals
 
-    t_prof = time.perf_counter()
-    n_par = len(coords.names) + obj.n_nuisance
-    if obj.n > n_par:
-        threshold = interval_threshold(options.level, obj.n, n_par)
-    else:  # no residual degrees of freedom: the data bound nothing, every interval is open
-        threshold = math.inf
-        status += f"; {obj.n} points for {n_par} fitted values: intervals open"
-    profiles = {}
-    cov = np.full((theta.size, theta.size), np.nan)
-    # every coordinate and every combination of them that the tables report
+@dataclass(eq=False)
+class _Profiles:
+    """What the profile stage found: intervals, covariance, null directions, nuisance terms."""
+
+    threshold: float
+    n_par: int
+    targets: dict
+    profiles: dict
+    cov: np.ndarray
+    phys: dict
+    pspecs: dict
+    structural: set
+    flat: dict
+    null: np.ndarray
+    nuisance: dict
+    nuisance_tests: dict
+    notes: list  # appended to the status (time limits, too few points, a better optimum)
+    timed_out: bool
+    late_notes: list = field(default_factory=list)  # appended after bounds and misfit (drift)
+
+
+def _targets(coords, theta) -> dict[str, np.ndarray]:
+    """Every coordinate and every combination of them that the tables report, as the
+    weights a of c = a . theta (log10)."""
     targets = {name: np.eye(theta.size)[i] for i, name in enumerate(coords.names)}
     for name in coords.combinations(coords.to_physical(theta)):
         if name in targets or name in coords.physical_ids:
@@ -215,117 +232,170 @@ def fit_cell(
         )
         if grad is not None:
             targets[name] = grad
-    timed_out = "time_limit" in status
-    if options.profiles and not timed_out and not no_signal:
-        try:
-            if progress:
-                progress("Gauss-Newton Hessian of the coordinates")
-            H = gauss_newton_hessian(res_full, np.clip(theta, lo + 1e-3, hi - 1e-3))
-            cov = 2.0 * np.linalg.pinv(0.5 * (H + H.T))
-            for i, (name, a) in enumerate(targets.items()):
-                if progress:
-                    progress(f"profile {i + 1}/{len(targets)}: {name}")
-                prof = _profile_combination(
-                    obj, a, name, theta, ev.f, lo, hi, cov, options, threshold
-                )
-                if np.count_nonzero(a) == 1:  # the coordinate itself; combinations of it
-                    _open_at_bounds(prof, a, at_lo, at_hi)  # keep what their profile found
-                profiles[name] = prof
-        except FitTimeLimit as exc:
-            timed_out = True
-            status = _with_note(status, f"time_limit (profiles: {exc})")
-    better = min((p.better for p in profiles.values()), default=0.0)
-    if better < -0.05:
-        status += f"; a profile found a better optimum (delta f = {better:.3g})"
-    # physical parameters: directions the data do not see
+    return targets
+
+
+def _profile_all(raw, obj, est, scene_specs, options, progress) -> _Profiles:
+    """Profile intervals of every target, the null directions of the physical parameters
+    and the nuisance terms, as far as the budget allows."""
+    coords, theta, ev = obj.coords, est.ev.theta, est.ev
+    n_par = len(coords.names) + obj.n_nuisance
+    notes: list[str] = []
+    if obj.n > n_par:
+        threshold = interval_threshold(options.level, obj.n, n_par)
+    else:  # no residual degrees of freedom: the data bound nothing, every interval is open
+        threshold = math.inf
+        notes.append(f"{obj.n} points for {n_par} fitted values: intervals open")
     phys = coords.to_physical(theta)
     pspecs = _physical_specs(obj, scene_specs)
-    pids = list(pspecs)
-    structural, flat, null = set(), {}, np.zeros((len(pids), 0))
-    if options.profiles and not timed_out and not no_signal:
+    out = _Profiles(
+        threshold, n_par, _targets(coords, theta), {}, np.full((theta.size, theta.size), np.nan),
+        phys, pspecs, set(), {}, np.zeros((len(pspecs), 0)), {}, {}, notes,
+        "time_limit" in est.status,
+    )  # fmt: skip
+    run = options.profiles and not out.timed_out and not est.no_signal
+    if run:
+        _profile_targets(obj, est, out, options, progress)
+    better = min((p.better for p in out.profiles.values()), default=0.0)
+    if better < -0.05:
+        notes.append(f"a profile found a better optimum (delta f = {better:.3g})")
+    if run and not out.timed_out:
+        _null_directions(obj, ev, out, progress)
+    if getattr(raw, "drift", False):
+        _profile_nuisance(raw, obj, est, out, options, progress)
+    return out
+
+
+def _profile_targets(obj, est, out: _Profiles, options, progress) -> None:
+    """Gauss–Newton covariance, then the profile of every target (coordinates and the
+    reported combinations of them)."""
+    nl, lin, theta, lo, hi = obj.nl_pos, obj.lin_pos, est.ev.theta, est.lo, est.hi
+
+    def res_full(th):
+        fixed = {name: 10.0 ** th[pos] for name, pos in zip(obj.linear, lin, strict=True)}
+        return obj.evaluate(th[nl], fixed=fixed).residuals
+
+    try:
         if progress:
-            progress("null directions of the physical parameters")
-        psi = np.log10([phys[p] for p in pids])
-        plo = np.log10([max(pspecs[p].lower, 1e-300) for p in pids])
-        phi = np.log10([pspecs[p].upper for p in pids])
+            progress("Gauss-Newton Hessian of the coordinates")
+        H = gauss_newton_hessian(res_full, np.clip(theta, lo + 1e-3, hi - 1e-3))
+        out.cov = 2.0 * np.linalg.pinv(0.5 * (H + H.T))
+        for i, (name, a) in enumerate(out.targets.items()):
+            if progress:
+                progress(f"profile {i + 1}/{len(out.targets)}: {name}")
+            prof = _profile_combination(
+                obj, a, name, theta, est.ev.f, lo, hi, out.cov, options, out.threshold
+            )
+            if np.count_nonzero(a) == 1:  # the coordinate itself; combinations of it
+                _open_at_bounds(prof, a, est.at_lo, est.at_hi)  # keep what their profile found
+            out.profiles[name] = prof
+    except FitTimeLimit as exc:
+        out.timed_out = True
+        out.notes.append(f"time_limit (profiles: {exc})")
 
-        def res_phys(x):
-            return obj.evaluate_physical(phys | dict(zip(pids, (10.0**x).tolist(), strict=True)))
 
-        def f_phys(x):
-            r = res_phys(x)
-            return r.size * math.log(max(float(r @ r), 1e-300) / r.size)
+def _null_directions(obj, ev, out: _Profiles, progress) -> None:
+    """Directions of the physical parameters the data do not see (a scale choice, a
+    structural non-identifiability), and the flat profiles along them."""
+    if progress:
+        progress("null directions of the physical parameters")
+    phys, pspecs = out.phys, out.pspecs
+    pids = list(pspecs)
+    psi = np.log10([phys[p] for p in pids])
+    plo = np.log10([max(pspecs[p].lower, 1e-300) for p in pids])
+    phi = np.log10([pspecs[p].upper for p in pids])
 
-        try:
-            Hp = gauss_newton_hessian(res_phys, psi)
-            null = null_directions(Hp)
-            for k in range(null.shape[1]):
-                v = null[:, k]
-                for j in np.flatnonzero(np.abs(v) > 0.1):
-                    pts = flat_profile(f_phys, psi, ev.f, j, v, plo - 3, phi + 3)
-                    flat[pids[j]] = pts
-                    if pts and max(abs(d) for _, d in pts) < 0.05:
-                        structural.add(pids[j])
-        except FitTimeLimit as exc:
-            timed_out = True
-            status = _with_note(status, f"time_limit (null directions: {exc})")
-            structural, flat, null = set(), {}, np.zeros((len(pids), 0))
-    bounds_hit = _physical_bounds_hit(phys, pspecs, margin)
-    sides = np.where(at_hi, "upper", np.where(at_lo, "lower", ""))
-    bounds_hit |= {name: str(side) for name, side in zip(coords.names, sides, strict=True) if side}
+    def res_phys(x):
+        return obj.evaluate_physical(phys | dict(zip(pids, (10.0**x).tolist(), strict=True)))
+
+    def f_phys(x):
+        r = res_phys(x)
+        return r.size * math.log(max(float(r @ r), 1e-300) / r.size)
+
+    try:
+        null = null_directions(gauss_newton_hessian(res_phys, psi))
+        for k in range(null.shape[1]):
+            v = null[:, k]
+            for j in np.flatnonzero(np.abs(v) > 0.1):
+                pts = flat_profile(f_phys, psi, ev.f, j, v, plo - 3, phi + 3)
+                out.flat[pids[j]] = pts
+                if pts and max(abs(d) for _, d in pts) < 0.05:
+                    out.structural.add(pids[j])
+        out.null = null
+    except FitTimeLimit as exc:
+        out.timed_out = True
+        out.notes.append(f"time_limit (null directions: {exc})")
+        out.structural, out.flat = set(), {}
+
+
+def _profile_nuisance(raw, obj, est, out: _Profiles, options, progress) -> None:
+    """The drift's estimate, its profile interval and whether it improved the fit."""
+    ev = est.ev
+    b = ev.extra["drift_pJ_per_h"]
+    out.nuisance["drift_pJ_per_h"] = (b, -math.inf, math.inf, "not_profiled")
+    if out.timed_out:
+        return
+    try:
+        if options.profiles and not est.no_signal:
+            if progress:
+                progress("profile of the drift")
+            lo_b, hi_b, ident = _profile_drift(raw, obj, ev, est.lo, est.hi, options, out.threshold)
+            out.nuisance["drift_pJ_per_h"] = (b, lo_b, hi_b, ident)
+        out.nuisance_tests["drift_pJ_per_h"] = _nuisance_test(
+            raw, obj, est.best, ev, est.lo, est.hi, options
+        )
+    except FitTimeLimit as exc:
+        out.timed_out = True
+        out.late_notes.append(f"time_limit (drift: {exc})")
+
+
+def _classify(obj, est: _Estimate, prof: _Profiles, margin: float) -> tuple[str, dict]:
+    """The cell's status (the estimate's, the profiles' notes, bounds hit, misfit) and which
+    reported quantity lies at which bound."""
+    status = est.status
+    for note in prof.notes:
+        status = _with_note(status, note) if note.startswith("time_limit") else f"{status}; {note}"
+    bounds_hit = _bounds_hit(obj, est, prof, margin)
     if bounds_hit and status == "converged":
         status = "at_bound"
-    if misfit:
+    if est.misfit:
         status = "misfit" if status == "converged" else f"{status}; misfit"
-    t_end = time.perf_counter()
-    nuisance, nuisance_tests = {}, {}
-    if getattr(raw, "drift", False):
-        b = ev.extra["drift_pJ_per_h"]
-        nuisance["drift_pJ_per_h"] = (b, -math.inf, math.inf, "not_profiled")
-        if not timed_out:
-            try:
-                if options.profiles and not no_signal:
-                    if progress:
-                        progress("profile of the drift")
-                    lo_b, hi_b, ident = _profile_drift(raw, obj, ev, lo, hi, options, threshold)
-                    nuisance["drift_pJ_per_h"] = (b, lo_b, hi_b, ident)
-                nuisance_tests["drift_pJ_per_h"] = _nuisance_test(
-                    raw, obj, best, ev, lo, hi, options
-                )
-            except FitTimeLimit as exc:
-                timed_out = True
-                status = _with_note(status, f"time_limit (drift: {exc})")
-    rows = _rows(
-        cell,
-        obj,
-        theta,
-        phys,
-        pspecs,
-        scene_specs,
-        profiles,
-        cov,
-        structural,
-        threshold,
-        targets,
-        nuisance,
-    )
+    for note in prof.late_notes:
+        status = _with_note(status, note)
+    return status, bounds_hit
+
+
+def _bounds_hit(obj, est: _Estimate, prof: _Profiles, margin: float) -> dict[str, str]:
+    """Which reported quantity lies at which bound: physical parameters at their table
+    bounds, coordinates at their boxes."""
+    hit = _physical_bounds_hit(prof.phys, prof.pspecs, margin)
+    sides = np.where(est.at_hi, "upper", np.where(est.at_lo, "lower", ""))
+    hit |= {name: str(s) for name, s in zip(obj.coords.names, sides, strict=True) if s}
+    return hit
+
+
+def _tabulate(record, raw, obj, est, prof, bounds_hit, scene_specs, options) -> CellFit:
+    """The tables and the meta of the fit (its status and run times are the caller's)."""
+    coords, ev, theta = obj.coords, est.ev, est.ev.theta
+    rows = _rows(record, obj, theta, prof, scene_specs)
     for row in rows:
         row["bound"] = bounds_hit.get(row["parameter"], "")
-        if (row["bound"] or no_signal) and row["identifiability"] == "identifiable":
+        if (row["bound"] or est.no_signal) and row["identifiability"] == "identifiable":
             row["identifiability"] = "practically_non_identifiable"
     prof_rows = [
         dict(parameter=name, value=10.0**v, delta_f=d)
-        for name, p in profiles.items()
+        for name, p in prof.profiles.items()
         for v, d in zip(p.values, p.delta, strict=True)
     ] + [
-        dict(parameter=pid, value=phys[pid] * 10.0**off, delta_f=d)
-        for pid, pts in flat.items()
+        dict(parameter=pid, value=prof.phys[pid] * 10.0**off, delta_f=d)
+        for pid, pts in prof.flat.items()
         for off, d in pts
     ]
+    rho, n_par = est.rho, prof.n_par
     meta = {
-        "cell_id": cell.cell_id,
-        "condition": cell.condition,
-        "scene": cell.scene,
+        "cell_id": record.cell_id,
+        "condition": record.condition,
+        "scene": record.scene,
         "f": ev.f,
         "rss": ev.rss,
         "n_points": obj.n,
@@ -335,37 +405,37 @@ def fit_cell(
         "error_model": options.error_model,
         "rho": rho,
         "loglik": _loglik(ev, obj.n, raw.noise),
-        "signal_p": signal_p,
-        "residual_lag1": adequacy["lag1"],
-        "runs_p": adequacy["runs_p"],
-        "lag1_p": adequacy["lag1_p"],
-        "misfit_p": adequacy["misfit_p"],
-        "misfit": bool(misfit),
-        "nuisance_tests": nuisance_tests,
-        "interval_threshold": threshold,
-        "status": status,
+        "signal_p": est.signal_p,
+        "residual_lag1": est.adequacy["lag1"],
+        "runs_p": est.adequacy["runs_p"],
+        "lag1_p": est.adequacy["lag1_p"],
+        "misfit_p": est.adequacy["misfit_p"],
+        "misfit": est.misfit,
+        "nuisance_tests": prof.nuisance_tests,
+        "interval_threshold": prof.threshold,
+        "status": "",  # the caller's
         "nfev": obj.nevals,
         "time_budget_s": options.time_budget_s,
         "bounds_hit": bounds_hit,
-        "seed": {"entropy": options.seed, "spawn_key": list(seed.spawn_key)},
-        "time_fit_s": t_fit,
-        "time_profiles_s": t_end - t_prof,
-        "time_total_s": time.perf_counter() - t_start,
+        "seed": {"entropy": options.seed, "spawn_key": list(est.seed.spawn_key)},
+        "time_fit_s": est.t_fit,
+        "time_profiles_s": math.nan,  # the caller's
+        "time_total_s": math.nan,
         "scale": {"parameter": coords.scale_id, "value": coords.scale_value}
         if hasattr(coords, "scale_id")
         else {},
-        "null_directions": {"parameters": pids, "vectors": null.T.tolist()},
+        "null_directions": {"parameters": list(prof.pspecs), "vectors": prof.null.T.tolist()},
         "truncation": ev.extra.get("truncation", 0.0),
         "coordinates": coords.names,
     }
     starts_df = pd.DataFrame(
         [
-            dict(start=s.index, f=s.f, delta_f=s.f - f_starts, nfev=s.nfev, status=s.status)
-            for s in starts
+            dict(start=s.index, f=s.f, delta_f=s.f - est.f_starts, nfev=s.nfev, status=s.status)
+            for s in est.starts
         ]
     )
     return CellFit(
-        cell,
+        record,
         pd.DataFrame(rows),
         obj.curves(ev),
         starts_df,
@@ -587,20 +657,11 @@ def _wald(value: float, grad: np.ndarray, cov: np.ndarray, z: float) -> tuple[fl
     return value * 10.0**-half, value * 10.0**half
 
 
-def _rows(
-    cell,
-    obj,
-    theta,
-    phys,
-    pspecs,
-    scene_specs,
-    profiles,
-    cov,
-    structural,
-    threshold,
-    targets,
-    nuisance,
-):
+def _rows(record, obj, theta, prof: _Profiles, scene_specs):
+    """One row per physical parameter (table order), fitted nuisance term and combination."""
+    cell, phys, pspecs, profiles = record, prof.phys, prof.pspecs, prof.profiles
+    cov, structural, threshold = prof.cov, prof.structural, prof.threshold
+    targets, nuisance = prof.targets, prof.nuisance
     # Wald intervals at the profiles' level: for a quadratic f the profile rises by
     # (x - x_best)^2 / var, so the same threshold is sqrt(threshold) standard errors
     z = math.sqrt(threshold)

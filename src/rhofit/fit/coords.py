@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rhofit.fit.parameters import ParameterSpec
 from rhofit.models.bar import BanerjeeMarchetti, lame_factor
+from rhofit.models.parameters import ParameterSpec
 
 __all__ = [
     "Coordinate",

@@ -25,9 +25,10 @@ import pandas as pd
 from rhofit.fit.coords import EnergyCoords
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.fit.noise import AR1
-from rhofit.io.sheet import Cell
+from rhofit.fit.record import CellRecord
 from rhofit.models.bar import BanerjeeMarchetti, MaxwellBar
-from rhofit.models.protocol import Pulse, StressProtocol
+from rhofit.models.parameters import build_model
+from rhofit.models.protocol import StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
 
 __all__ = ["EnergyObjective", "OBSERVABLES"]
@@ -41,14 +42,14 @@ class EnergyObjective:
 
     def __init__(
         self,
-        cell: Cell,
-        trace: pd.DataFrame,
+        record: CellRecord,
         coords: EnergyCoords,
         tol: float = 1e-5,
         history_s: float = 0.0,
         observable: str = "coupling",
     ) -> None:
-        self.cell, self.coords, self.tol = cell, coords, tol
+        self.record, self.coords, self.tol = record, coords, tol
+        trace = record.table
         self.history_s = history_s  # of the background stress before t = 0 (s)
         if observable not in OBSERVABLES:
             msg = f"observable must be one of {', '.join(OBSERVABLES)}, got {observable!r}"
@@ -72,28 +73,10 @@ class EnergyObjective:
         self.nevals = 0
 
     def model(self, phys: dict[str, float]) -> tuple[MaxwellBar, StressProtocol]:
-        c = self.cell
-        bar = MaxwellBar(
-            "substrate",
-            E_Pa=phys["E_Pa"],
-            eta_Pa_s=phys["eta_Pa_s"],
-            lp_um=phys["lp_um"],
-            width_um=c.width_um,
-            L_um=c.L_um,
-            l0_um=c.l0_um,
+        r = self.record
+        return build_model(
+            phys, "strain_energy", r.L_um, r.l0_um, r.pulses, self.history_s, r.width_um
         )
-        pulses = tuple(
-            Pulse(
-                a,
-                b,
-                phys[f"sigma_act_Pa_{i}"],
-                phys[f"tau_act_s_{i}"],
-                phys[f"tau_rel_s_{i}"],
-                phys[f"sigma_rel_Pa_{i}"],
-            )
-            for i, (a, b) in enumerate(c.pulses, start=1)
-        )
-        return bar, StressProtocol(phys["sigma_out_Pa"], pulses, self.history_s)
 
     def predict(self, phys: dict[str, float], t: np.ndarray | None = None) -> np.ndarray:
         bar, prot = self.model(phys)
@@ -117,7 +100,7 @@ class EnergyObjective:
             raw, extra = self._remove_drift(raw)
         res = self.noise.whiten(raw)
         rss = float(res @ res)
-        check_finite(rss, self.cell, phys)
+        check_finite(rss, self.record.cell_id, phys)
         f = self.n * math.log(max(rss, 1e-300) / self.n)
         return Evaluation(f, rss, theta, res, {"raw_residuals": raw, **extra})
 
@@ -162,7 +145,7 @@ class EnergyObjective:
         if self.drift:
             raw, _ = self._remove_drift(raw)
         res = self.noise.whiten(raw)
-        check_finite(float(res @ res), self.cell, phys)
+        check_finite(float(res @ res), self.record.cell_id, phys)
         return res
 
     def curves(self, ev: Evaluation, dt: float = 5.0) -> pd.DataFrame:

@@ -7,8 +7,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rhofit.io.sheet import Cell
-
 __all__ = ["Evaluation", "NonFiniteObjectiveError", "check_finite"]
 
 
@@ -25,8 +23,8 @@ class Evaluation:
     extra: dict
 
 
-def check_finite(value: float, cell: Cell, params: dict[str, float]) -> None:
+def check_finite(value: float, cell_id: str, params: dict[str, float]) -> None:
     if not math.isfinite(value):
         text = ", ".join(f"{k} = {v:.6g}" for k, v in params.items())
-        msg = f"cell {cell.cell_id}: the objective is not finite at {text}"
+        msg = f"cell {cell_id}: the objective is not finite at {text}"
         raise NonFiniteObjectiveError(msg)

@@ -32,8 +32,9 @@ import pandas as pd
 from rhofit.fit.coords import STRESSES, KymographCoords, friction_name
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.fit.noise import AR1
-from rhofit.io.sheet import Cell
+from rhofit.fit.record import CellRecord
 from rhofit.models.bar import MaxwellBar
+from rhofit.models.parameters import build_model
 from rhofit.models.protocol import Pulse, StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
 from rhofit.solvers.exact import ModalField
@@ -48,13 +49,13 @@ class KymographObjective:
 
     def __init__(
         self,
-        cell: Cell,
-        paths: pd.DataFrame,
+        record: CellRecord,
         coords: KymographCoords,
         tol: float = 1e-5,
         history_s: float = 0.0,
     ) -> None:
-        self.cell, self.coords, self.tol = cell, coords, tol
+        self.record, self.coords, self.tol = record, coords, tol
+        paths = record.table
         self.history_s = history_s  # of the background stress before t = 0 (s, or inf)
         self.path_ids = list(dict.fromkeys(paths["path_id"]))
         self.t = np.unique(paths["t_s"].to_numpy())
@@ -77,6 +78,12 @@ class KymographObjective:
         hi = np.array([c.upper for c in coords.coords])
         self.lin_lo, self.lin_hi = 10.0 ** lo[self.lin_pos], 10.0 ** hi[self.lin_pos]
         self.nevals = 0
+        #: stresses fixed at 0 (sigma_rel by default): they add nothing, their fields are skipped
+        self.zero = {
+            friction_name(s)
+            for s in STRESSES
+            if s not in coords.free_stresses and coords.specs[s].nominal == 0.0
+        }
         # warm start of the inner Gauss-Newton: the X and s of the previous evaluation (the
         # sequence of evaluations of a fit is deterministic, and so are its results)
         self._warm: dict[str, np.ndarray] = {}
@@ -98,11 +105,11 @@ class KymographObjective:
             E_Pa=eta / v["tau_s"],
             eta_Pa_s=eta,
             gamma_Pa_s_per_um2=1.0,
-            L_um=self.cell.L_um,
-            l0_um=self.cell.l0_um,
+            L_um=self.record.L_um,
+            l0_um=self.record.l0_um,
         )
         ta, tr = v["tau_act_s"], v["tau_rel_s"]
-        pulses = self.cell.pulses
+        pulses = self.record.pulses
         protocols = {
             friction_name("sigma_out_Pa"): StressProtocol(1.0, history_s=self.history_s),
             friction_name("sigma_act_Pa"): StressProtocol(
@@ -112,7 +119,9 @@ class KymographObjective:
                 0.0, tuple(Pulse(a, b, 0.0, ta, tr, 1.0) for a, b in pulses)
             ),
         }
-        probe = np.clip(np.abs(self.X0), 0.0, self.cell.L_um)
+        for name in self.zero:  # a stress fixed at 0 moves nothing: no field to solve
+            del protocols[name]
+        probe = np.clip(np.abs(self.X0), 0.0, self.record.L_um)
         opts = SolverOptions(tol=self.tol, max_modes=4096, strict=False)
         return {k: ModalField(bar, p, self.t, probe, opts) for k, p in protocols.items()}
 
@@ -122,7 +131,7 @@ class KymographObjective:
         v = self._nonlinear_values(theta_nl)
         prop, const = {}, {}
         for s in STRESSES:
-            if s in co.free_stresses:
+            if s in co.free_stresses or friction_name(s) in self.zero:
                 continue
             sigma = co.specs[s].nominal
             if co.scale_id in co.free_stresses:
@@ -155,7 +164,7 @@ class KymographObjective:
         free = [n for n in self.linear if n not in fixed]
         lo = np.array([self.lin_lo[self.linear.index(n)] for n in free])
         hi = np.array([self.lin_hi[self.linear.index(n)] for n in free])
-        L = self.cell.L_um
+        L = self.record.L_um
         X = np.clip(self._warm.get("X", self.X0).copy(), -L, L)
         p, ti, m, n = self.p_idx, self.t_idx, X.size, self.n
         warm_s = self._warm.get("s", {})
@@ -193,7 +202,7 @@ class KymographObjective:
             r = self.x_obs - X[p] - offset - A @ s
             dudx = 1.0 + eoff + Ae @ s
             if not (np.all(np.isfinite(r)) and np.all(np.isfinite(dudx))):
-                check_finite(math.nan, self.cell, self._nonlinear_values(theta_nl))
+                check_finite(math.nan, self.record.cell_id, self._nonlinear_values(theta_nl))
             J = np.zeros((n, m + len(free)))
             J[rows, p] = dudx
             J[:, m:] = A
@@ -227,7 +236,8 @@ class KymographObjective:
         theta[self.nl_pos] = theta_nl
         for name, pos in zip(self.linear, self.lin_pos, strict=True):
             theta[pos] = math.log10(svals[name])
-        check_finite(rss, self.cell, dict(zip(self.coords.names, 10.0**theta, strict=True)))
+        values = dict(zip(self.coords.names, 10.0**theta, strict=True))
+        check_finite(rss, self.record.cell_id, values)
         f = n * math.log(max(rss, 1e-300) / n)
         trunc = max(fld.estimated_error for fld in fields.values())
         return Evaluation(
@@ -266,11 +276,11 @@ class KymographObjective:
         """
         self.nevals += 1
         bar, prot = self.model(phys)
-        probe = np.clip(np.abs(self.X0), 0.0, self.cell.L_um)
+        probe = np.clip(np.abs(self.X0), 0.0, self.record.L_um)
         fld = ModalField(
             bar, prot, self.t, probe, SolverOptions(tol=self.tol, max_modes=4096, strict=False)
         )
-        L = self.cell.L_um
+        L = self.record.L_um
         X = np.clip(self.X0.copy(), -L, L)
         p, ti, m = self.p_idx, self.t_idx, X.size
         w = self.noise
@@ -283,32 +293,13 @@ class KymographObjective:
             if np.max(np.abs(step)) < 1e-5:
                 break
         res = w.whiten(self.x_obs - X[p] - fld.displacement(X)[ti, p])
-        check_finite(float(res @ res), self.cell, phys)
+        check_finite(float(res @ res), self.record.cell_id, phys)
         return res
 
     # --- outputs ------------------------------------------------------------------------------
     def model(self, phys: dict[str, float]) -> tuple[MaxwellBar, StressProtocol]:
-        c = self.cell
-        bar = MaxwellBar(
-            "glass",
-            E_Pa=phys["E_Pa"],
-            eta_Pa_s=phys["eta_Pa_s"],
-            gamma_Pa_s_per_um2=phys["gamma_Pa_s_per_um2"],
-            L_um=c.L_um,
-            l0_um=c.l0_um,
-        )
-        pulses = tuple(
-            Pulse(
-                a,
-                b,
-                phys["sigma_act_Pa"],
-                phys["tau_act_s"],
-                phys["tau_rel_s"],
-                phys["sigma_rel_Pa"],
-            )
-            for a, b in c.pulses
-        )
-        return bar, StressProtocol(phys["sigma_out_Pa"], pulses, self.history_s)
+        r = self.record
+        return build_model(phys, "kymograph", r.L_um, r.l0_um, r.pulses, self.history_s)
 
     def curves(self, ev: Evaluation, dt: float = 10.0) -> pd.DataFrame:
         """Fitted material paths on a regular time grid, one row per path and time."""

@@ -14,6 +14,7 @@ start it interrupts keeps the best point it had seen, with the status ``time_lim
 
 from __future__ import annotations
 
+import math
 import time
 import zlib
 from collections.abc import Callable
@@ -214,3 +215,49 @@ def multistart(
     if progress:
         progress(f"best: f = {best.f:.4f} ({best.status})")
     return results, best, time.perf_counter() - t0
+
+
+def fit_options(cfg: dict | None) -> FitOptions:
+    """FitOptions from the ``fit`` section of config.yaml (missing keys: defaults)."""
+    cfg = cfg or {}
+    kw = {}
+    simple = {
+        "n_starts": "n_starts",
+        "seed": "seed",
+        "start_spread_decades": "start_spread",
+        "simplex_step_decades": "simplex_step",
+        "xatol_decades": "xatol",
+        "fatol": "fatol",
+        "maxfev_per_dim": "maxfev_per_dim",
+        "solver_tol": "solver_tol",
+        "profiles": "profiles",
+        "level": "level",
+        "lp": "lp",
+        "profile_max_steps": "profile_max_steps",
+        "identifiable_max_ratio": "identifiable_max_ratio",
+        "strain_energy": "strain_energy",
+        "bound_margin": "bound_margin",
+        "time_budget_s": "time_budget_s",
+        "evaluation_budget_s": "evaluation_budget_s",
+        "error_model": "error_model",
+        "signal_alpha": "signal_alpha",
+        "misfit_alpha": "misfit_alpha",
+    }
+    for key, attr in simple.items():
+        if key in cfg:
+            kw[attr] = cfg[key]
+    if "scale" in cfg:
+        kw["scale"] = {
+            scene: (v["parameter"], float(v["value"])) for scene, v in cfg["scale"].items()
+        }
+    if "history_s" in cfg:
+        kw["history_s"] = {"kymograph": 0.0, "strain_energy": 0.0} | {
+            scene: float(v) for scene, v in cfg["history_s"].items()
+        }
+        if math.isinf(kw["history_s"]["strain_energy"]):
+            msg = (
+                "fit.history_s.strain_energy: .inf (a steady state) does not exist on a "
+                "substrate, where a Maxwell fluid on springs creeps for ever; give seconds"
+            )
+            raise ValueError(msg)
+    return FitOptions(**kw)

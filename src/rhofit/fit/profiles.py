@@ -39,14 +39,12 @@ from rhofit.fit.optimize import FitOptions
 __all__ = [
     "Profile",
     "profile",
-    "hessian",
     "interval_threshold",
     "gauss_newton_hessian",
     "classify",
     "null_directions",
     "flat_profile",
     "refit",
-    "standard_errors",
 ]
 
 
@@ -81,29 +79,6 @@ def interval_threshold(level: float, n: int, p: int) -> float:
     return float(n * np.log1p(f_dist.ppf(level, 1, dof) / dof))
 
 
-def hessian(fun: Callable[[np.ndarray], float], x: np.ndarray, h: float = 1e-2) -> np.ndarray:
-    """Central finite-difference Hessian (step h in the units of x)."""
-    x = np.asarray(x, dtype=float)
-    n = x.size
-    f0 = fun(x)
-    H = np.zeros((n, n))
-    fp = np.empty(n)
-    fm = np.empty(n)
-    for i in range(n):
-        e = np.zeros(n)
-        e[i] = h
-        fp[i], fm[i] = fun(x + e), fun(x - e)
-        H[i, i] = (fp[i] - 2 * f0 + fm[i]) / h**2
-    for i in range(n):
-        for j in range(i + 1, n):
-            ei = np.zeros(n)
-            ej = np.zeros(n)
-            ei[i], ej[j] = h, h
-            fpp, fmm = fun(x + ei + ej), fun(x - ei - ej)
-            H[i, j] = H[j, i] = (fpp - fp[i] - fp[j] + 2 * f0 - fm[i] - fm[j] + fmm) / (2 * h**2)
-    return H
-
-
 def gauss_newton_hessian(
     res_fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray, h: float = 1e-4
 ) -> np.ndarray:
@@ -123,16 +98,6 @@ def gauss_newton_hessian(
         e[i] = h
         J[:, i] = (res_fun(x + e) - res_fun(x - e)) / (2 * h)
     return (2 * r0.size / float(r0 @ r0)) * (J.T @ J)
-
-
-def standard_errors(H: np.ndarray) -> np.ndarray:
-    """Wald standard errors of f = -2 log L: sqrt(diag(2 H^-1)); inf along flat directions."""
-    w, v = np.linalg.eigh(0.5 * (H + H.T))
-    scale = max(float(np.max(np.abs(w))), 1e-300)
-    inv = np.where(w > 1e-9 * scale, 1.0 / np.where(w > 0, w, 1.0), np.inf)
-    with np.errstate(invalid="ignore"):
-        var = 2.0 * np.einsum("ik,k,ik->i", v, inv, v)
-    return np.sqrt(np.where(np.isnan(var), np.inf, var))
 
 
 def null_directions(H: np.ndarray, flat: float = 0.1) -> np.ndarray:

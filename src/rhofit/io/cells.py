@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from rhofit.fit.record import CellRecord
 from rhofit.io.energy import read_strain_energy
 from rhofit.io.errors import InputError
 from rhofit.io.image import TIFF_SUFFIXES, ImageCalibration, read_calibration
@@ -40,6 +41,11 @@ class CellData:
     table: pd.DataFrame
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
+
+    @property
+    def record(self) -> CellRecord:
+        """The record the fit consumes: the row's values and the table, no files."""
+        return CellRecord.of(self.cell, self.table)
 
     @property
     def t_range(self) -> tuple[float, float]:

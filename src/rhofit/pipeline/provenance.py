@@ -15,7 +15,18 @@ from pathlib import Path
 __all__ = ["PACKAGES", "environment", "provenance", "source_hash", "CODE_PARTS"]
 
 #: which parts of the package each kind of job runs (a change in them reruns the job)
-_BASE = ("__init__.py", "pipeline", "models/_checks.py", "io")  # every job imports these
+# every job imports these: io reads into the models' and the fit's value types
+_BASE = (
+    "__init__.py",
+    "pipeline",
+    "io",
+    "models/__init__.py",
+    "models/_checks.py",
+    "models/parameters.py",
+    "models/bar.py",
+    "models/protocol.py",
+    "fit/record.py",
+)
 _BAR = (
     "models/__init__.py",
     "models/bar.py",

@@ -16,7 +16,9 @@ import numpy as np
 import pandas as pd
 from scipy.stats import mannwhitneyu
 
-__all__ = ["boxplots", "mann_whitney_holm", "PARAMETERS", "COMBINATIONS", "LABELS"]
+from rhofit.models.parameters import label_of
+
+__all__ = ["boxplots", "mann_whitney_holm", "PARAMETERS", "COMBINATIONS"]
 
 PARAMETERS = (
     "E_Pa",
@@ -36,24 +38,6 @@ COMBINATIONS = (
     "tau_act_s",
     "tau_rel_s",
 )
-LABELS = {
-    "E_Pa": "E = 2G (Pa)",  # the seed's modulus (docs/model.md, item 15)
-    "eta_Pa_s": "eta (Pa s)",
-    "gamma_Pa_s_per_um2": "gamma (Pa s/um^2)",
-    "sigma_act_Pa": "sigma_act (Pa)",
-    "sigma_rel_Pa": "sigma_rel (Pa)",
-    "sigma_out_Pa": "sigma_out (Pa)",
-    "tau_act_s": "tau_act (s)",
-    "tau_rel_s": "tau_rel (s)",
-    "tau_s": "tau = eta/E (s)",
-    "ell_um": "ell = sqrt(c eta/gamma) (um)",
-    "sigma_act_over_gamma_um2_per_s": "sigma_act/gamma (um^2/s)",
-    "sigma_rel_over_gamma_um2_per_s": "sigma_rel/gamma (um^2/s)",
-    "sigma_out_over_gamma_um2_per_s": "sigma_out/gamma (um^2/s)",
-    "sigma_act_over_c_eta_per_s": "sigma_act/(c eta) (1/s)",
-    "sigma_rel_over_c_eta_per_s": "sigma_rel/(c eta) (1/s)",
-    "sigma_out_over_c_eta_per_s": "sigma_out/(c eta) (1/s)",
-}
 
 
 def mann_whitney_holm(groups: dict[str, np.ndarray]) -> list[tuple[str, str, float]]:
@@ -139,7 +123,7 @@ def boxplots(
         ax.text(0.02, 0.98, text, transform=ax.transAxes, va="top", fontsize=6.5)
         lo_v, hi_v = d.value.min(), d.value.max()
         ax.set_ylim(lo_v / 4, hi_v * 8)
-        ax.set(title=LABELS.get(name, name), xlabel="", ylabel="")
+        ax.set(title=label_of(name), xlabel="", ylabel="")
     for ax in list(axes.flat)[len(names) :]:
         ax.set_visible(False)
     fig.suptitle(title, fontsize=10)

@@ -17,6 +17,7 @@ import pandas as pd
 
 from rhofit.fit.cell import fit_cell
 from rhofit.fit.optimize import FitOptions
+from rhofit.io.cells import read_cell_data
 from rhofit.io.sheet import read_cell_sheet
 from rhofit.studies.synth import CohortSpec, make_cohort
 
@@ -51,7 +52,7 @@ def design_study(
             root = Path(tmp)
             truth = make_cohort(root / "data", root / "cells.tsv", spec, root=root)
             (cell,) = read_cell_sheet(root / "cells.tsv", root=root)
-            fit = fit_cell(cell, table, options)
+            fit = fit_cell(read_cell_data(cell).record, table, options)
         t = truth.set_index("parameter").value
         for _, r in fit.parameters.iterrows():
             if r.kind != "combination" and r.parameter not in ("tau_act_s", "tau_rel_s"):

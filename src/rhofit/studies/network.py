@@ -27,6 +27,7 @@ from scipy.optimize import minimize_scalar
 
 from rhofit.models.bar import MaxwellBar
 from rhofit.models.network.mechanics import Activation, NetworkParameters
+from rhofit.models.parameters import build_model
 from rhofit.models.protocol import Pulse, StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
 from rhofit.solvers.network import build_cell, run_network
@@ -57,15 +58,8 @@ def bar_from_fit(fit: pd.DataFrame, cell) -> tuple[MaxwellBar, StressProtocol]:
     if missing:
         msg = f"cell {cell.cell_id}: the fit has no {', '.join(missing)} (not a kymograph fit?)"
         raise ValueError(msg)
-    bar = MaxwellBar(
-        "glass", E_Pa=v.E_Pa, eta_Pa_s=v.eta_Pa_s, gamma_Pa_s_per_um2=v.gamma_Pa_s_per_um2,
-        L_um=cell.L_um, l0_um=cell.l0_um,
-    )  # fmt: skip
-    pulses = tuple(
-        Pulse(a, b, v.sigma_act_Pa, v.tau_act_s, v.tau_rel_s, v.get("sigma_rel_Pa", 0.0))
-        for a, b in cell.pulses
-    )
-    return bar, StressProtocol(float(v.get("sigma_out_Pa", 0.0)), pulses)
+    phys = {k: float(x) for k, x in v.items()}
+    return build_model(phys, "kymograph", cell.L_um, cell.l0_um, cell.pulses)
 
 
 def box_flow(

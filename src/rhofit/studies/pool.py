@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from rhofit.io.tables import read_metadata
+from rhofit.models.parameters import scaling_of
 
 __all__ = [
     "pool_parameters",
@@ -34,24 +35,6 @@ __all__ = [
     "overall_coverage",
     "coverage_by_condition",
 ]
-
-#: how each physical parameter follows the scale: p -> p * k**power
-_SCALING = {
-    "kymograph": {
-        "E_Pa": 1.0,
-        "eta_Pa_s": 1.0,
-        "gamma_Pa_s_per_um2": 1.0,
-        "sigma_act_Pa": 1.0,
-        "sigma_rel_Pa": 1.0,
-        "sigma_out_Pa": 1.0,
-    },
-    "strain_energy": {"E_Pa": 1.0, "eta_Pa_s": 1.0, "sigma_out_Pa": 0.5, "sigma_act_Pa": 0.5},
-}
-
-
-def _base(name: str) -> str:
-    head, _, tail = name.rpartition("_")
-    return head if tail.isdigit() and head else name
 
 
 def scaled_truth(truth: pd.DataFrame, scale: dict[str, tuple[str, float]]) -> pd.DataFrame:
@@ -67,9 +50,9 @@ def scaled_truth(truth: pd.DataFrame, scale: dict[str, tuple[str, float]]) -> pd
             pid, value = scale[scene]
             true_scale = g.loc[g.parameter == pid, "value"]
             if len(true_scale):
-                rule = _SCALING[scene]
-                k = (value / float(true_scale.iloc[0])) ** (1.0 / rule.get(_base(pid), 1.0))
-                powers = np.array([rule.get(_base(n), 0.0) for n in g.parameter])
+                # each quantity follows the scale as p -> p * k**power (the registry's)
+                k = (value / float(true_scale.iloc[0])) ** (1.0 / (scaling_of(pid, scene) or 1.0))
+                powers = np.array([scaling_of(n, scene) for n in g.parameter])
                 g["scaled"] = g["value"] * k**powers
         out.append(g)
     return pd.concat(out, ignore_index=True) if out else truth.assign(scaled=[])

@@ -16,14 +16,14 @@ import pandas as pd
 
 from rhofit.fit.cell import _objective
 from rhofit.fit.optimize import FitOptions
-from rhofit.io.cells import read_cell_data
+from rhofit.fit.record import CellRecord
 
 __all__ = ["stiffening"]
 
 
 def stiffening(
     params: pd.DataFrame,
-    cells: dict,
+    records: dict[str, CellRecord],
     table: dict,
     options: FitOptions,
     mutant: str = "zyxin_null",
@@ -37,8 +37,8 @@ def stiffening(
         msg = f"no {mutant} kymograph cell to compare"
         raise ValueError(msg)
     cid = cell_id or mutants[0]
-    cell = cells[cid]
-    obj, _ = _objective(cell, table, options)
+    cell = records[cid]
+    obj = _objective(cell, table, options)
     names = obj.coords.names
 
     def theta_of(rows: pd.DataFrame) -> np.ndarray:
@@ -59,7 +59,7 @@ def stiffening(
     return {
         "cell_id": cid,
         "cell": cell,
-        "marks": read_cell_data(cell).table,
+        "marks": cell.table,
         "curves": curves,
         "rms": rms,
     }

@@ -41,8 +41,7 @@ import numpy as np
 import pandas as pd
 
 from rhofit.io.tables import write_parquet
-from rhofit.models.bar import MaxwellBar
-from rhofit.models.protocol import Pulse, StressProtocol
+from rhofit.models.parameters import build_model, unit_of
 from rhofit.solvers import Request, SolverOptions, simulate
 
 __all__ = ["CohortSpec", "CONDITIONS", "make_cohort", "combinations"]
@@ -203,33 +202,6 @@ def combinations(p: dict, c: float) -> dict:
     return out
 
 
-_UNITS = {
-    "E_Pa": "Pa",
-    "eta_Pa_s": "Pa s",
-    "gamma_Pa_s_per_um2": "Pa s/um^2",
-    "sigma_act_Pa": "Pa",
-    "sigma_rel_Pa": "Pa",
-    "sigma_out_Pa": "Pa",
-    "tau_act_s": "s",
-    "tau_rel_s": "s",
-    "tau_s": "s",
-    "ell_um": "um",
-    "lp_um": "um",
-    "L_um": "um",
-    "l0_um": "um",
-    "width_um": "um",
-}
-
-
-def _unit(name: str) -> str:
-    base = name.rsplit("_", 1)[0] if name[-1].isdigit() else name
-    if base.endswith("_um2_per_s"):
-        return "um^2/s"
-    if base.endswith("_c_eta_per_s"):
-        return "1/s"
-    return _UNITS.get(base, "")
-
-
 def _write_zip(path: Path, rois: list) -> None:
     """An ImageJ RoiSet.zip with fixed timestamps (bit-for-bit reproducible)."""
     buf = io.BytesIO()
@@ -261,20 +233,8 @@ def _kymograph_cell(
     p["sigma_rel_Pa"] = 0.0 if rel is None else p["sigma_act_Pa"] * rel.draw(rng)
     L = float(np.round(rng.uniform(*spec.L_range_um), 1))
     l0 = spec.l0_um
-    bar = MaxwellBar(
-        "glass",
-        E_Pa=p["E_Pa"],
-        eta_Pa_s=p["eta_Pa_s"],
-        gamma_Pa_s_per_um2=p["gamma_Pa_s_per_um2"],
-        L_um=L,
-        l0_um=l0,
-    )
     t_on, t_off = spec.pulse_s
-    prot = StressProtocol(
-        p["sigma_out_Pa"],
-        (Pulse(t_on, t_off, p["sigma_act_Pa"], p["tau_act_s"], p["tau_rel_s"], p["sigma_rel_Pa"]),),
-        spec.kymograph_history_s,
-    )
+    bar, prot = build_model(p, "kymograph", L, l0, (spec.pulse_s,), spec.kymograph_history_s)
     # material points: the marked ones stratified on both sides, the others anywhere
     half = spec.n_paths // 2
     lo, hi = l0 + 1.0, L - 2.0
@@ -367,24 +327,15 @@ def _energy_cell(
         "sigma_out_Pa": tr.sigma_out_Pa.draw(rng),
         "lp_um": tr.lp_um,
     }
-    pulses = []
-    for i, (t_on, t_off) in enumerate(spec.energy_pulses, start=1):
+    for i in range(1, len(spec.energy_pulses) + 1):
         sa, ta, tr_ = tr.sigma_act_Pa.draw(rng), tr.tau_act_s.draw(rng), tr.tau_rel_s.draw(rng)
         p[f"sigma_act_Pa_{i}"], p[f"tau_act_s_{i}"], p[f"tau_rel_s_{i}"] = sa, ta, tr_
-        pulses.append(Pulse(t_on, t_off, sa, ta, tr_))
     L = float(np.round(rng.uniform(*spec.L_range_um), 1))
     l0 = float(np.round(L * math.sqrt(rng.uniform(*spec.area_fraction)), 2))
     width = float(np.round(rng.uniform(*spec.width_range_um), 1))
-    bar = MaxwellBar(
-        "substrate",
-        E_Pa=E,
-        eta_Pa_s=p["eta_Pa_s"],
-        lp_um=tr.lp_um,
-        width_um=width,
-        L_um=L,
-        l0_um=l0,
+    bar, prot = build_model(
+        p, "strain_energy", L, l0, tuple(spec.energy_pulses), spec.energy_history_s, width
     )
-    prot = StressProtocol(p["sigma_out_Pa"], tuple(pulses), spec.energy_history_s)
     t = np.arange(spec.energy_dt_s, spec.energy_record_s + spec.energy_dt_s / 2, spec.energy_dt_s)
     sol = simulate(bar, prot, Request(t_s=t, strain_energy=True), "exact", SolverOptions(tol=1e-9))
     w = sol.strain_energy_pJ
@@ -414,7 +365,7 @@ def _energy_cell(
         notes="synthetic",
     )
     truth_vals = {**p, "tau_s": tau, "L_um": L, "l0_um": l0, "width_um": width}
-    for i in range(1, len(pulses) + 1):
+    for i in range(1, len(spec.energy_pulses) + 1):
         truth_vals[f"sigma_act_sq_over_E_Pa_{i}"] = p[f"sigma_act_Pa_{i}"] ** 2 / E
     truth_vals["sigma_out_sq_over_E_Pa"] = p["sigma_out_Pa"] ** 2 / E
     return row, truth_vals
@@ -461,7 +412,7 @@ def make_cohort(
                     scene=scene,
                     parameter=name,
                     value=float(value),
-                    unit=_unit(name),
+                    unit=unit_of(name),
                 )
             )
     sheet.parent.mkdir(parents=True, exist_ok=True)

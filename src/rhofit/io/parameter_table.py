@@ -1,53 +1,24 @@
 """The parameter table (``config/parameters.tsv``): PEtab-like, one row per parameter and scene.
 
 Columns: ``parameter_id, scene, scale (log10 | lin), lower, upper, nominal, estimate (0 | 1),
-unit, description``. Parameter ids are the keys of ``rhofit simulate``'s P.yaml; the
+unit, description``. Parameter ids are those of the registry
+(:mod:`rhofit.models.parameters`), the keys of ``rhofit simulate``'s P.yaml; the
 strain-energy pulse parameters apply to every pulse. Optional nuisance terms
-(:data:`NUISANCE_IDS`) may be listed: they are linear, signed, solved inside the objective
+(``NUISANCE_IDS``) may be listed: they are linear, signed, solved inside the objective
 (scale ``lin``, fitted with estimate 1), and a table without them does not fit them.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 from rhofit.io.errors import InputError
 from rhofit.io.tables import csv_rows, read_text_checked
+from rhofit.models.parameters import NUISANCE_IDS, PARAMETER_IDS, ParameterSpec
 
-__all__ = [
-    "ParameterSpec",
-    "read_parameter_table",
-    "KYMOGRAPH_IDS",
-    "ENERGY_IDS",
-    "PULSE_IDS",
-    "NUISANCE_IDS",
-]
+__all__ = ["read_parameter_table"]
 
-KYMOGRAPH_IDS = (
-    "E_Pa",
-    "eta_Pa_s",
-    "gamma_Pa_s_per_um2",
-    "sigma_act_Pa",
-    "sigma_rel_Pa",
-    "sigma_out_Pa",
-    "tau_act_s",
-    "tau_rel_s",
-)
-ENERGY_IDS = (
-    "E_Pa",
-    "eta_Pa_s",
-    "sigma_out_Pa",
-    "sigma_act_Pa",
-    "tau_act_s",
-    "tau_rel_s",
-    "sigma_rel_Pa",
-    "lp_um",
-)
-PULSE_IDS = ("sigma_act_Pa", "tau_act_s", "tau_rel_s", "sigma_rel_Pa")
-#: optional nuisance terms per scene: a linear baseline drift of the strain energy (pJ/h)
-NUISANCE_IDS = {"kymograph": (), "strain_energy": ("drift_pJ_per_h",)}
 _COLUMNS = (
     "parameter_id",
     "scene",
@@ -59,19 +30,6 @@ _COLUMNS = (
     "unit",
     "description",
 )
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    parameter_id: str
-    scene: str
-    scale: str
-    lower: float
-    upper: float
-    nominal: float
-    estimate: bool
-    unit: str = ""
-    description: str = ""
 
 
 def read_parameter_table(path: str | Path) -> dict[str, dict[str, ParameterSpec]]:
@@ -87,8 +45,8 @@ def read_parameter_table(path: str | Path) -> dict[str, dict[str, ParameterSpec]
         raise InputError(path, f"missing column(s) {', '.join(missing)}", header_line)
     table: dict[str, dict[str, ParameterSpec]] = {"kymograph": {}, "strain_energy": {}}
     known = {
-        "kymograph": KYMOGRAPH_IDS + NUISANCE_IDS["kymograph"],
-        "strain_energy": ENERGY_IDS + NUISANCE_IDS["strain_energy"],
+        "kymograph": PARAMETER_IDS["kymograph"] + NUISANCE_IDS["kymograph"],
+        "strain_energy": PARAMETER_IDS["strain_energy"] + NUISANCE_IDS["strain_energy"],
     }
     for n, r in rows[1:]:
         rec = dict(zip(header, (v.strip() for v in r), strict=False))

@@ -1,0 +1,58 @@
+"""Run time of one cell's fit (multistart, profiles, total) and its evaluations, per scene.
+
+Run by hand (not a test):  python bench/bench_fit.py [--cells 3T3_k01,3T3_s01,...] [--repeats 1]
+Fits cells of the shipped cohort with the config's fit options and prints a markdown table
+of medians per scene: multistart time, profile time, total, objective evaluations, and the
+cost of one evaluation. The machine is shared and noisy: compare two versions of the code in
+one run (``PYTHONPATH=<other tree>/src python bench/bench_fit.py``), as ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+from pathlib import Path
+
+import yaml
+
+from rhofit.fit.cell import fit_cell
+from rhofit.fit.optimize import fit_options
+from rhofit.io.cells import read_cell_data
+from rhofit.io.parameter_table import read_parameter_table
+from rhofit.io.sheet import read_cell_sheet
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = "3T3_k01,zyxin_null_k02,rescue_k03,3T3_s01,3T3_s02"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cells", default=DEFAULT)
+    ap.add_argument("--repeats", type=int, default=1)
+    args = ap.parse_args()
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    table = read_parameter_table(ROOT / "config" / "parameters.tsv")
+    options = fit_options(cfg["fit"])
+    cells = {c.cell_id: c for c in read_cell_sheet(ROOT / "config" / "cells.tsv", root=ROOT)}
+    rows = {}
+    for cid in args.cells.split(","):
+        record = read_cell_data(cells[cid]).record
+        for _ in range(args.repeats):
+            m = fit_cell(record, table, options).meta
+            rows.setdefault(record.scene, []).append(m)
+            print(f"{cid}: {m['status']}, {m['time_fit_s']:.2f} + {m['time_profiles_s']:.2f} s, "
+                  f"{m['nfev']} evaluations", flush=True)  # fmt: skip
+    print("\n| scene | cells | multistart s | profiles s | total s | evaluations | ms/eval |")
+    print("|---|---|---|---|---|---|---|")
+    for scene, ms in rows.items():
+
+        def med(key, ms=ms):
+            return statistics.median(m[key] for m in ms)
+
+        per = statistics.median(1e3 * m["time_total_s"] / m["nfev"] for m in ms)
+        print(f"| {scene} | {len(ms)} | {med('time_fit_s'):.2f} | {med('time_profiles_s'):.2f} "
+              f"| {med('time_total_s'):.2f} | {med('nfev'):.0f} | {per:.2f} |")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
