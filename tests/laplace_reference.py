@@ -8,9 +8,19 @@ ODE in x,
     (\tau s\, l_p^2 + \ell^2)\,\hat\Sigma'' - (1 + \tau s)\,\hat\Sigma
         = -(1 + \tau s)\,\hat\sigma_m,
 
+and for any rheology of :mod:`rhofit.models.rheology`, with its complex modulus
+:math:`E^*(s) = 1/J(s)` written here from the constitutive laws (not from the solver's
+series form), :math:`\hat\Sigma - \hat\sigma_m = c E^*(s)\,\hat\varepsilon` and
+:math:`\hat\varepsilon = (1/kN + 1/(\gamma s))\,\hat\Sigma''` give
+
+.. math::
+
+    \frac{c}{J(s)}\Big(\frac{1}{kN} + \frac{1}{\gamma s}\Big)\hat\Sigma'' - \hat\Sigma
+        = -\hat\sigma_m ,
+
 solved exactly with cosh/sinh on [0, l0] and [l0, L] (continuity of the stress and its
-gradient at l0, symmetry at 0, the end condition at L). The time functions of the protocol
-are sums of switched exponentials :math:`H(t - t_j) e^{-\mu_j (t - t_j)}`; each is inverted
+gradient at l0, symmetry at 0, the end condition at L). The displacement is
+:math:`\hat u = (J(s)/c)(\hat S - \hat M)`. The time functions of the protocol are sums of switched exponentials :math:`H(t - t_j) e^{-\mu_j (t - t_j)}`; each is inverted
 numerically with the fixed Talbot contour (Abate and Valkó 2004) at :math:`t - t_j > 0`.
 Nothing here shares code with the modal ``exact`` solver or the finite elements.
 """
@@ -41,6 +51,40 @@ def switched_terms(protocol: StressProtocol) -> list[tuple[float, float, float, 
     return terms
 
 
+def modulus(bar, s: np.ndarray) -> np.ndarray:
+    """Complex modulus E*(s) (seed units, without c) from each rheology's law."""
+    rheology = getattr(bar, "rheology", "maxwell")
+    E = bar.E_Pa
+    if rheology == "elastic":
+        return E + 0.0 * s
+    if rheology == "kelvin_voigt":
+        return E + bar.eta_Pa_s * s
+    if rheology == "maxwell":
+        return bar.eta_Pa_s * s / (1.0 + bar.tau_s * s)
+    if rheology == "sls":  # spring E_inf beside the Maxwell element (E, eta)
+        return bar.E_inf_Pa + bar.eta_Pa_s * s / (1.0 + bar.eta_Pa_s / E * s)
+    if rheology == "burgers":  # Maxwell (E, eta) in series with Kelvin-Voigt (E2, eta2)
+        return 1.0 / (1.0 / E + 1.0 / (bar.eta_Pa_s * s) + 1.0 / (bar.E2_Pa + bar.eta2_Pa_s * s))
+    raise ValueError(rheology)
+
+
+def _wavenumber(bar, s: np.ndarray) -> np.ndarray:
+    """k(s) of the cosh/sinh solutions: the Maxwell formula, or the general one."""
+    if getattr(bar, "rheology", "maxwell") == "maxwell":
+        tau, lp, ell = bar.tau_s, bar.penetration_length_um, bar.ell_um
+        return np.sqrt((1 + tau * s) / (tau * s * lp**2 + ell**2))
+    inv_kn = 1.0 / bar.kN if bar.has_springs else 0.0
+    inv_gamma = 1.0 / bar.gamma_Pa_s_per_um2 if bar.has_friction else 0.0
+    return np.sqrt(modulus(bar, s) ** -1 / (bar.c * (inv_kn + inv_gamma / s)))
+
+
+def _creep(bar, s: np.ndarray) -> np.ndarray:
+    """J(s)/c, the transfer from S - M to u."""
+    if getattr(bar, "rheology", "maxwell") == "maxwell":
+        return (bar.tau_s + 1.0 / s) / (bar.c * bar.eta_Pa_s)
+    return 1.0 / (bar.c * modulus(bar, s))
+
+
 def _laplace_fields(bar: MaxwellBar, s: np.ndarray, shape: str, x: np.ndarray):
     """Transforms of S - M and of the stress gradient for a unit step of the given shape.
 
@@ -48,10 +92,9 @@ def _laplace_fields(bar: MaxwellBar, s: np.ndarray, shape: str, x: np.ndarray):
     Sigma = c_out + P e^{-k(x - l0)} + Q e^{-k(L - x)}; with Re k >= 0 every exponential is
     bounded, so the 3 x 3 system for (A, P, Q) is well conditioned for any k L.
     """
-    tau, lp, ell = bar.tau_s, bar.penetration_length_um, bar.ell_um
     L, l0 = bar.L_um, bar.l0_um
     c_in, c_out = (1.0, 1.0) if shape == "all" else (1.0, 0.0)
-    k = np.sqrt((1 + tau * s) / (tau * s * lp**2 + ell**2))
+    k = _wavenumber(bar, s)
     k = np.where(k.real < 0, -k, k)
     e2 = np.exp(-2 * k * l0)
     E = np.exp(-k * (L - l0))
@@ -95,8 +138,6 @@ def _talbot(fhat, T: float, m: int = 32) -> np.ndarray:
 
 def reference(bar: MaxwellBar, protocol: StressProtocol, t: np.ndarray, x: np.ndarray):
     """Displacement u (n_t, n_x) at x >= 0 and strain energy W(t) in pJ (None on glass)."""
-    ceta = bar.c * bar.eta_Pa_s
-    tau = bar.tau_s
     xq, wq = np.polynomial.legendre.leggauss(64)
     # Gauss points on [0, l0] and [l0, L] for the energy integral
     L, l0 = bar.L_um, bar.l0_um
@@ -114,7 +155,7 @@ def reference(bar: MaxwellBar, protocol: StressProtocol, t: np.ndarray, x: np.nd
 
             def fu(s, shape=shape, mu=mu):
                 smm, _ = _laplace_fields(bar, s, shape, x)
-                return ((tau + 1.0 / s) / (s + mu))[:, None] * smm / ceta
+                return (_creep(bar, s) / (s + mu))[:, None] * smm
 
             u[i] += c * _talbot(fu, T)
             if bar.has_springs:

@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 from rhofit.models._checks import require_choice, require_positive
 
@@ -178,9 +179,11 @@ class MaxwellBar(MaxwellMaterial):
     ``lp_um`` or ``kN_Pa_per_um2`` (exactly one) and ``width_um`` are required by ``substrate``
     and ``full`` and forbidden in ``glass``. ``height_um`` (cell height, default 1 µm, the seed's
     system height h) converts the 1D spring energy into an energy; see :meth:`energy_factor`.
-    A parameter the scene does not use raises ``ValueError`` naming it.
+    A parameter the scene does not use raises ``ValueError`` naming it. The other rheologies
+    of the same bar are in :mod:`rhofit.models.rheology`.
     """
 
+    rheology: ClassVar[str] = "maxwell"
     scene: str
     E_Pa: float
     eta_Pa_s: float

@@ -1,4 +1,8 @@
-"""Solvers of the 1D active Maxwell bar, all with one interface.
+"""Solvers of the 1D active bar, all with one interface.
+
+``exact`` solves every rheology of :mod:`rhofit.models.rheology` (the Maxwell bar with
+:mod:`rhofit.solvers.exact`, the others with :mod:`rhofit.solvers.rheology`); the finite
+elements and the seed's scheme solve the Maxwell bar only and refuse the others.
 
 >>> import numpy as np
 >>> from rhofit import MaxwellBar, StressProtocol, Pulse
@@ -20,15 +24,18 @@ from rhofit.models.protocol import StressProtocol
 from rhofit.solvers.base import NonFiniteSolutionError, Request, Solution, SolverOptions
 from rhofit.solvers.exact import TruncationError, solve_exact
 from rhofit.solvers.fe import solve_fe
+from rhofit.solvers.rheology import RheologyField, solve_rheology
 from rhofit.solvers.seed import solve_seed
 
 __all__ = [
     "SOLVERS",
     "NonFiniteSolutionError",
+    "RheologyField",
     "Request",
     "Solution",
     "SolverOptions",
     "TruncationError",
+    "modal_field",
     "simulate",
 ]
 
@@ -42,8 +49,14 @@ def simulate(
     solver: str = "fe-bdf2",
     options: SolverOptions | None = None,
 ) -> Solution:
-    """Solve the 1D active Maxwell bar with one of :data:`SOLVERS`."""
+    """Solve the 1D active bar with one of :data:`SOLVERS`.
+
+    ``bar``: a :class:`~rhofit.models.bar.MaxwellBar` or any bar of
+    :mod:`rhofit.models.rheology`; only ``exact`` solves rheologies other than Maxwell.
+    """
     if solver == "exact":
+        if getattr(bar, "rheology", "maxwell") != "maxwell":
+            return solve_rheology(bar, protocol, request, options)
         return solve_exact(bar, protocol, request, options)
     if solver == "fe-bdf1":
         return solve_fe(bar, protocol, request, options, order=1)
@@ -53,3 +66,19 @@ def simulate(
         return solve_seed(bar, protocol, request, options)
     msg = f"solver must be one of {', '.join(SOLVERS)}; got {solver!r}"
     raise ValueError(msg)
+
+
+def modal_field(bar, protocol: StressProtocol, t_s, probe_x_um, options=None):
+    """The exact solution at fixed times as a field of material points, any rheology.
+
+    :class:`~rhofit.solvers.exact.ModalField` for the Maxwell bar,
+    :class:`~rhofit.solvers.rheology.RheologyField` otherwise (the same interface). The
+    displacement is linear in the stresses: a field of ``StressProtocol(1.0, ...)`` is the
+    unit response to sigma_out, one with unit pulses that to sigma_act (as the kymograph fit
+    builds them), for every rheology.
+    """
+    from rhofit.solvers.exact import ModalField
+
+    if getattr(bar, "rheology", "maxwell") == "maxwell":
+        return ModalField(bar, protocol, t_s, probe_x_um, options)
+    return RheologyField(bar, protocol, t_s, probe_x_um, options)

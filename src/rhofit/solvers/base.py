@@ -47,6 +47,7 @@ __all__ = [
     "NonFiniteSolutionError",
     "motor_stress_integrals",
     "check_history",
+    "require_maxwell",
 ]
 
 
@@ -240,5 +241,16 @@ def check_history(bar: MaxwellBar, protocol: StressProtocol) -> None:
             f"{bar.scene} scene has none (a Maxwell fluid on springs creeps for ever: the "
             "strain energy keeps growing); give a finite history_s in s, e.g. the time the "
             "cell has been adhered before the record"
+        )
+        raise ValueError(msg)
+
+
+def require_maxwell(bar, solver: str) -> None:
+    """Refuse a bar of another rheology than Maxwell in a solver that only knows Maxwell."""
+    rheology = getattr(bar, "rheology", "maxwell")
+    if rheology != "maxwell":
+        msg = (
+            f"solver {solver!r} solves the Maxwell bar only, not the {rheology} bar; use "
+            "solver='exact', which solves every rheology"
         )
         raise ValueError(msg)

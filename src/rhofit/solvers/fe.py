@@ -53,6 +53,7 @@ from rhofit.solvers.base import (
     SolverOptions,
     check_history,
     motor_stress_integrals,
+    require_maxwell,
 )
 from rhofit.solvers.grid import (
     GRADING,
@@ -112,6 +113,7 @@ def solve_fe(
     order: int = 2,
 ) -> Solution:
     """Solve with P1 elements and BDF of ``order`` 1 or 2; see the module docstring."""
+    require_maxwell(bar, f"fe-bdf{order}")
     options = options or SolverOptions()
     request.check_against(bar)
     check_history(bar, protocol)

@@ -44,7 +44,13 @@ from scipy.linalg import lapack
 
 from rhofit.models.bar import PJ_PER_PA_UM3, MaxwellBar
 from rhofit.models.protocol import StressProtocol
-from rhofit.solvers.base import NonFiniteSolutionError, Request, Solution, SolverOptions
+from rhofit.solvers.base import (
+    NonFiniteSolutionError,
+    Request,
+    Solution,
+    SolverOptions,
+    require_maxwell,
+)
 from rhofit.solvers.grid import (
     GRADING,
     default_resolution,
@@ -66,6 +72,7 @@ def solve_seed(
     options: SolverOptions | None = None,
 ) -> Solution:
     """Run the seed's semi-explicit scheme; see the module docstring."""
+    require_maxwell(bar, "seed")
     options = options or SolverOptions()
     request.check_against(bar)
     if not protocol.starts_at_rest:
