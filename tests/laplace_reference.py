@@ -20,7 +20,8 @@ series form), :math:`\hat\Sigma - \hat\sigma_m = c E^*(s)\,\hat\varepsilon` and
 
 solved exactly with cosh/sinh on [0, l0] and [l0, L] (continuity of the stress and its
 gradient at l0, symmetry at 0, the end condition at L). The displacement is
-:math:`\hat u = (J(s)/c)(\hat S - \hat M)`. The time functions of the protocol are sums of switched exponentials :math:`H(t - t_j) e^{-\mu_j (t - t_j)}`; each is inverted
+:math:`\hat u = (J(s)/c)(\hat S - \hat M)`. The time functions of the protocol are sums
+of switched exponentials :math:`H(t - t_j) e^{-\mu_j (t - t_j)}`; each is inverted
 numerically with the fixed Talbot contour (Abate and Valkó 2004) at :math:`t - t_j > 0`.
 Nothing here shares code with the modal ``exact`` solver or the finite elements.
 """
