@@ -4,7 +4,9 @@
   10 material paths x 13 marked points (the seed's kymograph marking).
 * :func:`strain_energy_problem`: substrate scene, three pulses, a trace of 360 samples.
 * :func:`stiff_cases`: each problem pushed to an extreme (τ ≪ Δt, τ ≫ record, ℓ ≪ h, ℓ ≫ L,
-  l_p ≪ h, l_p ≫ L, step-like activation, the σ_out step at t = 0, stresses 1 Pa … 1 MPa).
+  l_p ≪ h, l_p ≫ L, step-like activation, the σ_out step at t = 0, stresses 1 Pa … 1 MPa),
+  for the Maxwell bar or, with ``rheology``, the same cases for another rheology
+  (:func:`as_rheology`: the problem's bar with that rheology's added elements).
 
 The observable of a problem is the displacement of the marked points (glass) or the strain
 energy (substrate); errors are relative to the largest magnitude of the exact observable.
@@ -20,6 +22,7 @@ import numpy as np
 
 from rhofit.models.bar import MaxwellBar
 from rhofit.models.protocol import Pulse, StressProtocol
+from rhofit.models.rheology import make_bar
 from rhofit.solvers import NonFiniteSolutionError, Request, Solution, SolverOptions, simulate
 
 __all__ = [
@@ -27,6 +30,8 @@ __all__ = [
     "kymograph_problem",
     "strain_energy_problem",
     "stiff_cases",
+    "as_rheology",
+    "RHEOLOGY_TIMES",
     "observable",
     "relative_error",
     "timed",
@@ -47,6 +52,10 @@ class Problem:
     protocol: StressProtocol
     request: Request
     note: str = ""
+
+    @property
+    def rheology(self) -> str:
+        return getattr(self.bar, "rheology", "maxwell")
 
     @property
     def observable(self) -> str:
@@ -100,9 +109,47 @@ def _fast_pulses(prot: StressProtocol, tau: float) -> StressProtocol:
     return StressProtocol(prot.sigma_out_Pa, pulses)
 
 
-def stiff_cases() -> list[Problem]:
-    """The extreme cases of the verification report, on both observables."""
+#: the added elements of each rheology relative to the Maxwell bar (E, eta): Kelvin-Voigt
+#: retardation time, SLS parallel spring as a fraction of E, Burgers' Kelvin-Voigt element
+RHEOLOGY_TIMES = {"kelvin_voigt_s": 300.0, "sls_E_inf": 0.2, "burgers_E2": 0.5, "burgers_s": 300.0}
+
+
+def as_rheology(bar: MaxwellBar, rheology: str):
+    """The Maxwell ``bar`` as a bar of ``rheology`` with the same scene and geometry.
+
+    elastic: E; kelvin_voigt: E and eta = E x 300 s; sls: the Maxwell element and
+    E_inf = 0.2 E; burgers: the Maxwell element in series with E2 = 0.5 E,
+    eta2 = E2 x 300 s (:data:`RHEOLOGY_TIMES`). The springs keep their kN.
+    """
+    if rheology == "maxwell":
+        return bar
+    f = {k.name: getattr(bar, k.name) for k in dataclasses.fields(bar)}
+    if bar.has_springs:
+        f["kN_Pa_per_um2"], f["lp_um"] = bar.kN, None
+    scene, E = f.pop("scene"), bar.E_Pa
+    r = RHEOLOGY_TIMES
+    if rheology == "elastic":
+        f.pop("eta_Pa_s")
+    elif rheology == "kelvin_voigt":
+        f["eta_Pa_s"] = E * r["kelvin_voigt_s"]
+    elif rheology == "sls":
+        f["E_inf_Pa"] = r["sls_E_inf"] * E
+    elif rheology == "burgers":
+        f["E2_Pa"] = r["burgers_E2"] * E
+        f["eta2_Pa_s"] = f["E2_Pa"] * r["burgers_s"]
+    return make_bar(rheology, scene, **f)
+
+
+def stiff_cases(rheology: str = "maxwell") -> list[Problem]:
+    """The extreme cases of the verification report, on both observables.
+
+    ``rheology``: the same cases for the bar of another rheology (:func:`as_rheology`);
+    the E and eta of a case scale those of that bar.
+    """
     k, s = kymograph_problem(), strain_energy_problem()
+    if rheology != "maxwell":
+        k = dataclasses.replace(k, bar=as_rheology(k.bar, rheology))
+        s = dataclasses.replace(s, bar=as_rheology(s.bar, rheology))
     kb, sb = k.bar, s.bar
     out = [
         _with(k, "kymograph", "baseline (3T3 glass fit)"),
@@ -121,7 +168,9 @@ def stiff_cases() -> list[Problem]:
                 p,
                 f"{tag}/elastic",
                 "tau >> record: eta x 1e4",
-                bar=dataclasses.replace(b, eta_Pa_s=b.eta_Pa_s * 1e4),
+                bar=dataclasses.replace(b, eta_Pa_s=b.eta_Pa_s * 1e4)
+                if hasattr(b, "eta_Pa_s")
+                else b,
             ),
             _with(
                 p,
@@ -158,8 +207,18 @@ def stiff_cases() -> list[Problem]:
             "gamma x 1e-4: ell = 3500 um",
             bar=dataclasses.replace(kb, gamma_Pa_s_per_um2=kb.gamma_Pa_s_per_um2 * 1e-4),
         ),
-        _with(s, "strain_energy/lp<<h", "lp = 0.01 um", bar=dataclasses.replace(sb, lp_um=0.01)),
-        _with(s, "strain_energy/lp>>L", "lp = 1000 um", bar=dataclasses.replace(sb, lp_um=1e3)),
+        _with(
+            s,
+            "strain_energy/lp<<h",
+            "lp = 0.01 um",
+            bar=dataclasses.replace(sb, lp_um=0.01, kN_Pa_per_um2=None),
+        ),
+        _with(
+            s,
+            "strain_energy/lp>>L",
+            "lp = 1000 um",
+            bar=dataclasses.replace(sb, lp_um=1e3, kN_Pa_per_um2=None),
+        ),
         _with(
             k,
             "kymograph/t0-step",

@@ -5,7 +5,11 @@ Writes to ``out``:
 * ``work_precision.parquet``: problem, solver, n_elements, dt_s, tol, modes, error, time_s
   (minimum of the repeats) for a sweep of resolutions; ``work_precision.png/.svg``.
 * ``stiff_cases.parquet``: case, note, solver, resolution (``default`` or ``fixed`` =
-  100 elements, dt = 10 s), bounded, oscillates, error, time_s; ``stiff_cases.png/.svg``.
+  100 elements, dt = 10 s), bounded, oscillates, error, time_s, rheology;
+  ``stiff_cases.png/.svg``. The Maxwell bar with every solver; the other rheologies
+  (:data:`~rhofit.models.rheology.RHEOLOGIES`) with ``exact`` only, the one solver that
+  solves them (its error there is its estimated truncation error; the independent check
+  against the Laplace reference is in the tests).
 * ``stability.parquet``: the seed scheme and the implicit solvers for steps around the seed's
   stability bound; ``stability.png/.svg``.
 * ``summary.md``: the numbers the README quotes.
@@ -23,6 +27,7 @@ import pandas as pd
 
 from rhofit.io.tables import write_parquet
 from rhofit.models.protocol import StressProtocol
+from rhofit.models.rheology import RHEOLOGIES
 from rhofit.solvers import Request, SolverOptions
 from rhofit.verification.bar import (
     Problem,
@@ -119,11 +124,25 @@ def _oscillates(problem: Problem, sol, ref) -> bool:
     return bool(np.any(turns(a) > turns(b)))
 
 
-def stiff_table(repeats: int = 3) -> pd.DataFrame:
-    """Every stiff case with every solver, at the default and at a fixed resolution."""
+def stiff_table(repeats: int = 3, rheologies: tuple[str, ...] = RHEOLOGIES) -> pd.DataFrame:
+    """Every stiff case with every solver, at the default and at a fixed resolution.
+
+    The Maxwell bar with every solver; the other ``rheologies`` with ``exact`` only.
+    """
+    tables = []
+    for rheology in rheologies:
+        table = _stiff_rows(stiff_cases(rheology), repeats, maxwell=rheology == "maxwell")
+        table["rheology"] = rheology
+        tables.append(table)
+    return pd.concat(tables, ignore_index=True)
+
+
+def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool) -> pd.DataFrame:
     rows = []
-    for case in stiff_cases():
+    for case in cases:
         ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=1e-8), repeats=1)
+        if ref is None and not maxwell:  # no elastic part summed in closed form: 1e-6
+            ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=1e-6), repeats=1)
         if ref is None:
             rows.append(
                 dict(
@@ -153,7 +172,7 @@ def stiff_table(repeats: int = 3) -> pd.DataFrame:
             )
         )
         scale = np.max(np.abs(observable(case, ref)))
-        for solver in FE_SOLVERS:
+        for solver in FE_SOLVERS if maxwell else ():
             for label, opts in (("default", None), ("fixed", FIXED)):
                 sol, t, msg = timed(case, solver, opts, repeats)
                 if sol is None:
@@ -281,7 +300,7 @@ def _plots(out: Path, wp: pd.DataFrame, st: pd.DataFrame, stab: pd.DataFrame) ->
         fig.savefig(out / f"work_precision.{ext}", dpi=150)
     plt.close(fig)
 
-    sub = st[st.solver != "exact"].copy()
+    sub = st[(st.solver != "exact") & (st.rheology == "maxwell")].copy()
     sub["label"] = sub.solver + " / " + sub.resolution
     piv = sub.pivot_table(index="case", columns="label", values="error", aggfunc="first")
     piv = piv.reindex([c.name for c in stiff_cases()])
@@ -346,6 +365,16 @@ def _summary(wp: pd.DataFrame, st: pd.DataFrame, stab: pd.DataFrame) -> str:
         lines.append(
             f"| {solver} / {res} | {int(grp.bounded.sum())}/{len(grp)} | "
             f"{int(grp.oscillates.sum())} | {worst:.1e} |"
+        )
+    lines += ["", "## Stiff cases of every rheology: the exact solver", ""]
+    lines.append("| rheology | cases solved | largest estimated error | most modes | slowest |")
+    lines.append("|---|---|---|---|---|")
+    ex = st[st.solver == "exact"]
+    for rheology, grp in ex.groupby("rheology", sort=False):
+        modes = grp.resolution.str.extract(r"(\d+) modes")[0].astype(float)
+        lines.append(
+            f"| {rheology} | {int(grp.bounded.sum())}/{len(grp)} | {grp.error.max():.1e} | "
+            f"{int(modes.max())} | {grp.time_s.max() * 1e3:.0f} ms |"
         )
     lines += ["", "## Seed scheme across its stability bound (substrate, tau = 5.4 s)", ""]
     piv = stab.pivot_table(index="dt_over_bound", columns="solver", values="error")
