@@ -58,3 +58,13 @@ def test_as_rheology_keeps_scene_and_springs():
         assert b.rheology == rheology and b.scene == "glass" and b.L_um == k.bar.L_um
     s = stiff_cases("sls")[1].bar
     assert s.kN == pytest.approx(stiff_cases()[1].bar.kN, rel=1e-15)
+
+
+def test_stiff_table_has_a_rheology_column():
+    from rhofit.verification.report import stiff_table
+
+    st = stiff_table(repeats=1, rheologies=("elastic",))
+    assert {"case", "note", "solver", "resolution", "bounded", "error", "rheology"} <= set(st)
+    assert set(st.solver) == {"exact"} and set(st.rheology) == {"elastic"}
+    assert len(st) == len(stiff_cases("elastic")) and st.bounded.all()
+    assert (st.error <= 1e-6).all()

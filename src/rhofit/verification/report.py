@@ -28,7 +28,7 @@ import pandas as pd
 from rhofit.io.tables import write_parquet
 from rhofit.models.protocol import StressProtocol
 from rhofit.models.rheology import RHEOLOGIES
-from rhofit.solvers import Request, SolverOptions
+from rhofit.solvers import Request, SolverOptions, TruncationError
 from rhofit.verification.bar import (
     Problem,
     kymograph_problem,
@@ -140,8 +140,12 @@ def stiff_table(repeats: int = 3, rheologies: tuple[str, ...] = RHEOLOGIES) -> p
 def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool) -> pd.DataFrame:
     rows = []
     for case in cases:
-        ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=1e-8), repeats=1)
-        if ref is None and not maxwell:  # no elastic part summed in closed form: 1e-6
+        try:
+            ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=1e-8), repeats=1)
+        except TruncationError:
+            if maxwell:
+                raise
+            # no elastic part summed in closed form (l_p << h): 1e-6 within 2^18 modes
             ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=1e-6), repeats=1)
         if ref is None:
             rows.append(
