@@ -73,6 +73,15 @@ fit:
   # what traction-force microscopy sees: W l_sub^2 / l_p^2 with seed eq. 1.26-1.27)
   strain_energy: coupling
 
+comparison:
+  # Which rheology do the data support? Each cell of these scenes is fitted with each of these
+  # rheologies (rhofit.fit.compare; the Maxwell row is the cell's fit): log-likelihood, AICc,
+  # BIC, Akaike weights, nested likelihood ratios, backflow ratios (docs/rheologies.md).
+  # Strain-energy traces are left out by default: the solver of the non-Maxwell rheologies
+  # on springs is 17-55x slower than the Maxwell one (it lacks the closed-form elastic part).
+  models: [elastic, kelvin_voigt, sls, maxwell, burgers]
+  scenes: [kymograph]
+
 verification:
   # true: a coarse sweep of resolutions (seconds); false: the full sweep of the report (~1 min)
   quick: false

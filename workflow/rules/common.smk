@@ -29,6 +29,7 @@ if not _SOURCE.is_dir():
 CODE = {kind: source_hash(parts, _SOURCE if _SOURCE.is_dir() else None)
         for kind, parts in CODE_PARTS.items()}
 ENERGY_CELLS = [cid for cid, c in CELLS.items() if c.scene == "strain_energy"]
+COMPARE_CELLS = [cid for cid, c in CELLS.items() if c.scene in config["comparison"]["scenes"]]
 TRUTH = config.get("truth", "")
 HAS_TRUTH = bool(TRUTH) and Path(TRUTH).is_file()
 
@@ -138,4 +139,6 @@ def final_outputs():
     out += figure_outputs() + verification_outputs() + twod_outputs() + network_outputs()
     if HAS_TRUTH:
         out += ["results/recovery.parquet", "results/recovery.md"]
+    if COMPARE_CELLS:
+        out += ["results/model_comparison.parquet", "results/figures/model_comparison.png"]
     return out

@@ -55,6 +55,23 @@ properties:
       signal_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
     additionalProperties: false
+  comparison:
+    type: object
+    properties:
+      models:
+        type: array
+        items: {type: string, enum: [elastic, kelvin_voigt, sls, maxwell, burgers]}
+        minItems: 1
+        uniqueItems: true
+        contains: {const: maxwell}
+        description: "the rheologies fitted to each cell (maxwell is the cell's own fit)"
+      scenes:
+        type: array
+        items: {type: string, enum: [kymograph, strain_energy]}
+        uniqueItems: true
+        description: "the scenes whose cells are compared (empty: no comparison)"
+    required: [models, scenes]
+    additionalProperties: false
   verification:
     type: object
     properties:
@@ -133,4 +150,4 @@ properties:
     required: [cell, width_um, spacing_um, background_E, background_eta, record_every_s,
                calibration, background]
     additionalProperties: false
-required: [cells, conditions, fit, verification, synthetic, twod, network]
+required: [cells, conditions, fit, comparison, verification, synthetic, twod, network]

@@ -146,11 +146,16 @@ def multistart(
     options: FitOptions,
     seed: np.random.SeedSequence,
     progress: Callable[[str], None] | None = None,
+    extra_starts: tuple[np.ndarray, ...] = (),
 ) -> tuple[list[StartResult], StartResult, float]:
-    """All starts (sorted by f), the best (restarted once) and the wall time in s."""
+    """All starts (sorted by f), the best (restarted once) and the wall time in s.
+
+    The starts: the nominal point, ``extra_starts`` (e.g. the optimum of a nested model),
+    then ``options.n_starts - 1`` random points around the nominal one.
+    """
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
-    starts = [np.clip(nominal, lo, hi)]
+    starts = [np.clip(nominal, lo, hi)] + [np.clip(x, lo, hi) for x in extra_starts]
     for _ in range(options.n_starts - 1):
         a = np.maximum(lo, nominal - options.start_spread)
         b = np.minimum(hi, nominal + options.start_spread)

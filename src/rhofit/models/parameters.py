@@ -115,6 +115,28 @@ QUANTITIES: dict[str, Quantity] = {
         Quantity("tau_act_s", "s", "tau_act (s)", "parameter", (_K, _S), True),
         Quantity("tau_rel_s", "s", "tau_rel (s)", "parameter", (_K, _S), True),
         Quantity("lp_um", "um", "l_p (um)", "parameter", (_S,)),
+        # the other rheologies' elements (rhofit.models.rheology; fitted by rhofit.fit.compare)
+        Quantity(
+            "E_inf_Pa",
+            "Pa",
+            "E_inf, SLS (Pa)",
+            "parameter",
+            (_K, _S),
+            False,
+            ((_K, 1.0), (_S, 1.0)),
+        ),
+        Quantity(
+            "E2_Pa", "Pa", "E2, Burgers (Pa)", "parameter", (_K, _S), False, ((_K, 1.0), (_S, 1.0))
+        ),
+        Quantity(
+            "eta2_Pa_s",
+            "Pa s",
+            "eta2, Burgers (Pa s)",
+            "parameter",
+            (_K, _S),
+            False,
+            ((_K, 1.0), (_S, 1.0)),
+        ),
         Quantity("tau_s", "s", "tau = eta/E (s)", "combination", (_K, _S)),
         Quantity("ell_um", "um", "ell = sqrt(c eta/gamma) (um)", "combination", (_K,)),
         Quantity("diffusivity_um2_per_s", "um^2/s", "c E/gamma (um^2/s)", "combination", (_K,)),

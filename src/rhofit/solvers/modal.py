@@ -250,7 +250,14 @@ def coefficients_fast(
     bconst = (beta * p * tl.sigma_out) + C0[rows][:, None] * (beta * q)
     # d_m per segment (nseg, r, n); the sums over a row's exponentials become one product
     # with a block matrix that holds expm1(-mu T) in the row's segment block
-    D = (beta * q)[None, :, :] * AM[:, :, None] / (lam[None, :, :] - MU[:, :, None])
+    # (the padding of segments with fewer exponentials has amplitude 0: it adds 0, also
+    # when a rate lambda equals the padding's rate 1, which would give 0/0)
+    D = np.divide(
+        (beta * q)[None, :, :] * AM[:, :, None],
+        lam[None, :, :] - MU[:, :, None],
+        out=np.zeros((nseg, r, lam.shape[1])),
+        where=AM[:, :, None] != 0.0,
+    )
     Dsum = D.sum(axis=1)[rows]
     D = D.reshape(nseg * r, -1)
     em_mu = np.expm1(-MU[rows] * T)

@@ -1,0 +1,469 @@
+r"""Which rheology do the data support? The same cell fitted with each rheology of the bar.
+
+Every rheology of :mod:`rhofit.models.rheology` (elastic, Kelvin–Voigt, standard linear
+solid, Maxwell, Burgers) is fitted to the same record with the same error model, the same
+multistart and the same nuisance terms as the Maxwell fit of :mod:`rhofit.fit.cell`; the
+Maxwell row of a comparison is that fit itself (its log-likelihood and number of fitted
+values). Per model:
+
+* ``loglik``: the Gaussian log-likelihood at the optimum, the noise variance profiled out
+  (and, with ``fit.error_model: ar1``, the AR(1) correlation estimated from the model's own
+  residuals, then the optimum refined under it, as in the Maxwell fit);
+* ``n_params``: every fitted value, the reference positions of the paths (kymograph), the
+  noise variance and ρ (``ar1``) included — the same count for every model, so that
+  differences are the models' own;
+* ``aicc = -2 loglik + 2k + 2k(k+1)/(n-k-1)``, ``bic = -2 loglik + k ln n``, Akaike weights
+  :math:`w_m = e^{-\Delta_m/2}/\sum e^{-\Delta/2}` of the AICc differences, and ``best``.
+
+Nested pairs are also compared by the likelihood ratio: elastic ⊂ Kelvin–Voigt ⊂ standard
+linear solid, Maxwell ⊂ standard linear solid (:math:`E_\infty \to 0`), Maxwell ⊂ Burgers;
+the p-value is :math:`\chi^2` with the difference of fitted values as degrees of freedom.
+A boundary limit (:math:`E_\infty = 0`) makes that p conservative (a 50:50 mixture of
+:math:`\chi^2_0` and :math:`\chi^2_1` would halve it).
+
+**Coordinates.** Glass (kymographs): scaling every modulus, viscosity, the friction γ and
+every stress by one factor changes no path (the Maxwell fit's scale choice), so each model
+is fitted in the units of γ: its moduli and viscosities over γ (µm²/s and µm²), the stresses
+over γ (µm²/s, linear: solved inside the objective, as in the Maxwell fit) and the time
+constants of the light; the physical values follow from γ fixed at the parameter table's
+nominal value. Substrate (strain energy): the energy is unchanged when moduli and
+viscosities scale by k and the stresses by √k (with the springs' stiffness kN held), so E is
+fixed at the config's scale value, kN is that of the Maxwell fit (:math:`cE/l_p^2`) for every
+model, and the rest are fitted in log10.
+
+Only the Maxwell model has profile intervals (:mod:`rhofit.fit.cell`); the other models'
+parameters are reported as estimates (``not_profiled``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.stats import chi2
+
+from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
+from rhofit.fit.cell import _loglik, _refit_ar1, cell_history
+from rhofit.fit.coords import STRESSES, Coordinate, friction_name
+from rhofit.fit.energy import EnergyObjective
+from rhofit.fit.kymograph import KymographObjective
+from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart
+from rhofit.fit.record import CellRecord
+from rhofit.models.bar import lame_factor
+from rhofit.models.parameters import ParameterSpec, unit_of
+from rhofit.models.protocol import Pulse, StressProtocol
+from rhofit.models.rheology import RHEOLOGIES, make_bar
+from rhofit.solvers import SolverOptions, modal_field
+
+__all__ = [
+    "RHEOLOGY_PARAMETERS",
+    "NESTED",
+    "ModelFit",
+    "fit_rheology",
+    "comparison_table",
+    "likelihood_ratios",
+    "backflow_ratio",
+    "maxwell_row",
+    "compare_cell",
+]
+
+#: the moduli and viscosities of each rheology (beside the scene's friction or springs)
+RHEOLOGY_PARAMETERS = {
+    "elastic": ("E_Pa",),
+    "kelvin_voigt": ("E_Pa", "eta_Pa_s"),
+    "sls": ("E_Pa", "eta_Pa_s", "E_inf_Pa"),
+    "maxwell": ("E_Pa", "eta_Pa_s"),
+    "burgers": ("E_Pa", "eta_Pa_s", "E2_Pa", "eta2_Pa_s"),
+}
+#: (smaller, larger) nested pairs tested by the likelihood ratio
+NESTED = (
+    ("elastic", "kelvin_voigt"),
+    ("kelvin_voigt", "sls"),
+    ("maxwell", "sls"),
+    ("maxwell", "burgers"),
+)
+#: the parameter table's rows the new moduli and viscosities take their bounds from
+_BOUNDS_FROM = {"E_inf_Pa": "E_Pa", "E2_Pa": "E_Pa", "eta2_Pa_s": "eta_Pa_s"}
+
+
+@dataclass(eq=False)
+class ModelFit:
+    """One rheology's fit of one cell: its optimum, likelihood and fitted curves."""
+
+    model: str
+    loglik: float
+    n_params: int
+    n_points: int
+    f: float
+    rho: float
+    status: str
+    nfev: int
+    phys: dict
+    curves: pd.DataFrame
+
+
+class _Coords:
+    """Log10 coordinates of one rheology's fit (module docstring), the stresses linear."""
+
+    def __init__(self, rheology: str, scene: str, specs: dict, n_pulses: int, scale: float):
+        self.rheology, self.scene, self.specs, self.n = rheology, scene, specs, n_pulses
+        self.c = lame_factor()
+        self.scale_value = scale  # gamma (glass) or E (substrate), physical units
+        self.free_stresses = [s for s in STRESSES if specs[s].estimate]
+        if any(not specs[s].estimate and specs[s].nominal != 0.0 for s in STRESSES):
+            msg = "the rheology comparison needs every stress fitted or fixed at 0"
+            raise ValueError(msg)
+        coords = []
+        moduli = RHEOLOGY_PARAMETERS[rheology]
+        for pid in moduli:
+            if scene == "strain_energy" and pid == "E_Pa":
+                continue  # the scale
+            spec = specs[_BOUNDS_FROM.get(pid, pid)]
+            lo, hi, nom = (math.log10(v) for v in (spec.lower, spec.upper, spec.nominal))
+            if pid == "E_inf_Pa":  # a solid part well below E to start from (near Maxwell)
+                nom -= 1.0
+            if scene == "kymograph":  # over gamma
+                g = math.log10(scale)
+                coords.append(Coordinate(f"{pid}/gamma", "", lo - g, hi - g, nom - g))
+            else:
+                coords.append(Coordinate(pid, unit_of(pid), lo, hi, nom))
+        per = range(1, n_pulses + 1) if scene == "strain_energy" else [None]
+        for base in ("tau_act_s", "tau_rel_s"):
+            spec = specs[base]
+            if spec.estimate:
+                lo, hi, nom = (math.log10(v) for v in (spec.lower, spec.upper, spec.nominal))
+                for i in per:
+                    name = base if i is None else f"{base}_{i}"
+                    coords.append(Coordinate(name, "s", lo, hi, nom))
+        if scene == "strain_energy":
+            for sid in ("sigma_out_Pa", *(f"sigma_act_Pa_{i}" for i in per)):
+                spec = specs["sigma_out_Pa" if sid == "sigma_out_Pa" else "sigma_act_Pa"]
+                if spec.estimate:
+                    lo, hi, nom = (math.log10(v) for v in (spec.lower, spec.upper, spec.nominal))
+                    coords.append(Coordinate(sid, "Pa", lo, hi, nom))
+        else:  # the linear stresses over gamma, solved inside the objective
+            g = math.log10(scale)
+            for s in self.free_stresses:
+                spec = specs[s]
+                lo, hi, nom = (math.log10(v) for v in (spec.lower, spec.upper, spec.nominal))
+                coords.append(Coordinate(friction_name(s), "um^2/s", lo - g, hi - g, nom - g))
+        self.coords = coords
+        self.names = [c.name for c in coords]
+        self.physical_ids = self.names
+
+    def to_physical(self, theta: np.ndarray) -> dict[str, float]:
+        v = dict(zip(self.names, (10.0 ** np.asarray(theta, dtype=float)).tolist(), strict=True))
+        out: dict[str, float] = {}
+        for base in ("tau_act_s", "tau_rel_s", "sigma_rel_Pa"):
+            out[base] = self.specs[base].nominal
+        if self.scene == "kymograph":
+            g = self.scale_value
+            out["gamma_Pa_s_per_um2"] = g
+            for pid in RHEOLOGY_PARAMETERS[self.rheology]:
+                out[pid] = v[f"{pid}/gamma"] * g
+            for s in STRESSES:
+                name = friction_name(s)
+                out[s] = v[name] * g if name in v else self.specs[s].nominal
+            out |= {k: x for k, x in v.items() if k.startswith("tau_")}
+            return out
+        out["E_Pa"] = self.scale_value
+        out |= {k: x for k, x in v.items()}
+        for i in range(1, self.n + 1):
+            for base in ("tau_act_s", "tau_rel_s", "sigma_act_Pa"):
+                out.setdefault(f"{base}_{i}", self.specs[base].nominal)
+            out[f"sigma_rel_Pa_{i}"] = self.specs["sigma_rel_Pa"].nominal
+        out.setdefault("sigma_out_Pa", self.specs["sigma_out_Pa"].nominal)
+        return out
+
+
+def _rheology_args(rheology: str, phys: dict) -> dict:
+    return {pid: phys[pid] for pid in RHEOLOGY_PARAMETERS[rheology]}
+
+
+class _Kymograph(KymographObjective):
+    """The Maxwell kymograph objective (paths, X and the stresses solved inside) with the
+    unit responses of another rheology."""
+
+    def __init__(self, record, rheology, coords, tol, history_s):
+        self.rheology = rheology
+        super().__init__(record, coords, tol, history_s)
+
+    def _nonlinear_values(self, theta_nl: np.ndarray) -> dict[str, float]:
+        v = dict(zip(self.nonlinear, (10.0 ** np.asarray(theta_nl)).tolist(), strict=True))
+        for t in ("tau_act_s", "tau_rel_s"):
+            v.setdefault(t, self.coords.specs[t].nominal)
+        return v
+
+    def unit_fields(self, theta_nl: np.ndarray) -> dict:
+        v = self._nonlinear_values(theta_nl)
+        args = {pid: v[f"{pid}/gamma"] for pid in RHEOLOGY_PARAMETERS[self.rheology]}
+        r = self.record
+        bar = make_bar(
+            self.rheology, "glass", gamma_Pa_s_per_um2=1.0, L_um=r.L_um, l0_um=r.l0_um, **args
+        )
+        ta, tr = v["tau_act_s"], v["tau_rel_s"]
+        protocols = {
+            friction_name("sigma_out_Pa"): StressProtocol(1.0, history_s=self.history_s),
+            friction_name("sigma_act_Pa"): StressProtocol(
+                0.0, tuple(Pulse(a, b, 1.0, ta, tr, 0.0) for a, b in r.pulses)
+            ),
+            friction_name("sigma_rel_Pa"): StressProtocol(
+                0.0, tuple(Pulse(a, b, 0.0, ta, tr, 1.0) for a, b in r.pulses)
+            ),
+        }
+        for name in self.zero:
+            del protocols[name]
+        probe = np.clip(np.abs(self.X0), 0.0, r.L_um)
+        opts = SolverOptions(tol=self.tol, max_modes=4096, strict=False)
+        return {k: modal_field(bar, p, self.t, probe, opts) for k, p in protocols.items()}
+
+    def model(self, phys: dict[str, float]):
+        r = self.record
+        bar = make_bar(
+            self.rheology, "glass", gamma_Pa_s_per_um2=phys["gamma_Pa_s_per_um2"],
+            L_um=r.L_um, l0_um=r.l0_um, **_rheology_args(self.rheology, phys),
+        )  # fmt: skip
+        pulses = tuple(
+            Pulse(a, b, phys["sigma_act_Pa"], phys["tau_act_s"], phys["tau_rel_s"],
+                  phys["sigma_rel_Pa"])
+            for a, b in r.pulses
+        )  # fmt: skip
+        return bar, StressProtocol(phys["sigma_out_Pa"], pulses, self.history_s)
+
+
+class _Energy(EnergyObjective):
+    """The Maxwell strain-energy objective with another rheology on the same springs."""
+
+    def __init__(self, record, rheology, coords, tol, history_s, observable, kN):
+        self.rheology, self.kN = rheology, kN
+        super().__init__(record, coords, tol, history_s, observable)
+
+    def model(self, phys: dict[str, float]):
+        r = self.record
+        bar = make_bar(
+            self.rheology, "substrate", kN_Pa_per_um2=self.kN, width_um=r.width_um,
+            L_um=r.L_um, l0_um=r.l0_um, **_rheology_args(self.rheology, phys),
+        )  # fmt: skip
+        pulses = tuple(
+            Pulse(a, b, phys[f"sigma_act_Pa_{i}"], phys[f"tau_act_s_{i}"],
+                  phys[f"tau_rel_s_{i}"], phys[f"sigma_rel_Pa_{i}"])
+            for i, (a, b) in enumerate(r.pulses, start=1)
+        )  # fmt: skip
+        return bar, StressProtocol(phys["sigma_out_Pa"], pulses, self.history_s)
+
+
+def _n_params(obj, options: FitOptions) -> int:
+    """Fitted values: coordinates, nuisance terms, the noise variance and rho (ar1)."""
+    return len(obj.coords.names) + obj.n_nuisance + 1 + int(options.error_model == "ar1")
+
+
+#: how a nested model's optimum starts a larger model: the larger model's extra elements set
+#: where it reduces to the smaller one (factors of the smaller model's E; 1 s: a time far
+#: below the frames')
+_NESTED_STARTS = {
+    ("elastic", "kelvin_voigt"): lambda p: {"eta_Pa_s": p["E_Pa"] * 1.0},
+    ("maxwell", "sls"): lambda p: {"E_inf_Pa": p["E_Pa"] * 1e-3},
+    ("kelvin_voigt", "sls"): lambda p: {"E_inf_Pa": p["E_Pa"], "E_Pa": p["E_Pa"] * 1e3},
+    ("maxwell", "burgers"): lambda p: {"E2_Pa": p["E_Pa"] * 1e3, "eta2_Pa_s": p["E_Pa"] * 1e3},
+}
+
+
+def _start_from(coords: _Coords, phys: dict) -> np.ndarray:
+    """The coordinates of ``phys`` (a nested model's optimum, any scale) where it has them;
+    the nominal value elsewhere."""
+    out = []
+    g = phys.get("gamma_Pa_s_per_um2")
+    for c in coords.coords:
+        name = c.name
+        if name.endswith("/gamma") and g and name[: -len("/gamma")] in phys:
+            out.append(math.log10(phys[name[: -len("/gamma")]] / g))
+        elif name in phys and phys[name] > 0:
+            out.append(math.log10(phys[name]))
+        else:
+            out.append(c.nominal)
+    return np.array(out)
+
+
+def fit_rheology(
+    record: CellRecord,
+    specs: dict[str, dict[str, ParameterSpec]],
+    rheology: str,
+    options: FitOptions | None = None,
+    progress=None,
+    nested: dict[str, dict] | None = None,
+) -> ModelFit:
+    """Fit one rheology other than the seed's Maxwell to one cell (module docstring).
+
+    ``nested``: optima (physical parameters) of models nested in this one, by model; each
+    adds a start where this model reduces to that one (:data:`_NESTED_STARTS`), so that a
+    larger model is never left worse than a smaller one by a local optimum.
+    """
+    options = options or FitOptions()
+    if rheology not in RHEOLOGIES or rheology == "maxwell":
+        msg = f"rheology must be one of {', '.join(RHEOLOGIES)} but maxwell, got {rheology!r}"
+        raise ValueError(msg)
+    scene_specs = specs[record.scene]
+    history = cell_history(record, options)
+    if record.scene == "kymograph":
+        scale = scene_specs["gamma_Pa_s_per_um2"].nominal
+        coords = _Coords(rheology, "kymograph", scene_specs, len(record.pulses), scale)
+        raw = _Kymograph(record, rheology, coords, options.solver_tol, history)
+    else:
+        pid, scale = options.scale["strain_energy"]
+        if pid != "E_Pa" or options.lp != "fixed":
+            msg = "the strain-energy comparison needs fit.scale E_Pa and fit.lp fixed"
+            raise ValueError(msg)
+        coords = _Coords(rheology, "strain_energy", scene_specs, len(record.pulses), scale)
+        kN = lame_factor() * scale / scene_specs["lp_um"].nominal ** 2
+        raw = _Energy(record, rheology, coords, options.solver_tol, history,
+                      options.strain_energy, kN)  # fmt: skip
+    budget = Budget(options.time_budget_s, options.evaluation_budget_s, progress)
+    obj = Budgeted(raw, budget)
+    lo = np.array([c.lower for c in coords.coords])
+    hi = np.array([c.upper for c in coords.coords])
+    nom = np.array([c.nominal for c in coords.coords])
+    nl = obj.nl_pos
+    seed = cell_seed(options.seed, f"{record.cell_id}/{rheology}")
+    extra = []
+    for small, phys in (nested or {}).items():
+        rule = _NESTED_STARTS.get((small, rheology))
+        if rule is not None:
+            extra.append(_start_from(coords, phys | rule(phys))[nl])
+    try:
+        _, best, _ = multistart(
+            lambda x: obj.evaluate(x).f,
+            nom[nl],
+            lo[nl],
+            hi[nl],
+            options,
+            seed,
+            progress,
+            tuple(extra),
+        )
+    except FitTimeLimit as exc:
+        best = StartResult(0, nom[nl], nom[nl], math.nan, budget.evaluations, "time_limit",
+                           str(exc))  # fmt: skip
+    ev = raw.evaluate(best.x)
+    status, rho = best.status, 0.0
+    if options.error_model == "ar1" and status != "time_limit":
+        best, ev, status = _refit_ar1(raw, obj, best, ev, lo[nl], hi[nl], options, progress)
+        rho = raw.noise.rho
+    phys = coords.to_physical(ev.theta)
+    return ModelFit(
+        rheology, _loglik(ev, raw.n, raw.noise), _n_params(raw, options), raw.n, ev.f, rho,
+        status, raw.nevals, phys, raw.curves(ev),
+    )  # fmt: skip
+
+
+def comparison_table(fits: list[dict]) -> pd.DataFrame:
+    """Information criteria and Akaike weights of one cell's models.
+
+    ``fits``: one mapping per model with ``cell_id, condition, scene, model, loglik,
+    n_params, n_points`` (and any other columns, kept). Returns those columns with ``aicc,
+    bic, delta_aicc, weight, best``, one row per model.
+    """
+    df = pd.DataFrame(fits).copy()
+    k, n, ll = df.n_params.astype(float), df.n_points.astype(float), df.loglik
+    df["aicc"] = -2 * ll + 2 * k + 2 * k * (k + 1) / np.maximum(n - k - 1, 1)
+    df["bic"] = -2 * ll + k * np.log(n)
+    ok = np.isfinite(df.aicc)
+    df["delta_aicc"] = df.aicc - df.aicc[ok].min() if ok.any() else np.nan
+    w = np.where(ok, np.exp(-0.5 * df.delta_aicc.fillna(np.inf)), 0.0)
+    df["weight"] = w / w.sum() if w.sum() > 0 else np.nan
+    df["best"] = df.delta_aicc == 0.0
+    return df
+
+
+def likelihood_ratios(table: pd.DataFrame) -> pd.DataFrame:
+    """The nested pairs of :data:`NESTED` present in one cell's table: LR, dof and p."""
+    by = table.set_index("model")
+    rows = []
+    for small, large in NESTED:
+        if small in by.index and large in by.index:
+            lr = max(2.0 * (by.loglik[large] - by.loglik[small]), 0.0)
+            dof = int(by.n_params[large] - by.n_params[small])
+            rows.append({"smaller": small, "larger": large, "lr": lr, "dof": dof,
+                         "p": float(chi2.sf(lr, dof)) if dof > 0 else math.nan})  # fmt: skip
+    return pd.DataFrame(rows, columns=["smaller", "larger", "lr", "dof", "p"])
+
+
+def backflow_ratio(paths: pd.DataFrame, t_on: float, t_off: float, t_end: float) -> float:
+    r"""How much of the inflow during the light flows back afterwards (the seed's argument).
+
+    Per path, the distance from the region's centre :math:`|x|` at the light's start, its
+    end and ``t_end`` (linear interpolation in time): inflow :math:`|x|(t_{on}) -
+    |x|(t_{off})`, backflow :math:`|x|(t_{end}) - |x|(t_{off})`; the ratio of their sums over
+    the paths (1: every path comes back, 0: none does; a Maxwell fluid keeps part of its
+    inflow, a solid returns it all after long enough). NaN without inflow.
+    """
+    inflow = backflow = 0.0
+    for _, p in paths.groupby("path_id", sort=False):
+        p = p.sort_values("t_s")
+        t, d = p.t_s.to_numpy(), np.abs(p.x_um.to_numpy())
+        if t[0] > t_on or t[-1] < t_end:
+            continue
+        a, b, c = np.interp([t_on, t_off, t_end], t, d)
+        inflow += a - b
+        backflow += c - b
+    return backflow / inflow if inflow > 0 else math.nan
+
+
+def maxwell_row(meta: dict, options: FitOptions) -> dict:
+    """The comparison row of the Maxwell fit of :mod:`rhofit.fit.cell` (its meta)."""
+    k = int(meta["n_parameters"]) + 1 + int(options.error_model == "ar1")
+    return {"model": "maxwell", "loglik": float(meta["loglik"]), "n_params": k,
+            "n_points": int(meta["n_points"]), "rho": float(meta["rho"]),
+            "status": str(meta["status"])}  # fmt: skip
+
+
+def compare_cell(
+    record: CellRecord,
+    specs: dict,
+    options: FitOptions,
+    maxwell_meta: dict,
+    maxwell_curves: pd.DataFrame,
+    models: tuple[str, ...] = RHEOLOGIES,
+    progress=None,
+    maxwell_parameters: pd.DataFrame | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """Fit each of ``models`` to one cell; the Maxwell row is the given Maxwell fit.
+
+    The models are fitted simplest first (:data:`RHEOLOGIES`), and each nested model's
+    optimum starts the larger ones (the Maxwell one from ``maxwell_parameters``, the Maxwell
+    fit's parameter table).
+
+    Returns the comparison table (:func:`comparison_table` columns, plus ``rho, status,
+    nfev``, and for kymographs ``backflow_ratio`` of the model and ``backflow_ratio_data``),
+    the likelihood ratios of the nested pairs, and every model's fitted curves with the data
+    (a ``model`` column, ``data`` for the record's own table).
+    """
+    ident = {"cell_id": record.cell_id, "condition": record.condition, "scene": record.scene}
+    rows, curves, optima = [], [], {}
+    if maxwell_parameters is not None:
+        mp = maxwell_parameters[maxwell_parameters.kind == "parameter"]
+        optima["maxwell"] = dict(zip(mp.parameter, mp.value.astype(float), strict=True))
+    for model in sorted(models, key=RHEOLOGIES.index):
+        if model == "maxwell":
+            row, cur = maxwell_row(maxwell_meta, options) | {"nfev": 0}, maxwell_curves
+        else:
+            if progress:
+                progress(f"rheology {model}")
+            fit = fit_rheology(record, specs, model, options, progress, optima)
+            optima[model] = fit.phys
+            row = {"model": model, "loglik": fit.loglik, "n_params": fit.n_params,
+                   "n_points": fit.n_points, "rho": fit.rho, "status": fit.status,
+                   "nfev": fit.nfev}  # fmt: skip
+            cur = fit.curves
+        if record.scene == "kymograph" and record.pulses:
+            t_on, t_off = record.pulses[0]
+            t_end = float(record.table.t_s.max())
+            row["backflow_ratio"] = backflow_ratio(cur, t_on, t_off, t_end)
+            row["backflow_ratio_data"] = backflow_ratio(record.table, t_on, t_off, t_end)
+        rows.append(ident | row)
+        curves.append(cur.assign(model=model))
+    curves.append(record.table.assign(model="data"))
+    table = comparison_table(rows)
+    lr = likelihood_ratios(table).assign(**ident)
+    return table, lr, pd.concat(curves, ignore_index=True).assign(cell_id=record.cell_id)

@@ -1,0 +1,124 @@
+"""The rheology comparison: information criteria, likelihood ratios, backflow, and fits of
+cells drawn from another rheology than the one fitted."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rhofit.fit.cell import fit_cell
+from rhofit.fit.compare import (
+    backflow_ratio,
+    compare_cell,
+    comparison_table,
+    fit_rheology,
+    likelihood_ratios,
+)
+from rhofit.fit.optimize import FitOptions
+from rhofit.fit.record import CellRecord
+from rhofit.io.parameter_table import read_parameter_table
+from rhofit.models.protocol import Pulse, StressProtocol
+from rhofit.models.rheology import make_bar
+from rhofit.solvers import Request, SolverOptions, simulate
+
+ROOT = Path(__file__).resolve().parents[2]
+TABLE = read_parameter_table(ROOT / "config" / "parameters.tsv")
+
+
+def test_information_criteria_and_weights_by_hand():
+    rows = [
+        dict(model="a", loglik=-10.0, n_params=3, n_points=20),
+        dict(model="b", loglik=-8.0, n_params=4, n_points=20),
+    ]
+    t = comparison_table(rows).set_index("model")
+    aicc_a = 20.0 + 6 + 2 * 3 * 4 / 16
+    aicc_b = 16.0 + 8 + 2 * 4 * 5 / 15
+    assert t.aicc.a == pytest.approx(aicc_a) and t.aicc.b == pytest.approx(aicc_b)
+    assert t.bic.a == pytest.approx(20.0 + 3 * math.log(20))
+    d = aicc_a - aicc_b
+    assert t.weight.b == pytest.approx(1 / (1 + math.exp(-d / 2)))
+    assert t.weight.sum() == pytest.approx(1.0) and bool(t.best.b) and not bool(t.best.a)
+
+
+def test_nested_pairs_by_the_likelihood_ratio():
+    table = pd.DataFrame(
+        dict(model=["elastic", "kelvin_voigt", "maxwell"], loglik=[-20.0, -15.0, -16.0],
+             n_params=[5, 6, 6])
+    )  # fmt: skip
+    lr = likelihood_ratios(table).set_index(["smaller", "larger"])
+    assert lr.loc[("elastic", "kelvin_voigt"), "lr"] == pytest.approx(10.0)
+    assert lr.loc[("elastic", "kelvin_voigt"), "p"] == pytest.approx(0.0015654, rel=1e-4)
+    assert ("maxwell", "sls") not in lr.index  # only the pairs present
+
+
+def test_backflow_ratio_counts_what_comes_back():
+    t = np.array([0.0, 100.0, 200.0, 300.0])
+    back = pd.DataFrame({"path_id": "a", "t_s": t, "x_um": [10.0, 10.0, 8.0, 10.0]})
+    kept = pd.DataFrame({"path_id": "b", "t_s": t, "x_um": [-10.0, -10.0, -8.0, -8.0]})
+    half = pd.DataFrame({"path_id": "c", "t_s": t, "x_um": [6.0, 6.0, 4.0, 5.0]})
+    assert backflow_ratio(back, 100.0, 200.0, 300.0) == pytest.approx(1.0)
+    assert backflow_ratio(kept, 100.0, 200.0, 300.0) == pytest.approx(0.0)
+    both = pd.concat([back, kept, half])
+    assert backflow_ratio(both, 100.0, 200.0, 300.0) == pytest.approx(
+        3.0 / 6.0
+    )  # back 2 + 0 + 1 of in 2 + 2 + 2
+    still = pd.DataFrame({"path_id": "d", "t_s": t, "x_um": 3.0})
+    assert math.isnan(backflow_ratio(still, 100.0, 200.0, 300.0))
+
+
+def _cell(rheology, rng, noise=0.05, **moduli):
+    bar = make_bar(rheology, "glass", gamma_Pa_s_per_um2=3e4, L_um=25.0, l0_um=2.5, **moduli)
+    prot = StressProtocol(500.0, (Pulse(600.0, 1500.0, 5000.0, 60.0, 120.0),), np.inf)
+    X = np.array([-18.0, -9.0, -4.0, 4.5, 10.0, 17.0])
+    t = np.linspace(0.0, 2700.0, 12)
+    u = simulate(bar, prot, Request(t_s=t, x_um=X), "exact", SolverOptions(tol=1e-9))
+    rows = [
+        pd.DataFrame({"path_id": f"p{j}", "t_s": t,
+                      "x_um": X[j] + u.displacement_um[:, j] + rng.normal(0, noise, t.size)})
+        for j in range(X.size)
+    ]  # fmt: skip
+    table = pd.concat(rows, ignore_index=True)
+    return CellRecord("k1", "3T3", "kymograph", 25.0, 2.5, ((600.0, 1500.0),), table)
+
+
+@pytest.mark.slow
+def test_a_kelvin_voigt_cell_is_told_from_maxwell_and_elastic():
+    """Drawn from Kelvin–Voigt, the Kelvin–Voigt fit wins against elastic and Maxwell by
+    AICc (by a factor > 10 in the weights), its backflow ratio is the data's, and no larger
+    model ends below a model nested in it (the nested optima start the larger fits)."""
+    rec = _cell("kelvin_voigt", np.random.default_rng(3), E_Pa=2300.0, eta_Pa_s=2e6)
+    opts = FitOptions(n_starts=2, profiles=False)
+    mx = fit_cell(rec, TABLE, opts)
+    models = ("elastic", "kelvin_voigt", "sls", "maxwell")
+    table, lr, curves = compare_cell(
+        rec, TABLE, opts, mx.meta, mx.curves, models, maxwell_parameters=mx.parameters
+    )
+    t = table.set_index("model")
+    assert t.best.kelvin_voigt, t[["loglik", "aicc", "weight"]]
+    assert t.weight.kelvin_voigt > 10 * max(t.weight.elastic, t.weight.maxwell)
+    assert abs(t.backflow_ratio.kelvin_voigt - t.backflow_ratio_data.kelvin_voigt) < 0.1
+    assert set(curves.model) == {"data", *models}
+    ll = t.loglik
+    assert ll.kelvin_voigt >= ll.elastic - 0.01
+    assert ll.sls >= max(ll.kelvin_voigt, ll.maxwell) - 0.01
+    assert lr.set_index("smaller").loc["elastic", "p"] < 0.01
+
+
+@pytest.mark.slow
+def test_a_maxwell_cell_is_not_taken_for_a_solid():
+    rec = _cell("maxwell", np.random.default_rng(4), E_Pa=2300.0, eta_Pa_s=6.8e6)
+    opts = FitOptions(n_starts=2, profiles=False)
+    mx = fit_cell(rec, TABLE, opts)
+    kv = fit_rheology(rec, TABLE, "kelvin_voigt", opts)
+    el = fit_rheology(rec, TABLE, "elastic", opts)
+    assert mx.meta["loglik"] > kv.loglik + 5 and mx.meta["loglik"] > el.loglik + 5
+
+
+def test_the_comparison_refuses_maxwell_and_unknown_models():
+    rec = _cell("elastic", np.random.default_rng(5), E_Pa=2300.0)
+    with pytest.raises(ValueError, match="but maxwell"):
+        fit_rheology(rec, TABLE, "maxwell")
+    with pytest.raises(ValueError, match="rheology must be one of"):
+        fit_rheology(rec, TABLE, "plastic")
