@@ -97,7 +97,7 @@ def twod_outputs():
 
 def figure_outputs():
     out = ["results/figures/boxplots_parameters.png", "results/figures/boxplots_combinations.png",
-           "results/figures/flow.png"]
+           "results/figures/flow.png", "results/condition_tests.parquet"]
     out += [f"results/figures/kymographs/{cid}.png" for cid in KYMOGRAPH_CELLS]
     out += [f"results/figures/strain_energy/{cid}.png" for cid in ENERGY_CELLS]
     if any(CELLS[c].condition == "zyxin_null" for c in KYMOGRAPH_CELLS):

@@ -56,6 +56,7 @@ rule figure_boxplots:
         comb_png=report("results/figures/boxplots_combinations.png",
                         caption="../report/boxplots_combinations.rst", category="Conditions"),
         comb_svg="results/figures/boxplots_combinations.svg",
+        tests="results/condition_tests.parquet",
     params:
         code=CODE["figures"],
         conditions=config["conditions"],

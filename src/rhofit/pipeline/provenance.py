@@ -35,7 +35,8 @@ CODE_PARTS = {
     "inputs": _BASE,
     "fit": (*_BASE, *_BAR, "fit"),
     "pool": (*_BASE, "studies/pool.py", "studies/report_text.py"),
-    "figures": (*_BASE, *_BAR, "fit", "plots", "studies/flow.py", "studies/stiffening.py"),
+    "figures": (*_BASE, *_BAR, "fit", "plots", "studies/flow.py", "studies/stiffening.py",
+                "studies/conditions.py"),
     "verification": (*_BASE, *_BAR, "verification/__init__.py", "verification/bar.py",
                      "verification/report.py", "plots"),
     "twod": (*_BASE, *_BAR, *_TWOD, "studies/twod_flow.py", "verification/twod.py", "plots"),
@@ -82,6 +83,8 @@ PACKAGES = (
     "roifile",
     "tifffile",
     "PyYAML",
+    "scikit-fem",
+    "statsmodels",
 )
 
 

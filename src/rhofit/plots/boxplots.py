@@ -3,20 +3,18 @@
 Each cell is a point with its 95 % interval over the box of its condition: filled where the
 cell's data identify the quantity, hollow where they do not (practically or structurally
 non-identifiable; the value of a structurally non-identifiable parameter is set by the scale
-choice, stated in the title). Between conditions: two-sided Mann–Whitney U tests, Holm
-corrected over the pairs of a panel. Where the truth is known (synthetic cohort) it is
-drawn as a grey cross.
+choice, stated in the title). Between conditions: the Holm-corrected p-values of two-sided
+Mann–Whitney U tests over the pairs of a panel, from the table of
+:func:`rhofit.studies.conditions.condition_tests` (``results/condition_tests.parquet``).
+Where the truth is known (synthetic cohort) it is drawn as a grey cross.
 """
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pandas as pd
-from scipy.stats import mannwhitneyu
 
-__all__ = ["boxplots", "mann_whitney_holm", "PARAMETERS", "COMBINATIONS", "LABELS"]
+__all__ = ["boxplots", "PARAMETERS", "COMBINATIONS", "LABELS"]
 
 PARAMETERS = (
     "E_Pa",
@@ -56,37 +54,17 @@ LABELS = {
 }
 
 
-def mann_whitney_holm(groups: dict[str, np.ndarray]) -> list[tuple[str, str, float]]:
-    """Pairwise two-sided Mann–Whitney U p-values, Holm corrected: [(a, b, p_holm)]."""
-    pairs = [
-        (a, b)
-        for a, b in itertools.combinations(groups, 2)
-        if len(groups[a]) >= 2 and len(groups[b]) >= 2
-    ]
-    raw = []
-    for a, b in pairs:
-        x, y = groups[a], groups[b]
-        if np.ptp(np.concatenate([x, y])) == 0:
-            raw.append(1.0)
-        else:
-            raw.append(float(mannwhitneyu(x, y, alternative="two-sided").pvalue))
-    order = np.argsort(raw)
-    m = len(raw)
-    adj = np.empty(m)
-    running = 0.0
-    for rank, i in enumerate(order):
-        running = max(running, min(1.0, (m - rank) * raw[i]))
-        adj[i] = running
-    return [(a, b, float(p)) for (a, b), p in zip(pairs, adj, strict=True)]
-
-
 def boxplots(
     params: pd.DataFrame,
     names: tuple[str, ...],
     conditions: list[str],
     title: str,
     scene: str = "kymograph",
+    tests: pd.DataFrame | None = None,
 ):
+    """One panel per quantity of ``names``; ``tests``: the condition tests of the same
+    quantities (:func:`rhofit.studies.conditions.condition_tests`), written in each panel
+    (none: no p-values)."""
     import matplotlib.pyplot as plt
     import seaborn as sns
 
@@ -133,9 +111,8 @@ def boxplots(
                 )
                 if "truth" in r and np.isfinite(r.get("truth", np.nan)):
                     ax.plot(x, r.truth, "x", color="0.35", ms=4, zorder=4)
-        vals = {c: d[d.condition == c].value.to_numpy() for c in conditions}
-        tests = mann_whitney_holm(vals)
-        text = "\n".join(f"{a} vs {b}: p = {p:.2g}" for a, b, p in tests)
+        panel = _panel_tests(tests, scene, name)
+        text = "\n".join(f"{a} vs {b}: p = {p:.2g}" for a, b, p in panel)
         ax.text(0.02, 0.98, text, transform=ax.transAxes, va="top", fontsize=6.5)
         lo_v, hi_v = d.value.min(), d.value.max()
         ax.set_ylim(lo_v / 4, hi_v * 8)
@@ -145,3 +122,11 @@ def boxplots(
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def _panel_tests(tests: pd.DataFrame | None, scene: str, name: str) -> list[tuple[str, str, float]]:
+    """The pairs of one panel with their Holm-corrected p: [(a, b, p_holm)]."""
+    if tests is None:
+        return []
+    t = tests[(tests.scene == scene) & (tests.parameter == name)]
+    return list(zip(t.condition_a, t.condition_b, t.p_holm.astype(float), strict=True))
