@@ -150,7 +150,9 @@ def _mesh(cell: HalfCell2D, h: float, box):
     xs, ys = sorted(set(xs)), sorted(set(ys))
     x = np.unique(np.concatenate([_nodes(a, b, h) for a, b in zip(xs, xs[1:], strict=False)]))
     y = np.unique(np.concatenate([_nodes(a, b, h) for a, b in zip(ys, ys[1:], strict=False)]))
-    return MeshTri.init_tensor(x, y)
+    # scikit-fem's default boundary names: left (x = 0, the cut), right (x = Lx, the far
+    # end), bottom and top (y = -Ly, Ly, the sides)
+    return MeshTri.init_tensor(x, y).with_defaults()
 
 
 def _strain_operator(basis):
@@ -193,6 +195,7 @@ def simulate_2d(
         ElementVector,
         FacetBasis,
         LinearForm,
+        condense,
     )
 
     options = options or Options2D()
@@ -239,18 +242,17 @@ def simulate_2d(
     # the open cut: int_{x=0} v_x ds, the boundary term of the active stress (see above)
     keep_cut_term = cell.left == "open" and cell.cut == "passive"
     if keep_cut_term:
-        cut_facets = mesh.facets_satisfying(lambda x: np.isclose(x[0], 0.0), boundaries_only=True)
-        cut_basis = FacetBasis(mesh, basis.elem, facets=cut_facets)
+        cut_basis = FacetBasis(mesh, basis.elem, facets="left")
         f_cut = LinearForm(lambda v, _: v[0]).assemble(cut_basis)
     # held unknowns (u^1 = u_x, u^2 = u_y): far end (eq. 1.35), sides (eq. 1.36 or slip),
     # u_x at a mirrored left side; the open cut is natural (see the module docstring)
-    tol = 1e-9 * max(cell.Lx_um, cell.Ly_um)
-    end = basis.get_dofs(lambda x: np.isclose(x[0], cell.Lx_um, atol=tol))
-    sides = basis.get_dofs(lambda x: np.isclose(np.abs(x[1]), cell.Ly_um, atol=tol))
-    held = [end.all(), sides.all() if cell.sides == "fixed" else sides.all("u^2")]
+    sides = basis.get_dofs({"bottom", "top"})
+    held = [basis.get_dofs("right").all()]
+    held.append(sides.all() if cell.sides == "fixed" else sides.all("u^2"))
     if cell.left == "symmetric":
-        held.append(basis.get_dofs(lambda x: np.isclose(x[0], 0.0, atol=tol)).all("u^1"))
-    free = np.setdiff1d(np.arange(basis.N), np.concatenate(held))
+        held.append(basis.get_dofs("left").all("u^1"))
+    held = np.concatenate(held)
+    free = basis.complement_dofs(held)
     t_setup = time.perf_counter()
 
     def system(order):
@@ -259,7 +261,7 @@ def simulate_2d(
         coef = s * cell.eta_Pa_s * a0 / dt
         W = sp.diags(Wk * np.tile(coef, 3))
         K = (B.T @ (W @ Dsp) @ B + (cell.gamma_Pa_s_per_um2 * a0 / dt) * M).tocsc()
-        return splu(K[free][:, free]), s, coef
+        return splu(condense(K, D=held, expand=False)), s, coef
 
     schemes = {1: system(1)}
     order_max = 2 if options.scheme == "bdf2" else 1
