@@ -186,13 +186,6 @@ class Solution:
                 )
                 raise NonFiniteSolutionError(msg)
 
-    def paths_um(self) -> np.ndarray:
-        """Material paths :math:`x(t) = X + u(X, t)`, shape (n_t, n_x)."""
-        if self.displacement_um is None:
-            msg = "no displacement in this solution: request material points x_um"
-            raise ValueError(msg)
-        return self.x_um[None, :] + self.displacement_um
-
 
 def motor_stress_integrals(
     protocol: StressProtocol,

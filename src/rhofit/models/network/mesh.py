@@ -121,12 +121,9 @@ class TriMesh:
         p = self._pos
         return 0.5 * area2(p[a], p[b], p[c])
 
-    def vertex_area(self, v: int) -> float:
-        """One third of the area of the adjacent triangles (seed: A_i)."""
-        return sum(self.area(t) for t in self.vt[v]) / 3.0
-
     def vertex_areas(self) -> np.ndarray:
-        """A_i of every vertex (0 for removed ones), vectorised over the triangles."""
+        """A_i of every vertex, one third of the area of its triangles (seed: A_i; 0 for
+        removed vertices), vectorised over the triangles."""
         T = self.tri_array()
         third = doubled_areas(self._pos, T) / 6.0
         return np.bincount(T.ravel(), np.repeat(third, 3), len(self._pos))
