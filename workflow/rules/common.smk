@@ -4,10 +4,35 @@ from pathlib import Path
 import pandas as pd
 from snakemake.utils import validate
 
+from snakemake.exceptions import WorkflowError
+
 from rhofit.io.sheet import read_cell_sheet
+from rhofit.io.tables import csv_rows, read_text_checked
 from rhofit.pipeline.provenance import CODE_PARTS, source_hash
 
 validate(config, "../schemas/config.schema.yaml")
+
+
+def _validate_parameter_table(path):
+    """The parameter table against workflow/schemas/parameters.schema.yaml, row by row, so a
+    bad row stops the workflow naming the file, the line and the parameter."""
+    rows = csv_rows(Path(path), read_text_checked(path), delimiter="\t")
+    lines = [n for n, _ in rows]
+    # pandas' types (numbers as numbers) on the rows the reader sees: comments skipped
+    keep = set(lines)
+    table = pd.read_csv(path, sep="\t", skiprows=lambda i: i + 1 not in keep)
+    for k, line in enumerate(lines[1:]):
+        row = table.iloc[[k]]
+        try:
+            validate(row, "../schemas/parameters.schema.yaml")
+        except WorkflowError as e:
+            what = "/".join(str(row[c].iloc[0]) for c in ("parameter_id", "scene") if c in row)
+            msg = (f"{path}, line {line} ({what}): the row does not match the parameter "
+                   "table's schema (workflow/schemas/parameters.schema.yaml)")
+            raise WorkflowError(msg, e) from None
+
+
+_validate_parameter_table(config["fit"]["parameters"])
 
 VERIFICATION_DIR = "results/verification"
 VERIFICATION_TABLES = ("work_precision", "stiff_cases", "stability")
