@@ -72,5 +72,5 @@ def test_the_workflow_refuses_a_bad_table_naming_file_and_line(tmp_path):
     proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     out = proc.stdout + proc.stderr
     assert proc.returncode != 0, out
-    assert f"bad.tsv, line {line} (tau_act_s/kymograph)" in out, out
+    assert f"bad.tsv, line {line} (tau_act_s, kymograph)" in out, out
     assert "parameters.schema.yaml" in out and "'log' is not one of ['log10', 'lin']" in out, out

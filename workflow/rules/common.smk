@@ -26,7 +26,7 @@ def _validate_parameter_table(path):
         try:
             validate(row, "../schemas/parameters.schema.yaml")
         except WorkflowError as e:
-            what = "/".join(str(row[c].iloc[0]) for c in ("parameter_id", "scene") if c in row)
+            what = ", ".join(str(row[c].iloc[0]) for c in ("parameter_id", "scene") if c in row)
             msg = (f"{path}, line {line} ({what}): the row does not match the parameter "
                    "table's schema (workflow/schemas/parameters.schema.yaml)")
             raise WorkflowError(msg, e) from None
