@@ -1,8 +1,10 @@
 # rhofit pipeline configuration. Every key is validated against
 # workflow/schemas/config.schema.yaml.
 
-# the cell sheet (one row per cell, columns in config/README.md)
-cells: config/cells.tsv
+# the cell sheet (one row per cell, columns in config/README.md): the shipped synthetic
+# cohort's (written by rule synthetic_cohort / `rhofit synth`); point it at your own sheet,
+# e.g. config/cells.tsv
+cells: data/synthetic/cells.tsv
 # conditions the sheet may use, in the order of the figures
 conditions: [3T3, zyxin_null, rescue]
 # known truth of the cells (the synthetic cohort); "" for experimental data

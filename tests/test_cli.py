@@ -284,3 +284,33 @@ def test_check_inputs_summary_reads_as_a_person_needs_it(tmp_path, capsys):
     assert "note      w.csv: read as semicolon-separated, decimal comma" in out
     assert "energy    0.1 to 0.3 pJ" in out
     assert "2 of 2 cells passed (1 with warnings: read them)" in out
+
+
+def test_synth_writes_its_sheet_beside_the_cohort_and_fit_reads_the_configs_sheet(tmp_path, capsys):
+    """Nothing generated goes into config/: rhofit synth's sheet lies in its data folder, the
+    shipped config points at it, and rhofit fit reads the config's sheet by default."""
+    from pathlib import Path
+
+    import yaml
+
+    from rhofit.cli import _parser
+
+    root = Path(__file__).resolve().parents[1]
+    synth = _parser().parse_args(["synth"])
+    assert Path(synth.sheet).parent == Path(synth.out) == Path("data/synthetic")
+    cfg = yaml.safe_load((root / "config/config.yaml").read_text())
+    assert cfg["cells"] == synth.sheet and (root / cfg["cells"]).is_file()
+    mine = tmp_path / "config.yaml"
+    mine.write_text(
+        yaml.safe_dump(
+            {
+                "cells": str(root / cfg["cells"]),
+                "fit": {"parameters": str(root / "config/parameters.tsv")},
+            }
+        )
+    )
+    out = tmp_path / "fit.parquet"
+    rc = main(
+        ["fit", "--config", str(mine), "--cell", "nope", "--out", str(out), "--root", str(root)]
+    )
+    assert rc == 1 and f"no cell 'nope' in {root / cfg['cells']}" in capsys.readouterr().err

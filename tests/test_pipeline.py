@@ -32,13 +32,13 @@ def _run(workdir: Path, *args: str) -> subprocess.CompletedProcess:
 
 
 def test_the_tiny_sheet_is_a_subset_of_the_shipped_one():
-    """.test/config/cells.tsv copies rows of config/cells.tsv (paths relative to .test/)."""
+    """.test/config/cells.tsv copies rows of the shipped sheet (paths relative to .test/)."""
 
     def rows(path, prefix=""):
         lines = [ln for ln in path.read_text().splitlines() if not ln.startswith("#")]
         return {ln.split("\t")[0]: ln.replace(prefix, "") for ln in lines[1:]}
 
-    full = rows(ROOT / "config/cells.tsv")
+    full = rows(ROOT / "data/synthetic/cells.tsv")
     tiny = rows(ROOT / ".test/config/cells.tsv", prefix="../")
     assert len(tiny) == 7
     for cell_id, line in tiny.items():

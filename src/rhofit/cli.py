@@ -137,9 +137,13 @@ def _fit(args: argparse.Namespace) -> int:
     params = args.params or fcfg.get("parameters", "config/parameters.tsv")
     table = read_parameter_table(params)
     conditions = tuple(cfg.get("conditions", DEFAULT_CONDITIONS))
-    cells = {c.cell_id: c for c in read_cell_sheet(args.sheet, conditions, root=args.root)}
+    sheet = args.sheet or cfg.get("cells")  # default: the sheet the pipeline fits
+    if not sheet:
+        print(f"rhofit fit: no --sheet, and no cells in {args.config}", file=sys.stderr)
+        return 1
+    cells = {c.cell_id: c for c in read_cell_sheet(sheet, conditions, root=args.root)}
     if args.cell not in cells:
-        print(f"rhofit fit: no cell {args.cell!r} in {args.sheet}", file=sys.stderr)
+        print(f"rhofit fit: no cell {args.cell!r} in {sheet}", file=sys.stderr)
         return 1
     t0 = time.perf_counter()
 
@@ -152,7 +156,7 @@ def _fit(args: argparse.Namespace) -> int:
             )
 
     fit = fit_cell(cells[args.cell], table, options, progress)
-    write_fit(fit, args.out, {"parameters_file": str(params), "sheet": str(args.sheet)})
+    write_fit(fit, args.out, {"parameters_file": str(params), "sheet": str(sheet)})
     m = fit.meta
     print(
         f"{args.cell}: {m['status']}, f = {m['f']:.3f}, noise {m['noise_sd']:.3g}, "
@@ -198,7 +202,7 @@ def _parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_simulate)
 
     c = sub.add_parser("check-inputs", help="validate the cell sheet and every cell's data")
-    c.add_argument("sheet", help="cell sheet, e.g. config/cells.tsv")
+    c.add_argument("sheet", help="cell sheet, e.g. data/synthetic/cells.tsv")
     c.add_argument("--root", default=".", help="directory the data paths are relative to")
     c.add_argument(
         "--conditions",
@@ -209,7 +213,7 @@ def _parser() -> argparse.ArgumentParser:
 
     y = sub.add_parser("synth", help="write the synthetic cohort and its cell sheet")
     y.add_argument("--out", default="data/synthetic")
-    y.add_argument("--sheet", default="config/cells.tsv")
+    y.add_argument("--sheet", default="data/synthetic/cells.tsv")
     y.add_argument("--root", default=".", help="directory the sheet's paths are relative to")
     y.add_argument("--seed", type=int, default=20170619)
     y.add_argument("--paths", type=int, default=10, help="marked paths per kymograph")
@@ -217,7 +221,7 @@ def _parser() -> argparse.ArgumentParser:
     y.set_defaults(func=_synth)
 
     f = sub.add_parser("fit", help="fit one cell of the sheet (multistart, profiles)")
-    f.add_argument("--sheet", default="config/cells.tsv")
+    f.add_argument("--sheet", default=None, help="cell sheet (default: the config's cells)")
     f.add_argument("--cell", required=True, help="cell_id")
     f.add_argument(
         "--out", required=True, help="output parquet (siblings .curves, .starts, .profiles)"

@@ -194,7 +194,7 @@ def test_shipped_roi_zip_matches_its_csv():
     from pathlib import Path
 
     repo = Path(__file__).resolve().parents[2]
-    sheet = pd.read_csv(repo / "config" / "cells.tsv", sep="\t", comment="#")
+    sheet = pd.read_csv(repo / "data" / "synthetic" / "cells.tsv", sep="\t", comment="#")
     row = sheet.set_index("cell_id").loc["3T3_k01"]  # the calibration the sheet states
     roi = read_paths(
         repo / row.data,

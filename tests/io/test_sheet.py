@@ -10,7 +10,7 @@ from rhofit.io.errors import InputError
 from rhofit.io.sheet import COLUMNS, REQUIRED, SCENES, Cell, parse_pulses, read_cell_sheet
 
 ROOT = Path(__file__).resolve().parents[2]
-SHEET = ROOT / "config" / "cells.tsv"
+SHEET = ROOT / "data" / "synthetic" / "cells.tsv"
 HEADER = "\t".join(
     [
         "cell_id",

@@ -14,20 +14,20 @@ from rhofit.studies.synth import make_cohort
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "data" / "synthetic"
-SHEET = ROOT / "config" / "cells.tsv"
+SHEET = DATA / "cells.tsv"
 
 
 @pytest.fixture(scope="module")
 def regenerated(tmp_path_factory):
     root = tmp_path_factory.mktemp("root")
     out = root / "data" / "synthetic"
-    truth = make_cohort(out, root / "config" / "cells.tsv", root=root)
+    truth = make_cohort(out, out / "cells.tsv", root=root)
     return root, out, truth
 
 
 def test_regenerates_bit_for_bit(regenerated):
     root, out, _ = regenerated
-    assert (root / "config" / "cells.tsv").read_bytes() == SHEET.read_bytes()
+    assert (out / "cells.tsv").read_bytes() == SHEET.read_bytes()
     shipped = sorted(p.relative_to(DATA) for p in DATA.rglob("*") if p.is_file())
     fresh = sorted(p.relative_to(out) for p in out.rglob("*") if p.is_file())
     assert shipped == fresh

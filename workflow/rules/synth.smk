@@ -1,11 +1,12 @@
-# The synthetic cohort. Not part of the default target: the shipped data are not rewritten.
+# The synthetic cohort and its cell sheet, all under data/synthetic/ (the workflow writes
+# nothing into config/). Not part of the default target: the shipped data are not rewritten.
 # Regenerate with:  snakemake --cores 1 --forcerun synthetic_cohort -- synthetic_cohort
 
 
 rule synthetic_cohort:
     output:
         truth="data/synthetic/truth.parquet",
-        sheet="config/cells.tsv",
+        sheet="data/synthetic/cells.tsv",
     params:
         seed=config["synthetic"]["seed"],
         paths=config["synthetic"]["paths_per_kymograph"],

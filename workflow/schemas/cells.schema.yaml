@@ -1,7 +1,8 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >
-  One row of the cell sheet (config/cells.tsv), as parsed by rhofit.io.sheet (numbers as
-  numbers, empty optional cells as null). Documented in config/README.md.
+  One row of the cell sheet (cells of config.yaml; shipped: data/synthetic/cells.tsv), as
+  parsed by rhofit.io.sheet (numbers as numbers, empty optional cells as null). Documented
+  in config/README.md.
 type: object
 properties:
   cell_id: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"}

@@ -1,4 +1,4 @@
-"""The cell sheet (``config/cells.tsv``): one row per cell, validated with file and line.
+"""The cell sheet (``cells`` of config.yaml): one row per cell, validated with file and line.
 
 Columns (documented in ``config/README.md`` and ``docs/inputs.md``): ``cell_id, condition,
 scene, data, L_um, l0_um, pulses`` always; ``width_um`` for strain energy; ``pixel_size_um,

@@ -483,7 +483,7 @@ def make_cohort(
 _README = """# The synthetic cohort
 
 Made by `rhofit synth` (seed 20170619; see `src/rhofit/studies/synth.py` for the distributions),
-listed in `config/cells.tsv`, truth in `truth.parquet` (one row per cell and parameter:
+listed in `cells.tsv` here, truth in `truth.parquet` (one row per cell and parameter:
 `cell_id, condition, scene, parameter, value, unit`; parameters named as the keys of
 `rhofit simulate`'s P.yaml, identifiable combinations as `tau_s`, `ell_um`,
 `sigma_act_over_gamma_um2_per_s`, ...; strain-energy cells number their pulses, e.g.
