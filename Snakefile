@@ -19,6 +19,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/verification.smk"
 include: "workflow/rules/twod.smk"
 include: "workflow/rules/network.smk"
+include: "workflow/rules/studies.smk"
 include: "workflow/rules/synth.smk"
 
 

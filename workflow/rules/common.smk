@@ -106,18 +106,20 @@ def fit_outputs():
 
 
 def verification_outputs():
-    """Figures and tables of the verification report."""
+    """Figures and tables of the verification (verification.smk): the 1D bar's report, the
+    2D half cell's and the network's error against run time."""
     out = [f"{VERIFICATION_DIR}/{name}.parquet" for name in VERIFICATION_TABLES]
     out += [f"{VERIFICATION_DIR}/{name}.png" for name in VERIFICATION_TABLES]
     out.append(f"{VERIFICATION_DIR}/summary.md")
+    out += [f"{VERIFICATION_DIR}/twod_work_precision.parquet",
+            f"{VERIFICATION_DIR}/twod_work_precision.png",
+            f"{VERIFICATION_DIR}/network_work_precision.png"]
     return out
 
 
 def twod_outputs():
-    """The 2D half cell: flow next to the activation region, and its verification."""
-    return ["results/twod/flow.parquet", "results/figures/twod_flow.png",
-            f"{VERIFICATION_DIR}/twod_work_precision.parquet",
-            f"{VERIFICATION_DIR}/twod_work_precision.png"]
+    """The 2D half cell: flow next to the activation region."""
+    return ["results/twod/flow.parquet", "results/figures/twod_flow.png"]
 
 
 def figure_outputs():
@@ -149,8 +151,7 @@ NETWORK_CELL = _network_cell()
 
 def network_outputs():
     out = ["results/network/background_summary.parquet", "results/figures/network_background.png",
-           "results/network/calibration_summary.parquet", "results/figures/network_calibration.png",
-           f"{VERIFICATION_DIR}/network_work_precision.png"]
+           "results/network/calibration_summary.parquet", "results/figures/network_calibration.png"]
     if NETWORK_CELL is not None:
         out += ["results/network/kymograph_summary.parquet",
                 "results/figures/network_kymograph.png"]

@@ -1,6 +1,7 @@
 # The seed's discrete cable-Maxwell network: a fibre driven by a 3T3 cell's fit against the
 # continuum paths (Fig. 4h), fibres in a passive versus a contractile background (Fig. 3e,f),
-# and the network's error against run time for the verification report.
+# the calibration against the 2D twin (Fig. 3d); its error against run time is in
+# verification.smk.
 
 
 rule network_kymograph:
@@ -47,25 +48,6 @@ rule network_background:
         "../envs/rhofit.yaml"
     script:
         "../scripts/network_background.py"
-
-
-rule verification_network:
-    output:
-        table=f"{VERIFICATION_DIR}/network_work_precision.parquet",
-        png=report(f"{VERIFICATION_DIR}/network_work_precision.png",
-                   caption="../report/network_work_precision.rst", category="Verification"),
-        svg=f"{VERIFICATION_DIR}/network_work_precision.svg",
-    params:
-        code=CODE["network"],
-        quick=config["verification"]["quick"],
-    log:
-        "logs/verification_network.log",
-    benchmark:
-        "benchmarks/verification_network.tsv"
-    conda:
-        "../envs/rhofit.yaml"
-    script:
-        "../scripts/verification_network.py"
 
 
 rule network_calibration:

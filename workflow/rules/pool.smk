@@ -1,4 +1,5 @@
 # Pool the per-cell fits into the tables a person opens with pandas; recovery of the truth.
+# (The design study, which refits synthetic cells rather than pooling, is in studies.smk.)
 
 
 rule pool:
@@ -38,24 +39,3 @@ rule recovery:
         "../envs/rhofit.yaml"
     script:
         "../scripts/recovery.py"
-
-
-rule design:
-    # Design advice on a synthetic cell (not in the default target):
-    #   snakemake --cores 1 results/design.md
-    input:
-        params=config["fit"]["parameters"],
-    output:
-        table="results/design.parquet",
-        text=report("results/design.md", caption="../report/design.rst", category="Fits"),
-    params:
-        code=CODE["design"],
-        fit=config["fit"],
-    log:
-        "logs/design.log",
-    benchmark:
-        "benchmarks/design.tsv"
-    conda:
-        "../envs/rhofit.yaml"
-    script:
-        "../scripts/design.py"

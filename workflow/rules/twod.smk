@@ -1,5 +1,5 @@
-# The seed's 2D half cell (Suppl. Note Fig. 5-6): the continuum side of Fig. 3d, and the 2D
-# solver's error against run time.
+# The seed's 2D half cell (Suppl. Note Fig. 5-6): the continuum side of Fig. 3d (the 2D
+# solver's error against run time is in verification.smk).
 
 
 rule twod_flow:
@@ -19,23 +19,3 @@ rule twod_flow:
         "../envs/rhofit.yaml"
     script:
         "../scripts/twod_flow.py"
-
-
-rule verification_2d:
-    output:
-        table=f"{VERIFICATION_DIR}/twod_work_precision.parquet",
-        png=report(f"{VERIFICATION_DIR}/twod_work_precision.png",
-                   caption="../report/twod_work_precision.rst", category="Verification"),
-        svg=f"{VERIFICATION_DIR}/twod_work_precision.svg",
-    params:
-        code=CODE["twod"],
-        quick=config["verification"]["quick"],
-        repeats=min(config["verification"]["repeats"], 2),
-    log:
-        "logs/verification_2d.log",
-    benchmark:
-        "benchmarks/verification_2d.tsv"
-    conda:
-        "../envs/rhofit.yaml"
-    script:
-        "../scripts/verification_2d.py"

@@ -1,5 +1,6 @@
-# Verification of the solvers against the exact solution: error against run time, stiff and
-# extreme cases, and the seed scheme's stability bound.
+# Verification of the solvers, one rule per model: the 1D bar against its exact solution
+# (error against run time, stiff and extreme cases, the seed scheme's stability bound), the
+# 2D half cell's and the network's error against run time.
 
 
 rule verification_report:
@@ -35,3 +36,42 @@ rule verification_report:
         "../envs/rhofit.yaml"
     script:
         "../scripts/verification.py"
+
+
+rule verification_2d:
+    output:
+        table=f"{VERIFICATION_DIR}/twod_work_precision.parquet",
+        png=report(f"{VERIFICATION_DIR}/twod_work_precision.png",
+                   caption="../report/twod_work_precision.rst", category="Verification"),
+        svg=f"{VERIFICATION_DIR}/twod_work_precision.svg",
+    params:
+        code=CODE["twod"],
+        quick=config["verification"]["quick"],
+        repeats=min(config["verification"]["repeats"], 2),
+    log:
+        "logs/verification_2d.log",
+    benchmark:
+        "benchmarks/verification_2d.tsv"
+    conda:
+        "../envs/rhofit.yaml"
+    script:
+        "../scripts/verification_2d.py"
+
+
+rule verification_network:
+    output:
+        table=f"{VERIFICATION_DIR}/network_work_precision.parquet",
+        png=report(f"{VERIFICATION_DIR}/network_work_precision.png",
+                   caption="../report/network_work_precision.rst", category="Verification"),
+        svg=f"{VERIFICATION_DIR}/network_work_precision.svg",
+    params:
+        code=CODE["network"],
+        quick=config["verification"]["quick"],
+    log:
+        "logs/verification_network.log",
+    benchmark:
+        "benchmarks/verification_network.tsv"
+    conda:
+        "../envs/rhofit.yaml"
+    script:
+        "../scripts/verification_network.py"
