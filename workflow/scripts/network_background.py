@@ -3,7 +3,7 @@
 from rhofit.io.tables import write_parquet
 from rhofit.models.network import NetworkParameters
 from rhofit.models.protocol import Pulse
-from rhofit.pipeline.scripting import logged
+from rhofit.pipeline.scripting import from_config, logged
 from rhofit.plots import save
 from rhofit.plots.network import background_figure
 from rhofit.studies.network import background_contraction
@@ -12,17 +12,27 @@ snakemake = globals()["snakemake"]  # injected by Snakemake
 
 with logged(snakemake.log[0]):
     cfg = dict(snakemake.params.background)
-    params = NetworkParameters(
-        cfg["E_Pa"], cfg["eta_Pa_s"], cfg["gamma_Pa_s_per_um2"],
-        background_E=cfg["background_E"], background_eta=cfg["background_eta"],
-        links=cfg["links"],
-    )  # fmt: skip
+    # background_E, background_eta, links by name; the continuum values under the seed's names
+    params = from_config(
+        NetworkParameters,
+        cfg,
+        E_c_Pa=cfg["E_Pa"],
+        eta_c_Pa_s=cfg["eta_Pa_s"],
+        gamma_c_Pa_s_per_um2=cfg["gamma_Pa_s_per_um2"],
+    )
     pulse = Pulse(**cfg["pulse"])
     region = tuple(cfg["region_um"])
     vertices, summary = background_contraction(
-        params, pulse, cfg["record_s"], cfg["Lx_um"], cfg["Ly_um"], tuple(cfg["fibres_y_um"]),
-        region, cfg["spacing_um"], cfg["record_every_s"],
-    )  # fmt: skip
+        params,
+        pulse,
+        t_end_s=cfg["record_s"],
+        Lx_um=cfg["Lx_um"],
+        Ly_um=cfg["Ly_um"],
+        fibres_y_um=tuple(cfg["fibres_y_um"]),
+        region_um=region,
+        spacing_um=cfg["spacing_um"],
+        record_every_s=cfg["record_every_s"],
+    )
     write_parquet(vertices, snakemake.output.vertices, {"background": cfg})
     write_parquet(summary, snakemake.output.summary, {"background": cfg})
     save(background_figure(vertices, summary, pulse.t_off_s, region), snakemake.output.png)

@@ -24,9 +24,16 @@ with logged(snakemake.log[0]):
     curves = pd.read_parquet(snakemake.input.curves)
     X = curves.groupby("path_id").X_um.first().to_numpy()
     paths, vertices, runs = fibre_kymograph(
-        bar, protocol, X, float(curves.t_s.max()), cfg["width_um"], cfg["spacing_um"],
-        cfg["background_E"], cfg["background_eta"], cfg["record_every_s"],
-    )  # fmt: skip
+        bar,
+        protocol,
+        X,
+        float(curves.t_s.max()),
+        width_um=cfg["width_um"],
+        spacing_um=cfg["spacing_um"],
+        background_E=cfg["background_E"],
+        background_eta=cfg["background_eta"],
+        record_every_s=cfg["record_every_s"],
+    )
     t_off = max(b for _, b in cell.pulses)
     summary = kymograph_summary(paths, bar.l0_um, t_off)
     meta = {"network": cfg, "cell": cid}

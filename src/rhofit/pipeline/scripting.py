@@ -3,12 +3,34 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import sys
 import traceback
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
+from typing import Any, TypeVar
 
-__all__ = ["logged"]
+__all__ = ["logged", "from_config"]
+
+T = TypeVar("T")
+
+
+def from_config(cls: type[T], section: Mapping[str, Any], **values: Any) -> T:
+    """The dataclass ``cls`` (a model's parameters, a solver's options) from a config
+    section: every key of ``section`` that names a field of ``cls`` sets that field, so a
+    config key maps to a field by name; the other keys are left to the caller. ``values``:
+    fields whose config key has another name (they win over ``section``).
+
+    >>> from rhofit.solvers.twod import Options2D
+    >>> from_config(Options2D, {"h_um": 2.0, "dt_s": 4.0, "record_s": 2400})
+    Options2D(h_um=2.0, dt_s=4.0, order=2, scheme='bdf2')
+    """
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        msg = f"{cls.__name__} has no field(s) {', '.join(unknown)}"
+        raise TypeError(msg)
+    return cls(**{**{k: v for k, v in section.items() if k in names}, **values})
 
 
 @contextlib.contextmanager
