@@ -126,6 +126,11 @@ def test_fits_recovery_and_figures(tiny_run):
     mut = after[after.condition == "zyxin_null"].inflow_nm_per_s
     assert wt.mean() < 0 < mut.mean()  # reversal in wild type, none in zyxin-null
     assert (tiny_run / "results/verification/summary.md").is_file()
+    # the boxplots' tests as a table: three condition pairs per quantity, Holm corrected
+    tests = pd.read_parquet(tiny_run / "results/condition_tests.parquet")
+    assert {"parameter", "condition_a", "condition_b", "U", "p", "p_holm"} <= set(tests.columns)
+    assert (tests.groupby("parameter").size() == 3).all()
+    assert (tests.p_holm >= tests.p).all() and (tests.p_holm <= 1).all()
 
 
 def test_the_2d_half_cell_outputs(tiny_run):
