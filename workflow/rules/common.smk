@@ -4,10 +4,35 @@ from pathlib import Path
 import pandas as pd
 from snakemake.utils import validate
 
+from snakemake.exceptions import WorkflowError
+
 from rhofit.io.sheet import read_cell_sheet
+from rhofit.io.tables import csv_rows, read_text_checked
 from rhofit.pipeline.provenance import CODE_PARTS, source_hash
 
 validate(config, "../schemas/config.schema.yaml")
+
+
+def _validate_parameter_table(path):
+    """The parameter table against workflow/schemas/parameters.schema.yaml, row by row, so a
+    bad row stops the workflow naming the file, the line and the parameter."""
+    rows = csv_rows(Path(path), read_text_checked(path), delimiter="\t")
+    lines = [n for n, _ in rows]
+    # pandas' types (numbers as numbers) on the rows the reader sees: comments skipped
+    keep = set(lines)
+    table = pd.read_csv(path, sep="\t", skiprows=lambda i: i + 1 not in keep)
+    for k, line in enumerate(lines[1:]):
+        row = table.iloc[[k]]
+        try:
+            validate(row, "../schemas/parameters.schema.yaml")
+        except WorkflowError as e:
+            what = ", ".join(str(row[c].iloc[0]) for c in ("parameter_id", "scene") if c in row)
+            msg = (f"{path}, line {line} ({what}): the row does not match the parameter "
+                   "table's schema (workflow/schemas/parameters.schema.yaml)")
+            raise WorkflowError(msg, e) from None
+
+
+_validate_parameter_table(config["fit"]["parameters"])
 
 VERIFICATION_DIR = "results/verification"
 VERIFICATION_TABLES = ("work_precision", "stiff_cases", "stability")
@@ -82,23 +107,25 @@ def fit_outputs():
 
 
 def verification_outputs():
-    """Figures and tables of the verification report."""
+    """Figures and tables of the verification (verification.smk): the 1D bar's report, the
+    2D half cell's and the network's error against run time."""
     out = [f"{VERIFICATION_DIR}/{name}.parquet" for name in VERIFICATION_TABLES]
     out += [f"{VERIFICATION_DIR}/{name}.png" for name in VERIFICATION_TABLES]
     out.append(f"{VERIFICATION_DIR}/summary.md")
+    out += [f"{VERIFICATION_DIR}/twod_work_precision.parquet",
+            f"{VERIFICATION_DIR}/twod_work_precision.png",
+            f"{VERIFICATION_DIR}/network_work_precision.png"]
     return out
 
 
 def twod_outputs():
-    """The 2D half cell: flow next to the activation region, and its verification."""
-    return ["results/twod/flow.parquet", "results/figures/twod_flow.png",
-            f"{VERIFICATION_DIR}/twod_work_precision.parquet",
-            f"{VERIFICATION_DIR}/twod_work_precision.png"]
+    """The 2D half cell: flow next to the activation region."""
+    return ["results/twod/flow.parquet", "results/figures/twod_flow.png"]
 
 
 def figure_outputs():
     out = ["results/figures/boxplots_parameters.png", "results/figures/boxplots_combinations.png",
-           "results/figures/flow.png"]
+           "results/figures/flow.png", "results/condition_tests.parquet"]
     out += [f"results/figures/kymographs/{cid}.png" for cid in KYMOGRAPH_CELLS]
     out += [f"results/figures/strain_energy/{cid}.png" for cid in ENERGY_CELLS]
     if any(CELLS[c].condition == "zyxin_null" for c in KYMOGRAPH_CELLS):
@@ -125,8 +152,7 @@ NETWORK_CELL = _network_cell()
 
 def network_outputs():
     out = ["results/network/background_summary.parquet", "results/figures/network_background.png",
-           "results/network/calibration_summary.parquet", "results/figures/network_calibration.png",
-           f"{VERIFICATION_DIR}/network_work_precision.png"]
+           "results/network/calibration_summary.parquet", "results/figures/network_calibration.png"]
     if NETWORK_CELL is not None:
         out += ["results/network/kymograph_summary.parquet",
                 "results/figures/network_kymograph.png"]
