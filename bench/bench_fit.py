@@ -33,7 +33,8 @@ def main() -> None:
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     table = read_parameter_table(ROOT / "config" / "parameters.tsv")
     options = fit_options(cfg["fit"])
-    cells = {c.cell_id: c for c in read_cell_sheet(ROOT / "config" / "cells.tsv", root=ROOT)}
+    sheet = ROOT / "data" / "synthetic" / "cells.tsv"
+    cells = {c.cell_id: c for c in read_cell_sheet(sheet, root=ROOT)}
     rows = {}
     for cid in args.cells.split(","):
         record = read_cell_data(cells[cid]).record
