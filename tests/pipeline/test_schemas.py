@@ -10,8 +10,8 @@ import jsonschema
 import pandas as pd
 import pytest
 import yaml
-from rhofit.fit.parameters import read_parameter_table
 
+from rhofit.io.parameter_table import read_parameter_table
 from rhofit.io.tables import csv_rows, read_text_checked
 
 ROOT = Path(__file__).resolve().parents[2]

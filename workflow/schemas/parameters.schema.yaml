@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >
   One row of the parameter table (config/parameters.tsv, PEtab-like): what is fitted, on
   which scale, within which bounds, in the scene of a kind of cell. Numbers as numbers, empty
-  optional cells left out. The reader (rhofit.fit.parameters.read_parameter_table) checks
+  optional cells left out. The reader (rhofit.io.parameter_table.read_parameter_table) checks
   what a row schema cannot: the known ids of each scene, lower <= nominal <= upper, log10
   bounds positive, a fitted parameter on log10 (a nuisance term on lin).
 type: object

@@ -1,0 +1,100 @@
+"""Can the seed's design tell the rheologies apart? A confusion table of the comparison.
+
+Run by hand (not a test):  python bench/bench_model_confusion.py [--cells 6] [--jobs 2]
+Synthetic kymograph cells are drawn from each rheology with the seed's design (10 marked
+paths x 13 points over 2700 s, light 600-1500 s, marking errors 0.1 um = 1 px, L 20-30 um,
+l0 2.5 um) and the seed's 3T3 values around which each cell's parameters scatter by 0.15
+decades; every cell is fitted with every model (rhofit.fit.compare) and the winner by AICc
+is counted. Prints the confusion table (rows: the model drawn from; columns: the share of
+cells each model wins) and the median Akaike weight of the true model.
+"""
+
+from __future__ import annotations
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from rhofit.fit.cell import fit_cell
+from rhofit.fit.compare import compare_cell
+from rhofit.fit.optimize import FitOptions
+from rhofit.fit.record import CellRecord
+from rhofit.io.parameter_table import read_parameter_table
+from rhofit.models.protocol import Pulse, StressProtocol
+from rhofit.models.rheology import make_bar
+from rhofit.solvers import Request, SolverOptions, simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = ("elastic", "kelvin_voigt", "sls", "maxwell")
+#: the seed's 3T3 values; the solids' viscosities give retardation times of ~10 min
+TRUTH = {
+    "elastic": {"E_Pa": 2300.0},
+    "kelvin_voigt": {"E_Pa": 2300.0, "eta_Pa_s": 1.4e6},
+    "sls": {"E_Pa": 2300.0, "eta_Pa_s": 6.8e6, "E_inf_Pa": 700.0},
+    "maxwell": {"E_Pa": 2300.0, "eta_Pa_s": 6.8e6},
+}
+
+
+def draw_cell(rheology: str, i: int, seed: int) -> CellRecord:
+    rng = np.random.default_rng([seed, MODELS.index(rheology), i])
+    moduli = {k: v * 10 ** rng.normal(0, 0.15) for k, v in TRUTH[rheology].items()}
+    L = float(np.round(rng.uniform(20.0, 30.0), 1))
+    bar = make_bar(rheology, "glass", gamma_Pa_s_per_um2=3e4, L_um=L, l0_um=2.5, **moduli)
+    sa = 5000.0 * 10 ** rng.normal(0, 0.15)
+    prot = StressProtocol(0.1 * sa, (Pulse(600.0, 1500.0, sa, 60.0, 120.0),), np.inf)
+    half = 5
+    d = 3.5 + (L - 5.5) * (np.arange(half) + rng.uniform(0.1, 0.9, half)) / half
+    X = np.concatenate([-d[::-1], d])
+    t = np.unique(np.round(np.linspace(0.0, 2700.0, 13) / 10.0) * 10.0)
+    u = simulate(bar, prot, Request(t_s=t, x_um=X), "exact", SolverOptions(tol=1e-9))
+    rows = [
+        pd.DataFrame({"path_id": f"p{j:02d}", "t_s": t,
+                      "x_um": X[j] + u.displacement_um[:, j] + rng.normal(0, 0.1, t.size)})
+        for j in range(X.size)
+    ]  # fmt: skip
+    table = pd.concat(rows, ignore_index=True)
+    return CellRecord(f"{rheology}_{i:02d}", rheology, "kymograph", L, 2.5, ((600, 1500),), table)
+
+
+def one(args) -> pd.DataFrame:
+    rheology, i, seed = args
+    specs = read_parameter_table(ROOT / "config" / "parameters.tsv")
+    rec = draw_cell(rheology, i, seed)
+    opts = FitOptions(n_starts=2, profiles=False)
+    mx = fit_cell(rec, specs, opts)
+    table, _, _ = compare_cell(
+        rec, specs, opts, mx.meta, mx.curves, MODELS, maxwell_parameters=mx.parameters
+    )
+    return table.assign(truth=rheology)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cells", type=int, default=6, help="cells per rheology")
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--out", type=Path, default=None, help="parquet of every cell's table")
+    args = ap.parse_args()
+    tasks = [(m, i, args.seed) for m in MODELS for i in range(args.cells)]
+    if args.jobs > 1:
+        with ProcessPoolExecutor(args.jobs) as pool:
+            tables = list(pool.map(one, tasks))
+    else:
+        tables = [one(t) for t in tasks]
+    df = pd.concat(tables, ignore_index=True)
+    if args.out:
+        df.to_parquet(args.out)
+    wins = df[df.best].groupby(["truth", "model"]).size().unstack(fill_value=0)
+    share = wins.div(wins.sum(axis=1), axis=0).reindex(index=MODELS, columns=MODELS).fillna(0)
+    own = df[df.model == df.truth].groupby("truth").weight.median().reindex(MODELS)
+    print("confusion (rows: drawn from; columns: share of cells won, by AICc)")
+    print(share.round(2).to_string())
+    print("\nmedian Akaike weight of the true model:")
+    print(own.round(3).to_string())
+
+
+if __name__ == "__main__":
+    main()
