@@ -48,6 +48,7 @@ __all__ = [
     "motor_stress_integrals",
     "check_history",
     "require_maxwell",
+    "solution_from",
 ]
 
 
@@ -186,6 +187,24 @@ class Solution:
                     f"({self.info.get('resolution', '')}); it is unstable or diverged here"
                 )
                 raise NonFiniteSolutionError(msg)
+
+
+def solution_from(
+    solver: str, request: Request, observables: dict[str, np.ndarray], info: dict
+) -> Solution:
+    """The :class:`Solution` of ``request`` from ``observables`` keyed ``u``, ``v``,
+    ``stress`` and ``W`` (a missing key: not computed)."""
+    return Solution(
+        solver=solver,
+        t_s=request.t_s,
+        x_um=request.x_um,
+        profile_x_um=request.profile_x_um,
+        displacement_um=observables.get("u"),
+        velocity_um_per_s=observables.get("v"),
+        stress_Pa=observables.get("stress"),
+        strain_energy_pJ=observables.get("W"),
+        info=info,
+    )
 
 
 def motor_stress_integrals(

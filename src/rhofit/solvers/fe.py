@@ -41,6 +41,8 @@ time.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.linalg import eigh, lapack, solve
 
@@ -53,18 +55,19 @@ from rhofit.solvers.base import (
     SolverOptions,
     check_history,
     motor_stress_integrals,
-    require_maxwell,
+    solution_from,
 )
 from rhofit.solvers.grid import (
-    GRADING,
+    BarSetup,
+    Mesh,
     Tridiagonal,
-    default_resolution,
     integration_matrix,
     interpolation_matrix,
     load_vectors,
-    make_mesh,
     make_time_grid,
-    p1_matrices,
+    output_rows,
+    set_up_bar,
+    signed_points,
 )
 
 __all__ = ["solve_fe"]
@@ -105,6 +108,166 @@ def _background_state(C: Tridiagonal, A: Tridiagonal, b_out: np.ndarray, tau: fl
     return steady + V @ (np.exp(-w * history / tau) * (V.T @ (Cd @ start)))
 
 
+@dataclass(frozen=True, eq=False)
+class _StressSystem:
+    r"""The semi-discrete stress PDE on the free nodes: :math:`C = M + l_p^2 K`,
+    :math:`A = M + \ell^2 K` and the loads :math:`\int\varphi_i` over [0, L] and [0, l0]."""
+
+    C: Tridiagonal
+    A: Tridiagonal
+    f_out: np.ndarray
+    f_in: np.ndarray
+
+    @classmethod
+    def of(cls, bar: MaxwellBar, setup: BarSetup) -> _StressSystem:
+        mesh = setup.mesh
+        f_out, f_in = load_vectors(mesh)
+        lp2 = bar.penetration_length_um**2
+        ell2 = bar.ell_um**2
+        nfree = mesh.x.size - 1 if bar.end == "free" else mesh.x.size
+        Mr, Kr = setup.M.restrict(nfree), setup.K.restrict(nfree)
+        C = Mr.combine(1.0, Kr, lp2)
+        A = Mr.combine(1.0, Kr, ell2)
+        return cls(C, A, f_out[:nfree], f_in[:nfree])
+
+    @property
+    def nfree(self) -> int:
+        return self.f_out.size
+
+
+class _StepFactors:
+    r"""Factors of :math:`\tfrac{\tau a_0}{\Delta t} C + A`, one per distinct coefficient;
+    a few recent ones are kept, so uniform runs reuse one. ``count`` includes C's factor."""
+
+    def __init__(self, system: _StressSystem) -> None:
+        self.system = system
+        self.factors: dict[float, _Factor] = {}
+        self.count = 1
+
+    def __call__(self, coef: float) -> _Factor:
+        key = float(f"{coef:.13g}")
+        fac = self.factors.get(key)
+        if fac is None:
+            if len(self.factors) >= 8:
+                self.factors.clear()
+            self.count += 1
+            fac = self.factors[key] = _Factor(self.system.C.combine(coef, self.system.A, 1.0))
+        return fac
+
+
+def _bdf_coefficients(order: int, n: int, omega: float) -> tuple[float, float, float]:
+    """:math:`(a_0, c_1, c_2)` of step n: BDF1, or variable-step BDF2 for step ratio omega."""
+    if order == 2 and n >= 2 and omega <= _MAX_RATIO:
+        return (1 + 2 * omega) / (1 + omega), 1 + omega, omega**2 / (1 + omega)
+    return 1.0, 1.0, 0.0
+
+
+def _start(system: _StressSystem, Cf: _Factor, protocol: StressProtocol, b0, tau: float):
+    r""":math:`\Sigma` and :math:`Z` at 0+: the elastic response from rest (:math:`C\Sigma =
+    b(0+)`, Z continuous through t = 0, Z(0-) = 0), or the state the history leaves."""
+    if protocol.starts_at_rest:
+        sig = Cf.solve(b0[:, None])[:, 0]
+        z1 = np.zeros(system.nfree)
+    else:
+        s_out = protocol.sigma_out_Pa
+        sig = _background_state(system.C, system.A, s_out * system.f_out, tau, protocol.history_s)
+        z1 = system.C @ sig - b0
+    return sig, z1
+
+
+def _march(system, Cf, protocol, grid, out_idx, tau: float, order: int):
+    r"""BDF steps through ``grid`` (module docstring): :math:`\Sigma` and
+    :math:`\int_0^t\Sigma` at the output times, :math:`\Sigma(0)` and the factorisations."""
+    C, f_out, f_in = system.C, system.f_out, system.f_in
+    s0 = protocol.sigma_0(grid)
+    s_out = protocol.sigma_out_Pa
+
+    def load(i: int) -> np.ndarray:
+        return s_out * f_out + s0[i] * f_in
+
+    factors = _StepFactors(system)
+    row_of, rows = output_rows(out_idx)
+    sig_store = np.zeros((len(row_of), system.nfree))
+    int_store = np.zeros((len(row_of), system.nfree))
+    sig, z1 = _start(system, Cf, protocol, load(0), tau)
+    sig_start = sig.copy()
+    integ = np.zeros(system.nfree)
+    if 0 in row_of:
+        sig_store[row_of[0]] = sig
+    z2 = np.zeros(system.nfree)
+    h_prev = None
+    check_every = 64
+    for n in range(1, grid.size):
+        h = grid[n] - grid[n - 1]
+        omega = h / h_prev if h_prev else np.inf
+        a0, c1, c2 = _bdf_coefficients(order, n, omega)
+        coef = tau * a0 / h
+        fac = factors(coef)
+        b = load(n)
+        rhs = (1.0 + coef) * b + (tau / h) * (c1 * z1 - c2 * z2)
+        sig_new = fac.solve(rhs[:, None])[:, 0]
+        integ += 0.5 * h * (sig + sig_new)
+        sig = sig_new
+        z2, z1 = z1, C @ sig - b
+        h_prev = h
+        if n in row_of:
+            r = row_of[n]
+            sig_store[r] = sig
+            int_store[r] = integ
+        if n % check_every == 0 and not np.all(np.isfinite(sig)):
+            msg = f"fe-bdf{order} produced a non-finite stress at t = {grid[n]:g} s"
+            raise NonFiniteSolutionError(msg)
+    return sig_store[rows], int_store[rows], sig_start, factors.count
+
+
+def _padded(a: np.ndarray, nodes: int) -> np.ndarray:
+    """Values on the free nodes, with the held Σ(L) = 0 of a free end appended."""
+    if a.shape[1] == nodes:
+        return a
+    return np.concatenate([a, np.zeros((a.shape[0], nodes - a.shape[1]))], axis=1)
+
+
+def _displacement_and_velocity(
+    bar: MaxwellBar,
+    protocol: StressProtocol,
+    request: Request,
+    mesh: Mesh,
+    system: _StressSystem,
+    Cf: _Factor,
+    sig_out: np.ndarray,
+    int_out: np.ndarray,
+    sig_start: np.ndarray,
+) -> dict[str, np.ndarray]:
+    r"""u from the integrated Maxwell law (:mod:`rhofit.solvers.base`), counted from the
+    record's start, and v from :math:`\dot\Sigma = C^{-1}(Z' + b')`, :math:`Z' = (b -
+    A\Sigma)/\tau`."""
+    nodes, tau, s_out, t_out = mesh.x.size, bar.tau_s, protocol.sigma_out_Pa, request.t_s
+    xs, sign = signed_points(request.x_um)
+    Q = integration_matrix(mesh, xs)
+    S = _padded(sig_out, nodes) @ Q.T
+    IS = _padded(int_out, nodes) @ Q.T
+    m, im, mt = motor_stress_integrals(protocol, bar.l0_um, xs, t_out, left=True)
+    ceta = bar.c * bar.eta_Pa_s
+    ref = 0.0  # (S - M) just before the record's start: 0 from rest
+    if not protocol.starts_at_rest:
+        ref = _padded(sig_start[None, :], nodes) @ Q.T - s_out * xs[None, :]
+    u = (tau * (S - m - ref) + (IS - im)) / ceta
+    if bar.scene == "glass" and protocol.starts_at_rest:
+        u[t_out == 0.0] = 0.0  # exact: no instantaneous displacement without springs
+    res = {"u": sign * u}
+    if request.velocity:
+        # left derivative at break points (on a substrate the rate jumps with the motor
+        # stress rate)
+        f_out, f_in, A = system.f_out, system.f_in, system.A
+        b_out = s_out * f_out[None, :] + protocol.sigma_0(t_out)[:, None] * f_in[None, :]
+        db = protocol.sigma_0_rate(t_out, left=True)[:, None] * f_in[None, :]
+        a_sig = np.stack([A @ row for row in sig_out]) if sig_out.size else sig_out
+        dsig = Cf.solve(((b_out - a_sig) / tau + db).T).T
+        St = _padded(dsig, nodes) @ Q.T
+        res["v"] = sign * (tau * (St - mt) + (S - m)) / ceta
+    return res
+
+
 def solve_fe(
     bar: MaxwellBar,
     protocol: StressProtocol,
@@ -113,155 +276,28 @@ def solve_fe(
     order: int = 2,
 ) -> Solution:
     """Solve with P1 elements and BDF of ``order`` 1 or 2; see the module docstring."""
-    require_maxwell(bar, f"fe-bdf{order}")
-    options = options or SolverOptions()
-    request.check_against(bar)
-    check_history(bar, protocol)
+    setup = set_up_bar(bar, protocol, request, options, f"fe-bdf{order}", check_history)
     if order not in (1, 2):
         msg = f"order must be 1 or 2, got {order!r}"
         raise ValueError(msg)
-    t_out = request.t_s
-    t_end = float(t_out.max())
-    h_max, h_min, dt_def = default_resolution(bar, protocol, t_end)
-    dt = options.dt_s or dt_def
-    mesh = make_mesh(
-        bar.L_um,
-        bar.l0_um,
-        options.n_elements,
-        h_max,
-        h_min,
-        refine_end=bar.end == "free",
-        ratio=GRADING,
-    )
-    M, K = p1_matrices(mesh)
-    f_out, f_in = load_vectors(mesh)
-    tau = bar.tau_s
-    lp2 = bar.penetration_length_um**2
-    ell2 = bar.ell_um**2
-    nfree = mesh.x.size - 1 if bar.end == "free" else mesh.x.size
-    Mr, Kr = M.restrict(nfree), K.restrict(nfree)
-    C = Mr.combine(1.0, Kr, lp2)
-    A = Mr.combine(1.0, Kr, ell2)
-    f_out, f_in = f_out[:nfree], f_in[:nfree]
-
+    mesh, options, tau = setup.mesh, setup.options, bar.tau_s
+    system = _StressSystem.of(bar, setup)
     fastest = min(protocol.fastest_time_s, tau)
     grid, out_idx = make_time_grid(
-        protocol, t_out, dt, options.grade, options.grade_ratio, fastest=fastest
+        protocol, setup.t_out, setup.dt, options.grade, options.grade_ratio, fastest=fastest
     )
-    s0 = protocol.sigma_0(grid)
-    s_out = protocol.sigma_out_Pa
-
-    def load(i: int) -> np.ndarray:
-        return s_out * f_out + s0[i] * f_in
-
-    factors: dict[float, _Factor] = {}  # a few recent step sizes; uniform runs reuse one
-    n_factor = 1
-    want = np.zeros(grid.size, dtype=bool)
-    want[out_idx] = True
-    row_of = {int(i): r for r, i in enumerate(np.unique(out_idx))}
-    sig_store = np.zeros((len(row_of), nfree))
-    int_store = np.zeros((len(row_of), nfree))
-
-    Cf = _Factor(C)
-    if protocol.starts_at_rest:
-        sig = Cf.solve(load(0)[:, None])[:, 0]  # elastic response at 0+: C Sigma = b(0+)
-        z1 = np.zeros(nfree)  # Z is continuous through t = 0 (Z(0-) = 0)
-    else:
-        sig = _background_state(C, A, s_out * f_out, tau, protocol.history_s)
-        z1 = C @ sig - load(0)
-    sig_start = sig.copy()
-    integ = np.zeros(nfree)
-    if 0 in row_of:
-        sig_store[row_of[0]] = sig
-    z2 = np.zeros(nfree)
-    h_prev = None
-    check_every = 64
-    for n in range(1, grid.size):
-        h = grid[n] - grid[n - 1]
-        omega = h / h_prev if h_prev else np.inf
-        if order == 2 and n >= 2 and omega <= _MAX_RATIO:
-            a0, c1, c2 = (1 + 2 * omega) / (1 + omega), 1 + omega, omega**2 / (1 + omega)
-        else:
-            a0, c1, c2 = 1.0, 1.0, 0.0
-        coef = tau * a0 / h
-        key = float(f"{coef:.13g}")
-        fac = factors.get(key)
-        if fac is None:
-            if len(factors) >= 8:
-                factors.clear()
-            n_factor += 1
-            fac = factors[key] = _Factor(C.combine(coef, A, 1.0))
-        b = load(n)
-        rhs = (1.0 + coef) * b + (tau / h) * (c1 * z1 - c2 * z2)
-        sig_new = fac.solve(rhs[:, None])[:, 0]
-        integ += 0.5 * h * (sig + sig_new)
-        sig = sig_new
-        z2, z1 = z1, C @ sig - b
-        h_prev = h
-        if want[n]:
-            r = row_of[n]
-            sig_store[r] = sig
-            int_store[r] = integ
-        if n % check_every == 0 and not np.all(np.isfinite(sig)):
-            msg = f"fe-bdf{order} produced a non-finite stress at t = {grid[n]:g} s"
-            raise NonFiniteSolutionError(msg)
-
-    rows = np.array([row_of[int(i)] for i in out_idx])
-    sig_out = sig_store[rows]
-    int_out = int_store[rows]
-    nodes = mesh.x.size
-
-    def pad(a: np.ndarray) -> np.ndarray:
-        if a.shape[1] == nodes:
-            return a
-        return np.concatenate([a, np.zeros((a.shape[0], nodes - a.shape[1]))], axis=1)
-
+    Cf = _Factor(system.C)
+    sig_out, int_out, sig_start, n_factor = _march(system, Cf, protocol, grid, out_idx, tau, order)
     res: dict[str, np.ndarray] = {}
     if request.profile_x_um.size:
         P = interpolation_matrix(mesh, np.abs(request.profile_x_um))
-        res["stress"] = pad(sig_out) @ P.T
+        res["stress"] = _padded(sig_out, mesh.x.size) @ P.T
     if request.wants_u:
-        xs = np.abs(request.x_um)
-        sign = np.where(request.x_um < 0, -1.0, 1.0)[None, :]
-        Q = integration_matrix(mesh, xs)
-        S = pad(sig_out) @ Q.T
-        IS = pad(int_out) @ Q.T
-        m, im, mt = motor_stress_integrals(protocol, bar.l0_um, xs, t_out, left=True)
-        ceta = bar.c * bar.eta_Pa_s
-        ref = 0.0  # (S - M) just before the record's start: 0 from rest
-        if not protocol.starts_at_rest:
-            ref = pad(sig_start[None, :]) @ Q.T - s_out * xs[None, :]
-        u = (tau * (S - m - ref) + (IS - im)) / ceta
-        if bar.scene == "glass" and protocol.starts_at_rest:
-            u[t_out == 0.0] = 0.0  # exact: no instantaneous displacement without springs
-        res["u"] = sign * u
-        if request.velocity:
-            # dSigma/dt = C^{-1}(Z' + b'), Z' = (b - A Sigma)/tau; left derivative at break
-            # points (on a substrate the rate jumps with the motor stress rate)
-            b_out = s_out * f_out[None, :] + protocol.sigma_0(t_out)[:, None] * f_in[None, :]
-            db = protocol.sigma_0_rate(t_out, left=True)[:, None] * f_in[None, :]
-            a_sig = np.stack([A @ row for row in sig_out]) if sig_out.size else sig_out
-            dsig = Cf.solve(((b_out - a_sig) / tau + db).T).T
-            St = pad(dsig) @ Q.T
-            res["v"] = sign * (tau * (St - mt) + (S - m)) / ceta
+        res |= _displacement_and_velocity(
+            bar, protocol, request, mesh, system, Cf, sig_out, int_out, sig_start
+        )
     if request.strain_energy:
-        ds = np.diff(pad(sig_out), axis=1)
+        ds = np.diff(_padded(sig_out, mesh.x.size), axis=1)
         res["W"] = bar.energy_factor() * PJ_PER_PA_UM3 * np.sum(ds**2 / mesh.h[None, :], axis=1)
-    info = {
-        "n_elements": mesh.n_elements,
-        "dt_s": dt,
-        "steps": grid.size - 1,
-        "factorisations": n_factor,
-        "resolution": f"{mesh.n_elements} elements, dt = {dt:g} s, {grid.size - 1} steps",
-    }
-    return Solution(
-        solver=f"fe-bdf{order}",
-        t_s=t_out,
-        x_um=request.x_um,
-        profile_x_um=request.profile_x_um,
-        displacement_um=res.get("u"),
-        velocity_um_per_s=res.get("v"),
-        stress_Pa=res.get("stress"),
-        strain_energy_pJ=res.get("W"),
-        info=info,
-    )
+    info = setup.info(grid.size - 1, factorisations=n_factor)
+    return solution_from(f"fe-bdf{order}", request, res, info)

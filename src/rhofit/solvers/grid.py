@@ -1,16 +1,34 @@
-"""Meshes and time grids shared by the finite-element solvers."""
+"""Meshes, time grids and the set-up shared by the finite-element solvers of the bar.
+
+``seed``, ``fe-bdf1`` and ``fe-bdf2`` start alike (:func:`set_up_bar`): the request's
+checks, the default resolution, the graded P1 mesh of the half bar [0, L] with a node at
+l0, and its mass and stiffness matrices; they end alike too (:func:`output_rows`,
+:func:`signed_points`, :meth:`BarSetup.info`).
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from rhofit.models.bar import MaxwellBar
 from rhofit.models.protocol import StressProtocol
+from rhofit.solvers.base import Request, SolverOptions, require_maxwell
 
-__all__ = ["Mesh", "make_mesh", "make_time_grid", "default_resolution", "Tridiagonal"]
+__all__ = [
+    "Mesh",
+    "make_mesh",
+    "make_time_grid",
+    "default_resolution",
+    "Tridiagonal",
+    "BarSetup",
+    "set_up_bar",
+    "output_rows",
+    "signed_points",
+]
 
 _LAYER_ELEMENTS = 32.0  # smallest element = thinnest boundary layer / this
 GRADING = 1.04  # growth of the elements away from a layer: keeps (h/δ)² e^{-d/δ} < 1e-4
@@ -249,3 +267,73 @@ def integration_matrix(mesh: Mesh, xq: np.ndarray) -> np.ndarray:
         m[r, ei] += h[ei] * (si - si**2 / 2)
         m[r, ei + 1] += h[ei] * si**2 / 2
     return m
+
+
+@dataclass(frozen=True, eq=False)
+class BarSetup:
+    """What the P1 solvers of the bar set up alike: options, output times, step, mesh, M, K."""
+
+    options: SolverOptions
+    t_out: np.ndarray
+    dt: float
+    mesh: Mesh
+    M: Tridiagonal
+    K: Tridiagonal
+
+    def info(self, steps: int, **extra: object) -> dict:
+        """The solution's ``info``: resolution, steps and the solver's own ``extra`` entries."""
+        n = self.mesh.n_elements
+        return {
+            "n_elements": n,
+            "dt_s": self.dt,
+            "steps": steps,
+            **extra,
+            "resolution": f"{n} elements, dt = {self.dt:g} s, {steps} steps",
+        }
+
+
+def set_up_bar(
+    bar: MaxwellBar,
+    protocol: StressProtocol,
+    request: Request,
+    options: SolverOptions | None,
+    solver: str,
+    check_protocol: Callable[[MaxwellBar, StressProtocol], None],
+) -> BarSetup:
+    """Check the request, choose the resolution, build the mesh and the P1 matrices.
+
+    The checks come first, in this order: a Maxwell bar, the request against the bar, then
+    ``check_protocol`` (the solver's rule on the protocol's history). The resolution is
+    :func:`default_resolution` unless ``options`` gives it; the mesh is refined at a free end.
+    """
+    require_maxwell(bar, solver)
+    options = options or SolverOptions()
+    request.check_against(bar)
+    check_protocol(bar, protocol)
+    t_out = request.t_s
+    t_end = float(t_out.max())
+    h_max, h_min, dt_def = default_resolution(bar, protocol, t_end)
+    dt = options.dt_s or dt_def
+    mesh = make_mesh(
+        bar.L_um,
+        bar.l0_um,
+        options.n_elements,
+        h_max,
+        h_min,
+        refine_end=bar.end == "free",
+        ratio=GRADING,
+    )
+    M, K = p1_matrices(mesh)
+    return BarSetup(options, t_out, dt, mesh, M, K)
+
+
+def output_rows(out_idx: np.ndarray) -> tuple[dict[int, int], np.ndarray]:
+    """Row of each distinct output step of the time grid, and the row of every output time."""
+    row_of = {int(i): r for r, i in enumerate(np.unique(out_idx))}
+    rows = np.array([row_of[int(i)] for i in out_idx])
+    return row_of, rows
+
+
+def signed_points(x_um: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """|X| and the sign of X as a row: the half bar's solution is odd in X."""
+    return np.abs(x_um), np.where(x_um < 0, -1.0, 1.0)[None, :]
