@@ -177,6 +177,173 @@ def _strain_operator(basis):
     return B
 
 
+def _resolution(cell: HalfCell2D, protocol: StressProtocol, t_end_s: float, options: Options2D):
+    """Element size, the uniform time step that ends on ``t_end_s``, and the steps."""
+    h = options.h_um or min(cell.l0_um / 4, cell.Ly_um / 8, cell.Lx_um / 40)
+    dt = options.dt_s or min(t_end_s / 600, 5.0, protocol.fastest_time_s / 30)
+    n_steps = max(1, math.ceil(t_end_s / dt - 1e-9))
+    dt = t_end_s / n_steps
+    return h, dt, n_steps
+
+
+@dataclass(eq=False)
+class _Discretisation:
+    r"""The half cell on its mesh (module docstring).
+
+    ``B``: the strain operator at the quadrature points; ``Wk``: their weights for
+    :math:`\sigma : \epsilon(v)`; ``inside``: points in the activation region; ``tau``:
+    the Maxwell time at each (0 in a Newtonian region); ``Dsp``: the elasticity D as a
+    sparse matrix; ``M``: the mass matrix; ``q_box``: the mean x velocity in the flow box as a
+    row; ``f_cut``: :math:`\int_{x=0} v_x\,ds` where the cut's term is kept (else None);
+    ``held``, ``free``: the held and the free dofs.
+    """
+
+    mesh: object
+    basis: object
+    B: sp.csr_matrix
+    Wk: np.ndarray
+    npts: int
+    inside: np.ndarray
+    tau: np.ndarray
+    lam: float
+    mu2: float
+    Dsp: sp.spmatrix
+    M: sp.spmatrix
+    q_box: np.ndarray
+    f_cut: np.ndarray | None
+    held: np.ndarray
+    free: np.ndarray
+
+    def D(self, e: np.ndarray) -> np.ndarray:
+        r""":math:`D(\epsilon)` at every point: (3, npts) -> (3, npts)."""
+        lam, mu2 = self.lam, self.mu2
+        c = lam + mu2
+        return np.stack([c * e[0] + lam * e[1], lam * e[0] + c * e[1], mu2 * e[2]])
+
+
+def _box_mean(basis, box) -> np.ndarray:
+    """The row q with q @ v the mean of v_x over the flow box."""
+    from skfem import LinearForm
+
+    x0, x1, y0, y1 = box
+
+    @LinearForm
+    def box_form(v, wq):
+        x, y = wq.x
+        ind = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+        return ind * v[0]
+
+    area = (x1 - x0) * (y1 - y0)
+    return box_form.assemble(basis) / area
+
+
+def _held_dofs(basis, cell: HalfCell2D) -> np.ndarray:
+    """Held unknowns (u^1 = u_x, u^2 = u_y): far end (eq. 1.35), sides (eq. 1.36 or slip),
+    u_x at a mirrored left side; the open cut is natural (see the module docstring)."""
+    sides = basis.get_dofs({"bottom", "top"})
+    held = [basis.get_dofs("right").all()]
+    held.append(sides.all() if cell.sides == "fixed" else sides.all("u^2"))
+    if cell.left == "symmetric":
+        held.append(basis.get_dofs("left").all("u^1"))
+    return np.concatenate(held)
+
+
+def _discretise(cell: HalfCell2D, h: float, box, order: int) -> _Discretisation:
+    """Mesh, vector P2 (or P1) basis, strain operator, mass matrix, loads and held dofs."""
+    from skfem import (
+        Basis,
+        BilinearForm,
+        ElementTriP1,
+        ElementTriP2,
+        ElementVector,
+        FacetBasis,
+        LinearForm,
+    )
+
+    mesh = _mesh(cell, h, box)
+    elem = ElementTriP2() if order == 2 else ElementTriP1()
+    basis = Basis(mesh, ElementVector(elem))
+    B = _strain_operator(basis)
+    nel, nq = basis.nelems, basis.X.shape[1]
+    npts = nel * nq
+    w = basis.dx.ravel()
+    Wk = np.concatenate([w, w, 2.0 * w])  # sigma : eps(v) = sxx exx + syy eyy + 2 sxy exy
+    centroid_x = mesh.p[0, mesh.t].mean(axis=0)
+    inside = np.repeat(centroid_x < cell.l0_um, nq)
+    tau = np.full(npts, cell.tau_s)
+    if cell.activation == "newtonian":
+        tau[inside] = 0.0
+    lam, mu2 = cell.lam, 2.0 * cell.mu
+    c = lam + mu2
+    eye = sp.identity(npts, format="csr")
+    Dsp = sp.bmat([[c * eye, lam * eye, None], [lam * eye, c * eye, None], [None, None, mu2 * eye]])
+    M = BilinearForm(lambda u, v, _: u[0] * v[0] + u[1] * v[1]).assemble(basis)
+    q_box = _box_mean(basis, box)
+    # the open cut: int_{x=0} v_x ds, the boundary term of the active stress (see above)
+    f_cut = None
+    if cell.left == "open" and cell.cut == "passive":
+        cut_basis = FacetBasis(mesh, basis.elem, facets="left")
+        f_cut = LinearForm(lambda v, _: v[0]).assemble(cut_basis)
+    held = _held_dofs(basis, cell)
+    free = basis.complement_dofs(held)
+    return _Discretisation(
+        mesh, basis, B, Wk, npts, inside, tau, lam, mu2, Dsp, M, q_box, f_cut, held, free
+    )
+
+
+def _factorise(disc: _Discretisation, cell: HalfCell2D, dt: float, order: int):
+    r"""LU of the BDF system of ``order`` (its left-hand side in the module docstring), with
+    :math:`s = \Delta t/(\tau a_0 + \Delta t)` and the coefficient :math:`s\eta a_0/\Delta t`."""
+    from skfem import condense
+
+    a0 = _BDF[order][0]
+    s = dt / (disc.tau * a0 + dt)
+    coef = s * cell.eta_Pa_s * a0 / dt
+    W = sp.diags(disc.Wk * np.tile(coef, 3))
+    K = (disc.B.T @ (W @ disc.Dsp) @ disc.B + (cell.gamma_Pa_s_per_um2 * a0 / dt) * disc.M).tocsc()
+    return splu(condense(K, D=disc.held, expand=False)), s, coef
+
+
+@dataclass(eq=False)
+class _State:
+    """u, the strain and the passive stress at steps n and n - 1 (BDF2's history)."""
+
+    u: list
+    eps: list
+    sig: list
+
+
+def _step(disc, cell, protocol, scheme, state: _State, t: float, dt: float, order: int, n: int):
+    r"""One BDF step to time t: the history term :math:`h^n` (eq. 1.28-1.29), the force
+    balance (eq. 1.38) for :math:`u^{n+1}`, then the new strain, stress and velocity."""
+    a0, a1, a2 = _BDF[order]
+    lu, s, coef = scheme
+    u, eps, sig = state.u, state.eps, state.sig
+    npts, B, tau = disc.npts, disc.B, disc.tau
+    hist = s * (
+        (cell.eta_Pa_s / dt) * disc.D(a1 * eps[0] + a2 * eps[1])
+        - (tau / dt) * (a1 * sig[0] + a2 * sig[1])
+    )
+    act = protocol.sigma_out(t) + protocol.sigma_0(t) * disc.inside
+    total = hist.copy()
+    total[0] += act
+    rhs = -(B.T @ (disc.Wk * total.ravel())) - (cell.gamma_Pa_s_per_um2 / dt) * (
+        disc.M @ (a1 * u[0] + a2 * u[1])
+    )
+    if disc.f_cut is not None:  # sigma_a at x = 0 (inside the activation region)
+        rhs -= (protocol.sigma_out(t) + protocol.sigma_0(t)) * disc.f_cut
+    u_new = np.zeros(disc.basis.N)
+    u_new[disc.free] = lu.solve(rhs[disc.free])
+    if not np.all(np.isfinite(u_new)):
+        msg = f"2D solver: non-finite displacement at t = {t:g} s (step {n})"
+        raise FloatingPointError(msg)
+    e_new = (B @ u_new).reshape(3, npts)
+    s_new = coef * disc.D(e_new) + hist
+    v = (a0 * u_new + a1 * u[0] + a2 * u[1]) / dt
+    state.u, state.eps, state.sig = [u_new, u[0]], [e_new, eps[0]], [s_new, sig[0]]
+    return u_new, v
+
+
 def simulate_2d(
     cell: HalfCell2D,
     protocol: StressProtocol,
@@ -187,89 +354,52 @@ def simulate_2d(
     box_um: tuple[float, float, float, float] | None = None,
 ) -> Result2D:
     """Solve the half cell from rest to ``t_end_s`` (see the module docstring)."""
-    from skfem import (
-        Basis,
-        BilinearForm,
-        ElementTriP1,
-        ElementTriP2,
-        ElementVector,
-        FacetBasis,
-        LinearForm,
-        condense,
-    )
-
     options = options or Options2D()
     t_end_s = require_positive("t_end_s", t_end_s, "s")
     t0 = time.perf_counter()
-    h = options.h_um or min(cell.l0_um / 4, cell.Ly_um / 8, cell.Lx_um / 40)
-    dt = options.dt_s or min(t_end_s / 600, 5.0, protocol.fastest_time_s / 30)
-    n_steps = max(1, math.ceil(t_end_s / dt - 1e-9))
-    dt = t_end_s / n_steps
+    h, dt, n_steps = _resolution(cell, protocol, t_end_s, options)
     box = box_um or default_box(cell)
-    mesh = _mesh(cell, h, box)
-    elem = ElementTriP2() if options.order == 2 else ElementTriP1()
-    basis = Basis(mesh, ElementVector(elem))
-    B = _strain_operator(basis)
-    nel, nq = basis.nelems, basis.X.shape[1]
-    npts = nel * nq
-    w = basis.dx.ravel()
-    Wk = np.concatenate([w, w, 2.0 * w])  # sigma : eps(v) = sxx exx + syy eyy + 2 sxy exy
-    centroid_x = mesh.p[0, mesh.t].mean(axis=0)
-    inside_el = centroid_x < cell.l0_um
-    inside = np.repeat(inside_el, nq)
-    tau = np.full(npts, cell.tau_s)
-    if cell.activation == "newtonian":
-        tau[inside] = 0.0
-    lam, mu2 = cell.lam, 2.0 * cell.mu
-    c = lam + mu2
-
-    def D(e):  # (3, npts) -> (3, npts)
-        return np.stack([c * e[0] + lam * e[1], lam * e[0] + c * e[1], mu2 * e[2]])
-
-    eye = sp.identity(npts, format="csr")
-    Dsp = sp.bmat([[c * eye, lam * eye, None], [lam * eye, c * eye, None], [None, None, mu2 * eye]])
-    M = BilinearForm(lambda u, v, _: u[0] * v[0] + u[1] * v[1]).assemble(basis)
-    x0, x1, y0, y1 = box
-
-    @LinearForm
-    def box_form(v, wq):
-        x, y = wq.x
-        ind = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
-        return ind * v[0]
-
-    area = (x1 - x0) * (y1 - y0)
-    q_box = box_form.assemble(basis) / area
-    # the open cut: int_{x=0} v_x ds, the boundary term of the active stress (see above)
-    keep_cut_term = cell.left == "open" and cell.cut == "passive"
-    if keep_cut_term:
-        cut_basis = FacetBasis(mesh, basis.elem, facets="left")
-        f_cut = LinearForm(lambda v, _: v[0]).assemble(cut_basis)
-    # held unknowns (u^1 = u_x, u^2 = u_y): far end (eq. 1.35), sides (eq. 1.36 or slip),
-    # u_x at a mirrored left side; the open cut is natural (see the module docstring)
-    sides = basis.get_dofs({"bottom", "top"})
-    held = [basis.get_dofs("right").all()]
-    held.append(sides.all() if cell.sides == "fixed" else sides.all("u^2"))
-    if cell.left == "symmetric":
-        held.append(basis.get_dofs("left").all("u^1"))
-    held = np.concatenate(held)
-    free = basis.complement_dofs(held)
+    disc = _discretise(cell, h, box, options.order)
     t_setup = time.perf_counter()
-
-    def system(order):
-        a0 = _BDF[order][0]
-        s = dt / (tau * a0 + dt)
-        coef = s * cell.eta_Pa_s * a0 / dt
-        W = sp.diags(Wk * np.tile(coef, 3))
-        K = (B.T @ (W @ Dsp) @ B + (cell.gamma_Pa_s_per_um2 * a0 / dt) * M).tocsc()
-        return splu(condense(K, D=held, expand=False)), s, coef
-
-    schemes = {1: system(1)}
     order_max = 2 if options.scheme == "bdf2" else 1
-    if order_max == 2:
-        schemes[2] = system(2)
+    schemes = {k: _factorise(disc, cell, dt, k) for k in range(1, order_max + 1)}
     t_factor = time.perf_counter()
-    # time loop
     t = np.linspace(0.0, t_end_s, n_steps + 1)
+    recorded = _march(disc, cell, protocol, schemes, t, dt, probe_points_um, snapshots_s, t_end_s)
+    t_end = time.perf_counter()
+    return Result2D(
+        t_s=t,
+        box_um=box,
+        **recorded,
+        vertices_um=disc.mesh.p.copy(),
+        triangles=disc.mesh.t.copy(),
+        n_dofs=disc.basis.N,
+        h_um=h,
+        dt_s=dt,
+        timings={
+            "setup_s": t_setup - t0,
+            "factorise_s": t_factor - t_setup,
+            "steps_s": t_end - t_factor,
+            "per_step_ms": 1e3 * (t_end - t_factor) / n_steps,
+        },
+    )
+
+
+def _march(
+    disc: _Discretisation,
+    cell: HalfCell2D,
+    protocol: StressProtocol,
+    schemes: dict,
+    t: np.ndarray,
+    dt: float,
+    probe_points_um: np.ndarray | None,
+    snapshots_s: tuple[float, ...],
+    t_end_s: float,
+) -> dict:
+    """The time loop from rest; the fields of :class:`Result2D` it records (box flow at every
+    step, displacement at the probes, fields at the vertices at the snapshots)."""
+    basis, npts, n_steps = disc.basis, disc.npts, t.size - 1
+    order_max = max(schemes)
     probes = None
     if probe_points_um is not None:
         probe_points_um = np.atleast_2d(np.asarray(probe_points_um, dtype=float))
@@ -282,65 +412,29 @@ def simulate_2d(
     vert = basis.nodal_dofs  # (2, n_vertices): the dofs at the mesh vertices
     snaps_u, snaps_v = [], []
     flow = np.zeros(t.size)
-    u = [np.zeros(basis.N), np.zeros(basis.N)]  # u^n, u^{n-1}
-    eps = [np.zeros((3, npts)), np.zeros((3, npts))]
-    sig = [np.zeros((3, npts)), np.zeros((3, npts))]
+    state = _State(
+        [np.zeros(basis.N), np.zeros(basis.N)],  # u^n, u^{n-1}
+        [np.zeros((3, npts)), np.zeros((3, npts))],
+        [np.zeros((3, npts)), np.zeros((3, npts))],
+    )
     v = np.zeros(basis.N)
     if 0 in snap_idx:
-        snaps_u.append(u[0][vert].copy())
+        snaps_u.append(state.u[0][vert].copy())
         snaps_v.append(v[vert].copy())
     for n in range(1, n_steps + 1):
         order = min(n, order_max)
-        a0, a1, a2 = _BDF[order]
-        lu, s, coef = schemes[order]
-        hist = s * (
-            (cell.eta_Pa_s / dt) * D(a1 * eps[0] + a2 * eps[1])
-            - (tau / dt) * (a1 * sig[0] + a2 * sig[1])
-        )
-        act = protocol.sigma_out(t[n]) + protocol.sigma_0(t[n]) * inside
-        total = hist.copy()
-        total[0] += act
-        rhs = -(B.T @ (Wk * total.ravel())) - (cell.gamma_Pa_s_per_um2 / dt) * (
-            M @ (a1 * u[0] + a2 * u[1])
-        )
-        if keep_cut_term:  # sigma_a at x = 0 (inside the activation region)
-            rhs -= (protocol.sigma_out(t[n]) + protocol.sigma_0(t[n])) * f_cut
-        u_new = np.zeros(basis.N)
-        u_new[free] = lu.solve(rhs[free])
-        if not np.all(np.isfinite(u_new)):
-            msg = f"2D solver: non-finite displacement at t = {t[n]:g} s (step {n})"
-            raise FloatingPointError(msg)
-        e_new = (B @ u_new).reshape(3, npts)
-        s_new = coef * D(e_new) + hist
-        v = (a0 * u_new + a1 * u[0] + a2 * u[1]) / dt
-        u = [u_new, u[0]]
-        eps = [e_new, eps[0]]
-        sig = [s_new, sig[0]]
-        flow[n] = q_box @ v
+        u_new, v = _step(disc, cell, protocol, schemes[order], state, t[n], dt, order, n)
+        flow[n] = disc.q_box @ v
         if probes is not None:
             probe_u[n] = (probes @ u_new).reshape(2, -1).T
         if n in snap_idx:
             snaps_u.append(u_new[vert].copy())
             snaps_v.append(v[vert].copy())
-    t_end = time.perf_counter()
-    return Result2D(
-        t_s=t,
-        box_flow_um_per_s=flow,
-        box_um=box,
-        probe_points_um=probe_points_um,
-        probe_u_um=probe_u,
-        snapshot_t_s=t[snap_idx] if snap_idx else np.zeros(0),
-        snapshot_u_um=np.array(snaps_u).reshape(len(snaps_u), 2, vert.shape[1]),
-        snapshot_v_um_per_s=np.array(snaps_v).reshape(len(snaps_v), 2, vert.shape[1]),
-        vertices_um=mesh.p.copy(),
-        triangles=mesh.t.copy(),
-        n_dofs=basis.N,
-        h_um=h,
-        dt_s=dt,
-        timings={
-            "setup_s": t_setup - t0,
-            "factorise_s": t_factor - t_setup,
-            "steps_s": t_end - t_factor,
-            "per_step_ms": 1e3 * (t_end - t_factor) / n_steps,
-        },
-    )
+    return {
+        "box_flow_um_per_s": flow,
+        "probe_points_um": probe_points_um,
+        "probe_u_um": probe_u,
+        "snapshot_t_s": t[snap_idx] if snap_idx else np.zeros(0),
+        "snapshot_u_um": np.array(snaps_u).reshape(len(snaps_u), 2, vert.shape[1]),
+        "snapshot_v_um_per_s": np.array(snaps_v).reshape(len(snaps_v), 2, vert.shape[1]),
+    }
