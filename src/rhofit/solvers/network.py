@@ -88,6 +88,80 @@ def _fibre_profile(net: CableNetwork, v: np.ndarray, fibre: int):
     return x[order], v[idx[order], 0]
 
 
+def _first_step(net: CableNetwork, t_end_s: float, dt_s, safety: float, max_steps: int) -> float:
+    """The first time step (given, or ``safety`` times the stability bound), checked."""
+    dt = dt_s if dt_s is not None else net.stable_dt(0.0, safety)
+    if not (math.isfinite(dt) and dt > 0):
+        msg = f"network: time step {dt!r} s is not a positive number"
+        raise NetworkError(msg)
+    if t_end_s / dt > max_steps:
+        msg = (
+            f"network: the stable time step is {dt:.3g} s, so {t_end_s:g} s take "
+            f"{t_end_s / dt:.3g} steps (> max_steps = {max_steps}): links this stiff or drag "
+            "this small need a smaller cell or a larger max_steps"
+        )
+        raise NetworkError(msg)
+    return dt
+
+
+class _Recorder:
+    """The vertices' positions and velocities, and tracers carried along one fibre."""
+
+    def __init__(self, net: CableNetwork, tracers_X_um, tracer_fibre: int, vertices: bool):
+        self.net, self.fibre, self.vertices = net, tracer_fibre, vertices
+        self.X = tracers_X_um
+        self.x = None if tracers_X_um is None else np.asarray(tracers_X_um, float).copy()
+        self.vertex_frames: list[pd.DataFrame] = []
+        self.tracer_frames: list[pd.DataFrame] = []
+
+    def advect(self, v: np.ndarray, h: float) -> None:
+        """Move the tracers with the fibre's velocity over a step h."""
+        if self.x is not None:
+            xs, vs = _fibre_profile(self.net, v, self.fibre)
+            self.x += h * np.interp(self.x, xs - h * vs, vs)
+
+    def __call__(self, time_s: float, vel: np.ndarray) -> None:
+        net = self.net
+        if len(vel) < len(net.mesh.pos):  # vertices born in this step's remeshing: no velocity yet
+            vel = np.vstack([vel, np.full((len(net.mesh.pos) - len(vel), 2), np.nan)])
+        if self.vertices:
+            alive = np.flatnonzero(net.mesh.alive)
+            p = net.mesh.pos[alive]
+            self.vertex_frames.append(
+                pd.DataFrame(
+                    {
+                        "t_s": time_s,
+                        "vertex": alive,
+                        "x_um": p[:, 0],
+                        "y_um": p[:, 1],
+                        "fibre": net.fibre_vertex[alive],
+                        "vx_um_per_s": vel[alive, 0],
+                        "vy_um_per_s": vel[alive, 1],
+                    }
+                )  # fmt: skip
+            )
+        if self.x is not None:
+            xs, vs = _fibre_profile(net, vel, self.fibre)
+            self.tracer_frames.append(
+                pd.DataFrame(
+                    {
+                        "tracer": np.arange(self.x.size),
+                        "X_um": self.X,
+                        "t_s": time_s,
+                        "x_um": self.x.copy(),
+                        "v_um_per_s": np.interp(self.x, xs, vs),
+                    }
+                )  # fmt: skip
+            )
+
+    def tables(self) -> tuple[pd.DataFrame, pd.DataFrame]:
+        empty = pd.DataFrame()
+        return (
+            pd.concat(self.vertex_frames, ignore_index=True) if self.vertex_frames else empty,
+            pd.concat(self.tracer_frames, ignore_index=True) if self.tracer_frames else empty,
+        )
+
+
 def run_network(
     net: CableNetwork,
     t_end_s: float,
@@ -113,59 +187,13 @@ def run_network(
     """
     start = time.perf_counter()
     t = 0.0
-    dt = dt_s if dt_s is not None else net.stable_dt(0.0, safety)
-    if not (math.isfinite(dt) and dt > 0):
-        msg = f"network: time step {dt!r} s is not a positive number"
-        raise NetworkError(msg)
-    if t_end_s / dt > max_steps:
-        msg = (
-            f"network: the stable time step is {dt:.3g} s, so {t_end_s:g} s take "
-            f"{t_end_s / dt:.3g} steps (> max_steps = {max_steps}): links this stiff or drag "
-            "this small need a smaller cell or a larger max_steps"
-        )
-        raise NetworkError(msg)
-    tracer_x = None if tracers_X_um is None else np.asarray(tracers_X_um, float).copy()
+    dt = _first_step(net, t_end_s, dt_s, safety, max_steps)
+    record = _Recorder(net, tracers_X_um, tracer_fibre, record_vertices)
     rec_t = np.arange(0.0, t_end_s + 0.5 * record_every_s, record_every_s)
-    vert_frames, trac_frames = [], []
-    v = np.zeros_like(net.mesh.pos)
-
-    def record(time_s, vel):
-        if len(vel) < len(net.mesh.pos):  # vertices born in this step's remeshing: no velocity yet
-            vel = np.vstack([vel, np.full((len(net.mesh.pos) - len(vel), 2), np.nan)])
-        if record_vertices:
-            alive = np.flatnonzero(net.mesh.alive)
-            p = net.mesh.pos[alive]
-            vert_frames.append(
-                pd.DataFrame(
-                    {
-                        "t_s": time_s,
-                        "vertex": alive,
-                        "x_um": p[:, 0],
-                        "y_um": p[:, 1],
-                        "fibre": net.fibre_vertex[alive],
-                        "vx_um_per_s": vel[alive, 0],
-                        "vy_um_per_s": vel[alive, 1],
-                    }
-                )  # fmt: skip
-            )
-        if tracer_x is not None:
-            xs, vs = _fibre_profile(net, vel, tracer_fibre)
-            trac_frames.append(
-                pd.DataFrame(
-                    {
-                        "tracer": np.arange(tracer_x.size),
-                        "X_um": tracers_X_um,
-                        "t_s": time_s,
-                        "x_um": tracer_x.copy(),
-                        "v_um_per_s": np.interp(tracer_x, xs, vs),
-                    }
-                )  # fmt: skip
-            )
-
     n = stalled = 0
     dts = []
     next_rec = 1
-    record(0.0, v)
+    record(0.0, np.zeros_like(net.mesh.pos))
     while next_rec < rec_t.size:
         if dt_s is None and n % 10 == 0:
             dt = net.stable_dt(t, safety)
@@ -179,9 +207,7 @@ def run_network(
                 f"{net.refusals}"
             )
             raise NetworkError(msg)
-        if tracer_x is not None:
-            xs, vs = _fibre_profile(net, v, tracer_fibre)
-            tracer_x += h * np.interp(tracer_x, xs - h * vs, vs)
+        record.advect(v, h)
         t += h
         n += 1
         dts.append(h)
@@ -194,10 +220,10 @@ def run_network(
             t = float(rec_t[next_rec])
             record(t, v)
             next_rec += 1
-    empty = pd.DataFrame()
+    vertices, tracers = record.tables()
     return NetworkRun(
-        pd.concat(vert_frames, ignore_index=True) if vert_frames else empty,
-        pd.concat(trac_frames, ignore_index=True) if trac_frames else empty,
+        vertices,
+        tracers,
         n,
         float(min(dts)) if dts else math.nan,
         float(max(dts)) if dts else math.nan,
