@@ -147,10 +147,9 @@ class KymographObjective:
         return prop, const
 
     # --- the inner problem ------------------------------------------------------------------
-    def evaluate(self, theta_nl: np.ndarray, fixed: dict[str, float] | None = None) -> Evaluation:
-        """f at the non-linear coordinates, X and the free s_j solved; ``fixed``: s_j held."""
-        self.nevals += 1
-        fixed = {  # held values stay within the coordinate's bounds
+    def _held(self, fixed: dict[str, float] | None) -> dict[str, float]:
+        """Held s_j, each moved within its coordinate's bounds."""
+        return {
             name: float(
                 np.clip(
                     val, self.lin_lo[self.linear.index(name)], self.lin_hi[self.linear.index(name)]
@@ -158,10 +157,40 @@ class KymographObjective:
             )
             for name, val in (fixed or {}).items()
         }
-        fields = self.unit_fields(theta_nl)
+
+    @staticmethod
+    def _linear_columns(U, E, free, fixed, const, prop, n: int):
+        r"""Displacement and strain columns of the free s_j (a fixed stress proportional to
+        the scale stress added to the scale's column) and the offsets of the held ones:
+        :math:`u = \text{offset} + A s`, :math:`\partial_X u = \text{eoff} + A_e s`."""
+        cols, ecols = [], []
+        for name in free:
+            col, ecol = U[name].copy(), E[name].copy()
+            for dep, (base, w) in prop.items():
+                if base == name:
+                    col += w * U[dep]
+                    ecol += w * E[dep]
+            cols.append(col)
+            ecols.append(ecol)
+        offset = np.zeros(n)
+        eoff = np.zeros(n)
+        for name, val in list(fixed.items()) + list(const.items()):
+            offset += val * U[name]
+            eoff += val * E[name]
+            for dep, (base, w) in prop.items():
+                if base == name:
+                    offset += val * w * U[dep]
+                    eoff += val * w * E[dep]
+        A = np.column_stack(cols) if cols else np.zeros((n, 0))
+        Ae = np.column_stack(ecols) if ecols else np.zeros((n, 0))
+        return A, Ae, offset, eoff
+
+    def _gauss_newton(self, theta_nl, fields, fixed, prop, const, free):
+        r"""The reference positions :math:`X_p` and the free :math:`s_j` by Gauss–Newton on
+        the whitened joint least squares (module docstring: :math:`\partial r/\partial X_p
+        = -(1 + \partial_X u)`, :math:`\partial r/\partial s_j = -U_j`), warm-started from
+        the previous evaluation, the s_j kept within their bounds; X, s and the iterations."""
         widest = max(fields.values(), key=lambda fld: fld.modes)
-        prop, const = self._fixed_stress_weights(theta_nl)
-        free = [n for n in self.linear if n not in fixed]
         lo = np.array([self.lin_lo[self.linear.index(n)] for n in free])
         hi = np.array([self.lin_hi[self.linear.index(n)] for n in free])
         L = self.record.L_um
@@ -178,27 +207,7 @@ class KymographObjective:
             for name, fld in fields.items():
                 u, e = fld.displacement_and_strain(X, trig=trig)
                 U[name], E[name] = u[ti, p], e[ti, p]
-            # columns: free s_j (with the fixed stresses proportional to the scale stress)
-            cols, ecols = [], []
-            for name in free:
-                col, ecol = U[name].copy(), E[name].copy()
-                for dep, (base, w) in prop.items():
-                    if base == name:
-                        col += w * U[dep]
-                        ecol += w * E[dep]
-                cols.append(col)
-                ecols.append(ecol)
-            offset = np.zeros(n)
-            eoff = np.zeros(n)
-            for name, val in list(fixed.items()) + list(const.items()):
-                offset += val * U[name]
-                eoff += val * E[name]
-                for dep, (base, w) in prop.items():
-                    if base == name:
-                        offset += val * w * U[dep]
-                        eoff += val * w * E[dep]
-            A = np.column_stack(cols) if cols else np.zeros((n, 0))
-            Ae = np.column_stack(ecols) if ecols else np.zeros((n, 0))
+            A, Ae, offset, eoff = self._linear_columns(U, E, free, fixed, const, prop, n)
             r = self.x_obs - X[p] - offset - A @ s
             dudx = 1.0 + eoff + Ae @ s
             if not (np.all(np.isfinite(r)) and np.all(np.isfinite(dudx))):
@@ -218,16 +227,33 @@ class KymographObjective:
             X, s = X_new, s_new
             if done:
                 break
-        trig = widest.trig(X)
+        return X, s, iterations
+
+    @staticmethod
+    def _all_stresses(solved: dict, fixed: dict, prop: dict, const: dict) -> dict[str, float]:
+        """Every s_j: solved, held, proportional to the scale stress, or constant."""
+        svals = solved | fixed
+        for name, (base, w) in prop.items():
+            svals[name] = w * svals[base]
+        svals |= const
+        return svals
+
+    def evaluate(self, theta_nl: np.ndarray, fixed: dict[str, float] | None = None) -> Evaluation:
+        """f at the non-linear coordinates, X and the free s_j solved; ``fixed``: s_j held."""
+        self.nevals += 1
+        fixed = self._held(fixed)
+        fields = self.unit_fields(theta_nl)
+        prop, const = self._fixed_stress_weights(theta_nl)
+        free = [n for n in self.linear if n not in fixed]
+        X, s, iterations = self._gauss_newton(theta_nl, fields, fixed, prop, const, free)
+        p, ti, n = self.p_idx, self.t_idx, self.n
+        trig = max(fields.values(), key=lambda fld: fld.modes).trig(X)
         U = {
             name: fld.displacement_and_strain(X, strain=False, trig=trig)[0][ti, p]
             for name, fld in fields.items()
         }
         self._warm = {"X": X.copy(), "s": dict(zip(free, s.tolist(), strict=True))}
-        svals = dict(zip(free, s.tolist(), strict=True)) | fixed
-        for name, (base, w) in prop.items():
-            svals[name] = w * svals[base]
-        svals |= const
+        svals = self._all_stresses(dict(zip(free, s.tolist(), strict=True)), fixed, prop, const)
         model = sum(svals[name] * U[name] for name in U)
         raw = self.x_obs - X[p] - model
         res = self.noise.whiten(raw)
