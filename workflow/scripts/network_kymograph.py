@@ -6,7 +6,7 @@ from rhofit.io.sheet import Cell
 from rhofit.io.tables import write_parquet
 from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
-from rhofit.plots.network import kymograph_figure
+from rhofit.plots.network import network_kymograph_figure
 from rhofit.studies.network import (
     bar_from_fit,
     fibre_flow,
@@ -43,6 +43,6 @@ with logged(snakemake.log[0]):
     # one row per network run: distance to the continuum, the dipole F0 (fitted for cables)
     write_parquet(summary.merge(runs, on="source"), snakemake.output.summary, meta)
     title = f"fibre kymograph, network vs continuum, fit of {cid}"
-    save(kymograph_figure(paths, summary, cell.pulses, title), snakemake.output.png)
+    save(network_kymograph_figure(paths, summary, cell.pulses, title), snakemake.output.png)
     print(summary.to_string())
     print(runs.to_string())

@@ -5,7 +5,7 @@ from rhofit.io.tables import write_parquet
 from rhofit.models.halfcell import HalfCell2D
 from rhofit.pipeline.scripting import from_config, logged
 from rhofit.plots import save
-from rhofit.plots.twod import flow_figure
+from rhofit.plots.twod import box_flow_figure
 from rhofit.solvers.twod import Options2D
 from rhofit.studies.twod_flow import flow_comparison
 
@@ -23,5 +23,5 @@ with logged(snakemake.log[0]):
         f"flow next to the activation region (box {cfg['box_width_um']:g} um wide, "
         f"cell {cell.Lx_um:g} x {2 * cell.Ly_um:g} um)"
     )
-    save(flow_figure(df, (pulse.t_on_s, pulse.t_off_s), title), snakemake.output.png)
+    save(box_flow_figure(df, (pulse.t_on_s, pulse.t_off_s), title), snakemake.output.png)
     print(df.groupby("source").flow_nm_per_s.agg(["min", "max"]))

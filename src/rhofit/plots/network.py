@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = [
-    "kymograph_figure",
+    "network_kymograph_figure",
     "background_figure",
     "calibration_figure",
     "work_precision_network_figure",
@@ -23,7 +23,9 @@ _STYLE = {
 }
 
 
-def kymograph_figure(paths: pd.DataFrame, summary: pd.DataFrame, pulses, title: str):
+def network_kymograph_figure(paths: pd.DataFrame, summary: pd.DataFrame, pulses, title: str):
+    """Marked points of the network's fibre against the continuum (x against t, time down),
+    one style per ``source``, each network labelled with its RMS distance to the continuum."""
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.5, 5.0))

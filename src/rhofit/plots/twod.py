@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-__all__ = ["flow_figure", "work_precision_2d_figure"]
+__all__ = ["box_flow_figure", "work_precision_2d_figure"]
 
 _STYLE = {
     "2d": dict(
@@ -17,7 +17,9 @@ _STYLE = {
 }
 
 
-def flow_figure(df: pd.DataFrame, pulse: tuple[float, float], title: str):
+def box_flow_figure(df: pd.DataFrame, pulse: tuple[float, float], title: str):
+    """The mean x velocity in the flow box next to the activation region against time, one
+    line per ``source`` (2D half cell, strip, 1D bar), with the activation shaded."""
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.0, 3.6))
