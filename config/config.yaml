@@ -81,7 +81,11 @@ comparison:
   # BIC, Akaike weights, nested likelihood ratios, backflow ratios (docs/rheologies.md).
   # Strain-energy traces are left out by default: the solver of the non-Maxwell rheologies
   # on springs is 17-55x slower than the Maxwell one (it lacks the closed-form elastic part).
-  models: [elastic, kelvin_voigt, sls, maxwell, burgers]
+  # sls is left out by default: after an infinite history (the kymographs' default) the
+  # solid starts at rest while a Maxwell fluid starts in steady contraction, so Maxwell is no
+  # limit of it there, and its fits near that limit are slow (docs/rheologies.md); add it
+  # for cells with a finite history_s.
+  models: [elastic, kelvin_voigt, maxwell, burgers]
   scenes: [kymograph]
 
 verification:

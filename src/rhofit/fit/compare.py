@@ -16,7 +16,9 @@ values). Per model:
   :math:`w_m = e^{-\Delta_m/2}/\sum e^{-\Delta/2}` of the AICc differences, and ``best``.
 
 Nested pairs are also compared by the likelihood ratio: elastic ⊂ Kelvin–Voigt ⊂ standard
-linear solid, Maxwell ⊂ standard linear solid (:math:`E_\infty \to 0`), Maxwell ⊂ Burgers;
+linear solid, Maxwell ⊂ standard linear solid (:math:`E_\infty \to 0`, for a finite history
+only: after an infinite one the solid is at rest and the fluid in steady contraction),
+Maxwell ⊂ Burgers;
 the p-value is :math:`\chi^2` with the difference of fitted values as degrees of freedom.
 A boundary limit (:math:`E_\infty = 0`) makes that p conservative (a 50:50 mixture of
 :math:`\chi^2_0` and :math:`\chi^2_1` would halve it).
@@ -376,11 +378,18 @@ def comparison_table(fits: list[dict]) -> pd.DataFrame:
     return df
 
 
-def likelihood_ratios(table: pd.DataFrame) -> pd.DataFrame:
-    """The nested pairs of :data:`NESTED` present in one cell's table: LR, dof and p."""
+def likelihood_ratios(table: pd.DataFrame, history_s: float = 0.0) -> pd.DataFrame:
+    """The nested pairs of :data:`NESTED` present in one cell's table: LR, dof and p.
+
+    After an infinite history (``history_s = inf``) the standard linear solid starts at rest
+    and the Maxwell fluid in its steady contraction under the background stress, which no
+    E_inf > 0 approaches: Maxwell is then no limit of the SLS, and that pair is left out.
+    """
     by = table.set_index("model")
     rows = []
     for small, large in NESTED:
+        if (small, large) == ("maxwell", "sls") and math.isinf(history_s):
+            continue
         if small in by.index and large in by.index:
             lr = max(2.0 * (by.loglik[large] - by.loglik[small]), 0.0)
             dof = int(by.n_params[large] - by.n_params[small])
@@ -465,5 +474,5 @@ def compare_cell(
         curves.append(cur.assign(model=model))
     curves.append(record.table.assign(model="data"))
     table = comparison_table(rows)
-    lr = likelihood_ratios(table).assign(**ident)
+    lr = likelihood_ratios(table, cell_history(record, options)).assign(**ident)
     return table, lr, pd.concat(curves, ignore_index=True).assign(cell_id=record.cell_id)
