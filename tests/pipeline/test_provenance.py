@@ -17,7 +17,11 @@ def test_a_solver_change_reruns_the_jobs_that_solve_and_no_others(tmp_path):
     exact.write_text(exact.read_text() + "\n# a change\n")
     after = {kind: source_hash(parts, copy) for kind, parts in CODE_PARTS.items()}
     changed = {kind for kind in CODE_PARTS if after[kind] != before[kind]}
-    assert changed == {"fit", "figures", "verification", "twod", "network", "design"}
+    assert changed == {"fit", "compare", "figures", "verification", "twod", "network", "design"}
+    compare = copy / "fit" / "compare.py"  # the rheology comparison: its jobs only
+    compare.write_text(compare.read_text() + "\n# a change\n")
+    again = {kind: source_hash(parts, copy) for kind, parts in CODE_PARTS.items()}
+    assert {kind for kind in CODE_PARTS if again[kind] != after[kind]} == {"compare"}
     script = copy / "pipeline" / "scripting.py"  # imported by every job's script
     script.write_text(script.read_text() + "\n# a change\n")
     assert all(source_hash(p, copy) != after[k] for k, p in CODE_PARTS.items())
@@ -31,7 +35,7 @@ def test_a_solver_change_reruns_the_jobs_that_solve_and_no_others(tmp_path):
 def test_the_rules_carry_the_code_hash_of_what_they_run():
     root = PACKAGE.parents[1]
     rules = "".join(p.read_text() for p in (root / "workflow" / "rules").glob("*.smk"))
-    for kind in ("inputs", "fit", "pool", "figures", "verification", "twod", "network", "design"):
+    for kind in CODE_PARTS:
         assert f'code=CODE["{kind}"]' in rules, kind
 
 
@@ -39,3 +43,9 @@ def test_every_code_part_names_a_file_or_folder_of_the_package():
     for kind, parts in CODE_PARTS.items():
         for part in parts:
             assert (PACKAGE / part).exists(), f"CODE_PARTS[{kind!r}]: {part} does not exist"
+
+
+def test_the_fit_part_holds_every_module_of_the_fit_but_the_comparison():
+    fit = {p.name for p in (PACKAGE / "fit").glob("*.py")}
+    listed = {Path(p).name for p in CODE_PARTS["fit"] if p.startswith("fit/")}
+    assert fit - listed == {"compare.py"}

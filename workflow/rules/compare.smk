@@ -18,7 +18,7 @@ rule compare:
         cell=cell_params,
         fit=config["fit"],
         models=config["comparison"]["models"],
-        code=CODE["fit"],
+        code=CODE["compare"],
     log:
         "logs/compare/{cell}.log",
     benchmark:
@@ -46,7 +46,7 @@ rule model_comparison:
         cells=report("results/figures/model_comparison_cells.png",
                      caption="../report/model_comparison_cells.rst", category="Rheology"),
     params:
-        code=CODE["pool"],
+        code=CODE["comparison"],
     log:
         "logs/model_comparison.log",
     conda:

@@ -39,21 +39,45 @@ _BAR = (
     "solvers/fe.py",
     "solvers/seed.py",
     "solvers/grid.py",
+    # simulate dispatches the other rheologies to their solver: imported with the solvers
+    "models/rheology.py",
+    "solvers/rheology.py",
+    "solvers/transfer.py",
+)
+#: the fit of one cell (the rheology comparison, fit/compare.py, is its own part: changing
+#: it reruns the comparisons, not the fits)
+_FIT = tuple(
+    f"fit/{m}.py"
+    for m in (
+        "__init__",
+        "budget",
+        "cell",
+        "coords",
+        "energy",
+        "evaluation",
+        "kymograph",
+        "noise",
+        "optimize",
+        "profiles",
+        "record",
+    )
 )
 _TWOD = ("models/halfcell.py", "solvers/twod.py")
 _NETWORK = ("models/network", "solvers/network.py")
 CODE_PARTS = {
     "inputs": _BASE,
-    "fit": (*_BASE, *_BAR, "fit"),
+    "fit": (*_BASE, *_BAR, *_FIT),
+    "compare": (*_BASE, *_BAR, *_FIT, "fit/compare.py"),
     "pool": (*_BASE, "studies/pool.py", "studies/report_text.py"),
-    "figures": (*_BASE, *_BAR, "fit", "plots", "studies/flow.py", "studies/stiffening.py",
+    "comparison": (*_BASE, "studies/compare.py", "plots"),
+    "figures": (*_BASE, *_BAR, *_FIT, "plots", "studies/flow.py", "studies/stiffening.py",
                 "studies/conditions.py"),
     "verification": (*_BASE, *_BAR, "verification/__init__.py", "verification/bar.py",
                      "verification/report.py", "plots"),
     "twod": (*_BASE, *_BAR, *_TWOD, "studies/twod_flow.py", "verification/twod.py", "plots"),
     "network": (*_BASE, *_BAR, *_TWOD, *_NETWORK, "studies/network.py",
                 "verification/network.py", "plots"),
-    "design": (*_BASE, *_BAR, "fit", "studies/design.py", "studies/synth.py"),
+    "design": (*_BASE, *_BAR, *_FIT, "studies/design.py", "studies/synth.py"),
 }  # fmt: skip
 
 
