@@ -72,7 +72,7 @@ def _kymograph_cell(rng, noise=0.05, n_paths=6, n_points=10, truth=TRUTH, rho=0.
     return CellRecord("k1", "3T3", "kymograph", 25.0, 2.5, ((600.0, 1500.0),), table)
 
 
-def _energy_cell(rng, noise=0.005, tau_s=5454.0, drift=0.0, scale=1.0, offset=0.0):
+def _energy_cell(rng, noise=0.005, tau_s=5454.0, drift=0.0, scale=1.0, offset=0.0, lag=0.0):
     bar = MaxwellBar(
         "substrate",
         E_Pa=2300.0,
@@ -82,7 +82,10 @@ def _energy_cell(rng, noise=0.005, tau_s=5454.0, drift=0.0, scale=1.0, offset=0.
         L_um=25.0,
         l0_um=8.0,
     )
-    pulses = (Pulse(300.0, 600.0, 6000.0, 60.0, 150.0), Pulse(1500.0, 1800.0, 5000.0, 80.0, 200.0))
+    pulses = (
+        Pulse(300.0 + lag, 600.0 + lag, 6000.0, 60.0, 150.0),
+        Pulse(1500.0 + lag, 1800.0 + lag, 5000.0, 80.0, 200.0),
+    )
     prot = StressProtocol(3000.0, pulses)
     t = np.arange(10.0, 2700.0, 10.0)
     w = simulate(bar, prot, Request(t_s=t, strain_energy=True), "exact").strain_energy_pJ
@@ -333,3 +336,42 @@ def test_a_baseline_drift_is_found_by_the_optional_drift_term():
     assert test["p"] < 0.05 and test["delta_aicc"] < 0
     plain = fit_cell(cell, TABLE, FitOptions(n_starts=1, profiles=False))
     assert "drift_pJ_per_h" not in set(plain.parameters.parameter)  # not fitted unless asked
+
+
+def _with_lag(table: dict) -> dict:
+    """The parameter table with the optional light-to-stress lag fitted in both scenes."""
+    from rhofit.models.parameters import ParameterSpec
+
+    out = {k: dict(v) for k, v in table.items()}
+    for scene in out:
+        out[scene]["lag_s"] = ParameterSpec("lag_s", scene, "log10", 1.0, 300.0, 20.0, True, "s")
+    return out
+
+
+def test_a_light_to_stress_lag_is_found_by_the_optional_lag():
+    """A trace whose stress follows the light 45 s late (the peak a frame or more after the
+    light goes off). With the lag fitted (log10, 1-300 s) it is found within its profile
+    interval, and the likelihood ratio and AICc against the fit without a lag say it improves
+    the fit; a trace without a lag gives no evidence for one."""
+    late = _energy_cell(np.random.default_rng(41), noise=0.002, lag=45.0)
+    fit = fit_cell(late, _with_lag(TABLE), FitOptions(n_starts=1))
+    row = fit.parameters.set_index("parameter").loc["lag_s"]
+    assert row.kind == "parameter" and row.unit == "s"
+    assert row.ci_low <= 45.0 <= row.ci_high and row.identifiability == "identifiable"
+    test = fit.meta["nuisance_tests"]["lag_s"]
+    assert test["p"] < 1e-3 and test["delta_aicc"] < 0
+    on_time = _energy_cell(np.random.default_rng(42), noise=0.002)
+    fit0 = fit_cell(on_time, _with_lag(TABLE), FitOptions(n_starts=1))
+    assert fit0.meta["nuisance_tests"]["lag_s"]["p"] > 0.01
+    row0 = fit0.parameters.set_index("parameter").loc["lag_s"]
+    assert row0.identifiability != "identifiable" and row0.ci_high < 45.0  # bounded above
+    plain = fit_cell(late, TABLE, FitOptions(n_starts=1, profiles=False))
+    assert "lag_s" not in set(plain.parameters.parameter)  # not fitted unless asked
+
+
+def test_the_kymograph_fit_carries_a_lag_coordinate():
+    cell = _kymograph_cell(np.random.default_rng(43), n_points=13)
+    fit = fit_cell(cell, _with_lag(TABLE), FitOptions(n_starts=1, profiles=False))
+    assert "lag_s" in fit.meta["coordinates"]
+    assert "lag_s" in fit.meta["nuisance_tests"]
+    assert fit.parameters.set_index("parameter").loc["lag_s"].value < 300.0

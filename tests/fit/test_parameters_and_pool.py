@@ -16,6 +16,17 @@ def test_shipped_table():
     table = read_parameter_table(ROOT / "config" / "parameters.tsv")
     assert table["kymograph"]["sigma_act_Pa"].estimate
     assert not table["strain_energy"]["lp_um"].estimate
+    for scene in ("kymograph", "strain_energy"):  # the optional lag, held at 0
+        lag = table[scene]["lag_s"]
+        assert (lag.nominal, lag.estimate) == (0.0, False)
+
+
+def test_the_optional_rows_may_be_left_out(tmp_path):
+    lines = (ROOT / "config" / "parameters.tsv").read_text().splitlines(keepends=True)
+    p = tmp_path / "p.tsv"
+    p.write_text("".join(ln for ln in lines if not ln.startswith(("lag_s", "drift_"))))
+    table = read_parameter_table(p)
+    assert "lag_s" not in table["kymograph"] and "drift_pJ_per_h" not in table["strain_energy"]
 
 
 @pytest.mark.parametrize(
@@ -31,6 +42,10 @@ def test_shipped_table():
         ),
         (("E_Pa\tkymograph", "E_mod\tkymograph"), "unknown parameter 'E_mod'"),
         (("\t1\tPa\tactivation stress", "\tyes\tPa\tactivation stress"), "estimate must be 0"),
+        (
+            ("lag_s\tkymograph\tlin\t0\t0\t0\t0", "lag_s\tkymograph\tlin\t0\t300\t0\t1"),
+            "lag_s: fitted parameters are fitted in log10",
+        ),
     ],
 )
 def test_bad_tables(tmp_path, edit, message):

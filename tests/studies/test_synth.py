@@ -184,3 +184,23 @@ def test_marks_where_the_paths_bend_crowd_after_light_on_and_off(tmp_path):
     assert t.min() < 600 and t.max() > 1900  # the record is still covered
     with pytest.raises(ValueError, match="marking must be 'uniform' or 'bends', got 'random'"):
         make_cohort(tmp_path / "d", tmp_path / "c.tsv", CohortSpec(marking="random"))
+
+
+def test_a_lag_delays_the_synthetic_traces(tmp_path):
+    """CohortSpec.energy_lag_s: the traces' stress follows the light that late (build_model
+    delays every pulse), and the truth says so; the kymographs do not change."""
+    from rhofit.studies.synth import CohortSpec
+
+    small = dict(kymograph_cells={"3T3": 1}, strain_energy_cells=1)
+    plain = make_cohort(tmp_path / "a", tmp_path / "a.tsv", CohortSpec(**small), root=tmp_path)
+    late = make_cohort(
+        tmp_path / "b", tmp_path / "b.tsv", CohortSpec(energy_lag_s=60.0, **small), root=tmp_path
+    )
+    assert "lag_s" not in set(plain.parameter) and "lag_s" in set(late.parameter)
+    assert late.set_index("parameter").loc["lag_s"].value == 60.0
+    cid = plain[plain.scene == "strain_energy"].cell_id.iloc[0]
+    w0 = pd.read_csv(tmp_path / "a" / cid / "strain_energy.csv")
+    w1 = pd.read_csv(tmp_path / "b" / cid / "strain_energy.csv")
+    first_on = 300.0  # the first pulse of the shipped design; the trace rises a minute later
+    rise = w1.t_s.between(first_on, first_on + 60.0)
+    assert (w1.strain_energy_pJ[rise] < w0.strain_energy_pJ[rise]).mean() > 0.8

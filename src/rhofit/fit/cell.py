@@ -60,7 +60,14 @@ from rhofit.fit.profiles import (
     profile,
 )
 from rhofit.fit.record import CellRecord
-from rhofit.models.parameters import NUISANCE_IDS, PULSE_IDS, ParameterSpec, base_id, unit_of
+from rhofit.models.parameters import (
+    NUISANCE_IDS,
+    OPTIONAL_IDS,
+    PULSE_IDS,
+    ParameterSpec,
+    base_id,
+    unit_of,
+)
 
 __all__ = ["CellFit", "fit_cell"]
 
@@ -263,6 +270,8 @@ def _profile_all(raw, obj, est, scene_specs, options, progress) -> _Profiles:
         _null_directions(obj, ev, out, progress)
     if getattr(raw, "drift", False):
         _profile_nuisance(raw, obj, est, out, options, progress)
+    if coords.lag_fitted and not out.timed_out:
+        _test_lag(raw, obj, est, out, options, progress)
     return out
 
 
@@ -347,6 +356,19 @@ def _profile_nuisance(raw, obj, est, out: _Profiles, options, progress) -> None:
     except FitTimeLimit as exc:
         out.timed_out = True
         out.late_notes.append(f"time_limit (drift: {exc})")
+
+
+def _test_lag(raw, obj, est, out: _Profiles, options, progress) -> None:
+    """Whether the lag improved the fit (its interval is its coordinate's profile)."""
+    if progress:
+        progress("fit without the lag (its likelihood ratio)")
+    try:
+        out.nuisance_tests["lag_s"] = _nuisance_test(
+            raw, obj, est.best, est.ev, est.lo, est.hi, options, "lag_s"
+        )
+    except FitTimeLimit as exc:
+        out.timed_out = True
+        out.late_notes.append(f"time_limit (lag: {exc})")
 
 
 def _classify(obj, est: _Estimate, prof: _Profiles, margin: float) -> tuple[str, dict]:
@@ -527,28 +549,44 @@ def _profile_drift(raw, obj, ev, lo, hi, options, threshold) -> tuple[float, flo
     return lo_c * unit, hi_c * unit, ident
 
 
-def _nuisance_test(raw, obj, best, ev, lo, hi, options) -> dict:
-    """Did the drift improve the fit? Likelihood ratio and AICc against the fit without it.
+def _nuisance_test(raw, obj, best, ev, lo, hi, options, term="drift_pJ_per_h") -> dict:
+    """Did a nuisance term (``drift_pJ_per_h`` or ``lag_s``) improve the fit? Likelihood
+    ratio and AICc against the fit without it.
 
-    The fit without the drift is refined from this one's estimate (one Nelder–Mead run under
-    the same error model); LR = f(without) - f(with), p from chi2 with 1 degree of freedom.
+    The fit without the term (no drift; a lag of 0, its coordinate dropped) is refined from
+    this one's estimate (one Nelder–Mead run under the same error model); LR = f(without) -
+    f(with), p from chi2 with 1 degree of freedom.
     """
     nl = raw.nl_pos
-    raw.drift = False
+    keep = np.array([term != "lag_s" or name != "lag_s" for name in raw.nonlinear])
+    x_full = np.asarray(best.x, dtype=float)
+
+    def f_without(x):
+        y = x_full.copy()
+        y[keep] = x
+        return obj.evaluate(y).f
+
+    if term == "lag_s":
+        raw.coords.lag_off = True
+    else:
+        raw.drift = False
     try:
         _, f0, *_ = nelder_mead(
-            lambda x: obj.evaluate(x).f,
-            best.x,
-            lo[nl],
-            hi[nl],
+            f_without,
+            x_full[keep],
+            lo[nl][keep],
+            hi[nl][keep],
             options,
             step=0.5 * options.simplex_step,
         )
-    except FitTimeLimit:  # no optimum without the drift in time: no test (the no-drift f at
-        # this estimate only bounds that optimum from above and would inflate the ratio)
+    except FitTimeLimit:  # no optimum without the term in time: no test (its f at this
+        # estimate only bounds that optimum from above and would inflate the ratio)
         return {"lr": math.nan, "p": math.nan, "delta_aicc": math.nan, "time_limit": True}
     finally:
-        raw.drift = True
+        if term == "lag_s":
+            raw.coords.lag_off = False
+        else:
+            raw.drift = True
     n, k = raw.n, len(raw.coords.names) + raw.n_nuisance
     lr = max(f0 - ev.f, 0.0)
 
@@ -558,7 +596,7 @@ def _nuisance_test(raw, obj, best, ev, lo, hi, options) -> dict:
     return {
         "lr": lr,
         "p": float(chi2.sf(lr, 1)),
-        "delta_aicc": aicc(ev.f, k) - aicc(f0, k - 1),  # < 0: the drift improves the fit
+        "delta_aicc": aicc(ev.f, k) - aicc(f0, k - 1),  # < 0: the term improves the fit
     }
 
 
@@ -696,6 +734,8 @@ def _rows(record, obj, theta, prof: _Profiles, scene_specs):
     for pid in scene_specs:
         if pid in NUISANCE_IDS[cell.scene]:
             continue  # reported below, when fitted
+        if pid in OPTIONAL_IDS and pid not in pspecs and scene_specs[pid].nominal == 0.0:
+            continue  # an optional parameter held at 0 (no lag) adds no row
         if cell.scene == "strain_energy" and pid in PULSE_IDS:
             ids += [f"{pid}_{i}" for i in range(1, len(cell.pulses) + 1)]
         else:

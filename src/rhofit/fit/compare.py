@@ -48,16 +48,15 @@ from scipy.stats import chi2
 
 from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
 from rhofit.fit.cell import _loglik, _refit_ar1, cell_history
-from rhofit.fit.coords import STRESSES, Coordinate, friction_name
+from rhofit.fit.coords import STRESSES, Coordinate, LagCoordinate, friction_name
 from rhofit.fit.energy import EnergyObjective
 from rhofit.fit.kymograph import KymographObjective
 from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart
 from rhofit.fit.record import CellRecord
 from rhofit.models.bar import lame_factor
-from rhofit.models.parameters import ParameterSpec, unit_of
-from rhofit.models.protocol import Pulse, StressProtocol
-from rhofit.models.rheology import RHEOLOGIES, make_bar
-from rhofit.solvers import SolverOptions, modal_field
+from rhofit.models.parameters import ParameterSpec, build_model, unit_of
+from rhofit.models.rheology import RHEOLOGIES, RHEOLOGY_PARAMETERS, make_bar
+from rhofit.solvers import modal_field
 
 __all__ = [
     "RHEOLOGY_PARAMETERS",
@@ -71,14 +70,6 @@ __all__ = [
     "compare_cell",
 ]
 
-#: the moduli and viscosities of each rheology (beside the scene's friction or springs)
-RHEOLOGY_PARAMETERS = {
-    "elastic": ("E_Pa",),
-    "kelvin_voigt": ("E_Pa", "eta_Pa_s"),
-    "sls": ("E_Pa", "eta_Pa_s", "E_inf_Pa"),
-    "maxwell": ("E_Pa", "eta_Pa_s"),
-    "burgers": ("E_Pa", "eta_Pa_s", "E2_Pa", "eta2_Pa_s"),
-}
 #: (smaller, larger) nested pairs tested by the likelihood ratio
 NESTED = (
     ("elastic", "kelvin_voigt"),
@@ -106,7 +97,7 @@ class ModelFit:
     curves: pd.DataFrame
 
 
-class _Coords:
+class _Coords(LagCoordinate):
     """Log10 coordinates of one rheology's fit (module docstring), the stresses linear."""
 
     def __init__(self, rheology: str, scene: str, specs: dict, n_pulses: int, scale: float):
@@ -151,6 +142,7 @@ class _Coords:
                 spec = specs[s]
                 lo, hi, nom = (math.log10(v) for v in (spec.lower, spec.upper, spec.nominal))
                 coords.append(Coordinate(friction_name(s), "um^2/s", lo - g, hi - g, nom - g))
+        self._set_up_lag(specs, coords)
         self.coords = coords
         self.names = [c.name for c in coords]
         self.physical_ids = self.names
@@ -169,6 +161,8 @@ class _Coords:
                 name = friction_name(s)
                 out[s] = v[name] * g if name in v else self.specs[s].nominal
             out |= {k: x for k, x in v.items() if k.startswith("tau_")}
+            if self.has_lag:
+                out["lag_s"] = self._lag_value(v)
             return out
         out["E_Pa"] = self.scale_value
         out |= {k: x for k, x in v.items()}
@@ -177,11 +171,9 @@ class _Coords:
                 out.setdefault(f"{base}_{i}", self.specs[base].nominal)
             out[f"sigma_rel_Pa_{i}"] = self.specs["sigma_rel_Pa"].nominal
         out.setdefault("sigma_out_Pa", self.specs["sigma_out_Pa"].nominal)
+        if self.has_lag:
+            out["lag_s"] = self._lag_value(v)
         return out
-
-
-def _rheology_args(rheology: str, phys: dict) -> dict:
-    return {pid: phys[pid] for pid in RHEOLOGY_PARAMETERS[rheology]}
 
 
 class _Kymograph(KymographObjective):
@@ -192,47 +184,21 @@ class _Kymograph(KymographObjective):
         self.rheology = rheology
         super().__init__(record, coords, tol, history_s)
 
-    def _nonlinear_values(self, theta_nl: np.ndarray) -> dict[str, float]:
-        v = dict(zip(self.nonlinear, (10.0 ** np.asarray(theta_nl)).tolist(), strict=True))
-        for t in ("tau_act_s", "tau_rel_s"):
-            v.setdefault(t, self.coords.specs[t].nominal)
-        return v
-
-    def unit_fields(self, theta_nl: np.ndarray) -> dict:
-        v = self._nonlinear_values(theta_nl)
+    def _unit_bar(self, v: dict[str, float]):
         args = {pid: v[f"{pid}/gamma"] for pid in RHEOLOGY_PARAMETERS[self.rheology]}
         r = self.record
-        bar = make_bar(
+        return make_bar(
             self.rheology, "glass", gamma_Pa_s_per_um2=1.0, L_um=r.L_um, l0_um=r.l0_um, **args
         )
-        ta, tr = v["tau_act_s"], v["tau_rel_s"]
-        protocols = {
-            friction_name("sigma_out_Pa"): StressProtocol(1.0, history_s=self.history_s),
-            friction_name("sigma_act_Pa"): StressProtocol(
-                0.0, tuple(Pulse(a, b, 1.0, ta, tr, 0.0) for a, b in r.pulses)
-            ),
-            friction_name("sigma_rel_Pa"): StressProtocol(
-                0.0, tuple(Pulse(a, b, 0.0, ta, tr, 1.0) for a, b in r.pulses)
-            ),
-        }
-        for name in self.zero:
-            del protocols[name]
-        probe = np.clip(np.abs(self.X0), 0.0, r.L_um)
-        opts = SolverOptions(tol=self.tol, max_modes=4096, strict=False)
-        return {k: modal_field(bar, p, self.t, probe, opts) for k, p in protocols.items()}
+
+    def _field(self, bar, protocol, probe, opts):
+        return modal_field(bar, protocol, self.t, probe, opts)
 
     def model(self, phys: dict[str, float]):
         r = self.record
-        bar = make_bar(
-            self.rheology, "glass", gamma_Pa_s_per_um2=phys["gamma_Pa_s_per_um2"],
-            L_um=r.L_um, l0_um=r.l0_um, **_rheology_args(self.rheology, phys),
-        )  # fmt: skip
-        pulses = tuple(
-            Pulse(a, b, phys["sigma_act_Pa"], phys["tau_act_s"], phys["tau_rel_s"],
-                  phys["sigma_rel_Pa"])
-            for a, b in r.pulses
-        )  # fmt: skip
-        return bar, StressProtocol(phys["sigma_out_Pa"], pulses, self.history_s)
+        return build_model(
+            phys, "kymograph", r.L_um, r.l0_um, r.pulses, self.history_s, rheology=self.rheology
+        )
 
 
 class _Energy(EnergyObjective):
@@ -244,16 +210,11 @@ class _Energy(EnergyObjective):
 
     def model(self, phys: dict[str, float]):
         r = self.record
-        bar = make_bar(
-            self.rheology, "substrate", kN_Pa_per_um2=self.kN, width_um=r.width_um,
-            L_um=r.L_um, l0_um=r.l0_um, **_rheology_args(self.rheology, phys),
+        springs = {"kN_Pa_per_um2": self.kN}  # the Maxwell fit's, for every rheology
+        return build_model(
+            phys | springs, "strain_energy", r.L_um, r.l0_um, r.pulses, self.history_s,
+            r.width_um, self.rheology,
         )  # fmt: skip
-        pulses = tuple(
-            Pulse(a, b, phys[f"sigma_act_Pa_{i}"], phys[f"tau_act_s_{i}"],
-                  phys[f"tau_rel_s_{i}"], phys[f"sigma_rel_Pa_{i}"])
-            for i, (a, b) in enumerate(r.pulses, start=1)
-        )  # fmt: skip
-        return bar, StressProtocol(phys["sigma_out_Pa"], pulses, self.history_s)
 
 
 def _n_params(obj, options: FitOptions) -> int:

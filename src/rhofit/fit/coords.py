@@ -40,6 +40,7 @@ from rhofit.models.parameters import ParameterSpec
 
 __all__ = [
     "Coordinate",
+    "LagCoordinate",
     "KymographCoords",
     "EnergyCoords",
     "STRESSES",
@@ -81,7 +82,25 @@ def _spec_log(spec: ParameterSpec) -> tuple[float, float, float]:
     return _L10(spec.lower), _L10(spec.upper), _L10(spec.nominal)
 
 
-class KymographCoords:
+class LagCoordinate:
+    """The optional light-to-stress lag ``lag_s`` (a delay of the protocol behind the light):
+    a log10 coordinate where the table fits it, else its nominal value (0 if the table has no
+    row). ``lag_off``: the fit without a lag (its likelihood-ratio test) sets it to 0."""
+
+    def _set_up_lag(self, specs: dict[str, ParameterSpec], coords: list[Coordinate]) -> None:
+        spec = specs.get("lag_s")
+        self.has_lag = spec is not None
+        self.lag_fitted = bool(spec is not None and spec.estimate)
+        self.lag_nominal = spec.nominal if spec is not None else 0.0
+        self.lag_off = False
+        if self.lag_fitted:
+            coords.append(Coordinate("lag_s", "s", *_spec_log(spec)))
+
+    def _lag_value(self, v: dict[str, float]) -> float:
+        return 0.0 if self.lag_off else v.get("lag_s", self.lag_nominal)
+
+
+class KymographCoords(LagCoordinate):
     """Coordinates of the glass scene and the map back to physical parameters."""
 
     scene = "kymograph"
@@ -128,6 +147,7 @@ class KymographCoords:
             if specs[t].estimate:
                 lo, hi, nom = _spec_log(specs[t])
                 coords.append(Coordinate(t, "s", lo, hi, nom))
+        self._set_up_lag(specs, coords)
         self.coords = coords
         self.names = [c.name for c in coords]
 
@@ -154,6 +174,8 @@ class KymographCoords:
                 out[s] = self.specs[s].nominal  # fixed, in the units of the scale choice
         for t in ("tau_act_s", "tau_rel_s"):
             out[t] = v[t] if self.specs[t].estimate else self.specs[t].nominal
+        if self.has_lag:
+            out["lag_s"] = self._lag_value(v)
         return out
 
     def combinations(self, phys: dict[str, float]) -> dict[str, float]:
@@ -171,7 +193,7 @@ class KymographCoords:
         return out
 
 
-class EnergyCoords:
+class EnergyCoords(LagCoordinate):
     """Coordinates of the substrate scene (strain energy) with ``n_pulses`` pulses."""
 
     scene = "strain_energy"
@@ -242,6 +264,7 @@ class EnergyCoords:
                 lo, hi, nom = _spec_log(specs[base])
                 for i in range(1, n_pulses + 1):
                     coords.append(Coordinate(f"{base}_{i}", "s", lo, hi, nom))
+        self._set_up_lag(specs, coords)
         self.coords = coords
         self.names = [c.name for c in coords]
 
@@ -256,6 +279,8 @@ class EnergyCoords:
         for base in ("tau_act_s", "tau_rel_s"):
             if self.specs[base].estimate:
                 ids += [f"{base}_{i}" for i in range(1, self.n + 1)]
+        if self.lag_fitted:
+            ids.append("lag_s")
         return ids
 
     def to_physical(self, theta: np.ndarray) -> dict[str, float]:
@@ -289,6 +314,8 @@ class EnergyCoords:
                 out[key] = v[key] if key in v else self.specs[base].nominal
         for i in range(1, self.n + 1):
             out[f"sigma_rel_Pa_{i}"] = self.specs["sigma_rel_Pa"].nominal
+        if self.has_lag:
+            out["lag_s"] = self._lag_value(v)
         return out
 
     def _fixed_stress(self, sid: str) -> float:

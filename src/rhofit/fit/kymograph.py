@@ -93,14 +93,22 @@ class KymographObjective:
         v = dict(zip(self.nonlinear, (10.0 ** np.asarray(theta_nl)).tolist(), strict=True))
         for t in ("tau_act_s", "tau_rel_s"):
             v.setdefault(t, self.coords.specs[t].nominal)
+        if self.coords.lag_off or "lag_s" not in v:  # not fitted: the table's value, or none
+            v["lag_s"] = 0.0 if self.coords.lag_off else self.coords.lag_nominal
         return v
 
     def unit_fields(self, theta_nl: np.ndarray) -> dict[str, ModalField]:
         """Responses to a unit s_j (gamma = 1: a unit stress) for every stress."""
         v = self._nonlinear_values(theta_nl)
-        c = self.coords.c
-        eta = v["ell_um"] ** 2 / c
-        bar = MaxwellBar(
+        bar = self._unit_bar(v)
+        probe = np.clip(np.abs(self.X0), 0.0, self.record.L_um)
+        opts = SolverOptions(tol=self.tol, max_modes=4096, strict=False)
+        return {k: self._field(bar, p, probe, opts) for k, p in self._unit_protocols(v).items()}
+
+    def _unit_bar(self, v: dict[str, float]) -> MaxwellBar:
+        """The bar of the non-linear coordinates with gamma = 1 (eta = ell^2/c, E = eta/tau)."""
+        eta = v["ell_um"] ** 2 / self.coords.c
+        return MaxwellBar(
             "glass",
             E_Pa=eta / v["tau_s"],
             eta_Pa_s=eta,
@@ -108,8 +116,14 @@ class KymographObjective:
             L_um=self.record.L_um,
             l0_um=self.record.l0_um,
         )
-        ta, tr = v["tau_act_s"], v["tau_rel_s"]
-        pulses = self.record.pulses
+
+    def _field(self, bar, protocol: StressProtocol, probe: np.ndarray, opts: SolverOptions):
+        return ModalField(bar, protocol, self.t, probe, opts)
+
+    def _unit_protocols(self, v: dict[str, float]) -> dict[str, StressProtocol]:
+        """A unit of each stress that is not fixed at 0, the pulses delayed by the lag."""
+        ta, tr, lag = v["tau_act_s"], v["tau_rel_s"], v["lag_s"]
+        pulses = tuple((a + lag, b + lag) for a, b in self.record.pulses)
         protocols = {
             friction_name("sigma_out_Pa"): StressProtocol(1.0, history_s=self.history_s),
             friction_name("sigma_act_Pa"): StressProtocol(
@@ -121,9 +135,7 @@ class KymographObjective:
         }
         for name in self.zero:  # a stress fixed at 0 moves nothing: no field to solve
             del protocols[name]
-        probe = np.clip(np.abs(self.X0), 0.0, self.record.L_um)
-        opts = SolverOptions(tol=self.tol, max_modes=4096, strict=False)
-        return {k: ModalField(bar, p, self.t, probe, opts) for k, p in protocols.items()}
+        return protocols
 
     def _fixed_stress_weights(self, theta_nl: np.ndarray) -> tuple[dict, dict]:
         """Fixed stresses as s_j = w * s_scale (the scale is a free stress) or s_j = const."""

@@ -5,7 +5,9 @@ unit, description``. Parameter ids are those of the registry
 (:mod:`rhofit.models.parameters`), the keys of ``rhofit simulate``'s P.yaml; the
 strain-energy pulse parameters apply to every pulse. Optional nuisance terms
 (``NUISANCE_IDS``) may be listed: they are linear, signed, solved inside the objective
-(scale ``lin``, fitted with estimate 1), and a table without them does not fit them.
+(scale ``lin``, fitted with estimate 1), and a table without them does not fit them. So may
+the optional parameters (``OPTIONAL_IDS``: the light-to-stress lag ``lag_s``, fixed at 0 by
+``lin 0 0 0 0`` or fitted in log10 with estimate 1); without a row the lag is 0.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from pathlib import Path
 
 from rhofit.io.errors import InputError
 from rhofit.io.tables import csv_rows, read_text_checked
-from rhofit.models.parameters import NUISANCE_IDS, PARAMETER_IDS, ParameterSpec
+from rhofit.models.parameters import NUISANCE_IDS, OPTIONAL_IDS, PARAMETER_IDS, ParameterSpec
 
 __all__ = ["read_parameter_table"]
 
@@ -45,8 +47,8 @@ def read_parameter_table(path: str | Path) -> dict[str, dict[str, ParameterSpec]
         raise InputError(path, f"missing column(s) {', '.join(missing)}", header_line)
     table: dict[str, dict[str, ParameterSpec]] = {"kymograph": {}, "strain_energy": {}}
     known = {
-        "kymograph": PARAMETER_IDS["kymograph"] + NUISANCE_IDS["kymograph"],
-        "strain_energy": PARAMETER_IDS["strain_energy"] + NUISANCE_IDS["strain_energy"],
+        scene: PARAMETER_IDS[scene] + NUISANCE_IDS[scene] + OPTIONAL_IDS
+        for scene in ("kymograph", "strain_energy")
     }
     for n, r in rows[1:]:
         rec = dict(zip(header, (v.strip() for v in r), strict=False))
@@ -97,7 +99,8 @@ def read_parameter_table(path: str | Path) -> dict[str, dict[str, ParameterSpec]
             rec.get("description", ""),
         )
     for scene, ids in known.items():
-        absent = [p for p in ids if p not in table[scene] and p not in NUISANCE_IDS[scene]]
+        optional = NUISANCE_IDS[scene] + OPTIONAL_IDS
+        absent = [p for p in ids if p not in table[scene] and p not in optional]
         if absent:
             raise InputError(path, f"the {scene} scene lacks {', '.join(absent)}")
     return table

@@ -24,8 +24,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from rhofit.models.bar import MaxwellBar
 from rhofit.models.protocol import Pulse, StressProtocol
+from rhofit.models.rheology import RHEOLOGY_PARAMETERS, make_bar
 
 __all__ = [
     "Quantity",
@@ -36,6 +36,7 @@ __all__ = [
     "PARAMETER_IDS",
     "PULSE_IDS",
     "NUISANCE_IDS",
+    "OPTIONAL_IDS",
     "quantity",
     "base_id",
     "pulse_number",
@@ -141,6 +142,8 @@ QUANTITIES: dict[str, Quantity] = {
         Quantity("ell_um", "um", "ell = sqrt(c eta/gamma) (um)", "combination", (_K,)),
         Quantity("diffusivity_um2_per_s", "um^2/s", "c E/gamma (um^2/s)", "combination", (_K,)),
         Quantity("drift_pJ_per_h", "pJ/h", "baseline drift (pJ/h)", "nuisance", (_S,)),
+        # optional: the stress's delay behind the light (build_model; fitted in log10)
+        Quantity("lag_s", "s", "light-to-stress lag (s)", "parameter", (_K, _S)),
         # the cell's geometry (the sheet's columns; in the truth tables of synthetic cells)
         Quantity("L_um", "um", "L (um)", "geometry", (_K, _S)),
         Quantity("l0_um", "um", "l0 (um)", "geometry", (_K, _S)),
@@ -157,6 +160,8 @@ PARAMETER_IDS = {
 }  # fmt: skip
 #: the parameters numbered per pulse in the strain-energy scene
 PULSE_IDS = ("sigma_act_Pa", "tau_act_s", "tau_rel_s", "sigma_rel_Pa")
+#: optional parameters (both scenes): a table without them fits without them (a lag of 0)
+OPTIONAL_IDS = ("lag_s",)
 #: optional nuisance terms per scene (a linear baseline drift of the strain energy, pJ/h)
 NUISANCE_IDS = {
     s: tuple(q.id for q in QUANTITIES.values() if q.kind == "nuisance" and s in q.scenes)
@@ -227,35 +232,47 @@ def build_model(
     pulses: tuple[tuple[float, float], ...],
     history_s: float = 0.0,
     width_um: float | None = None,
-) -> tuple[MaxwellBar, StressProtocol]:
+    rheology: str = "maxwell",
+):
     """The bar and the protocol of a parameter set: the one place a set of ids becomes a model.
 
     ``scene``: the record's, ``kymograph`` (the glass bar: friction γ) or ``strain_energy``
-    (the substrate bar: l_p and the fibre's ``width_um``). ``pulses``: ``(t_on_s, t_off_s)``
-    each; a pulse's parameters are looked up numbered (``tau_act_s_2``) and else shared
-    (``tau_act_s``); ``sigma_rel_Pa`` and ``sigma_out_Pa`` default to 0.
+    (the substrate bar: springs of ``lp_um``, or of ``kN_Pa_per_um2`` if ``phys`` gives that
+    instead, and the fibre's ``width_um``). ``rheology``: the bar's material
+    (:data:`~rhofit.models.rheology.RHEOLOGIES`; its elements are read from ``phys``, e.g.
+    ``E_inf_Pa`` for the standard linear solid). ``pulses``: ``(t_on_s, t_off_s)`` of the
+    light each; a pulse's parameters are looked up numbered (``tau_act_s_2``) and else shared
+    (``tau_act_s``); ``sigma_rel_Pa`` and ``sigma_out_Pa`` default to 0. ``lag_s`` (default
+    0) delays the stress behind the light: every pulse of the protocol starts and ends that
+    much after its light.
+
+    >>> bar, prot = build_model({"E_Pa": 2300, "eta_Pa_s": 6.8e6, "gamma_Pa_s_per_um2": 3e4,
+    ...     "sigma_act_Pa": 5000, "tau_act_s": 60, "tau_rel_s": 120, "lag_s": 30},
+    ...     "kymograph", 30.0, 2.5, ((300.0, 900.0),))
+    >>> prot.pulses[0].t_on_s, prot.pulses[0].t_off_s
+    (330.0, 930.0)
     """
     if scene not in SCENES:
         msg = f"scene must be one of {', '.join(SCENES)}, got {scene!r}"
         raise ValueError(msg)
+    material = {pid: phys[pid] for pid in RHEOLOGY_PARAMETERS[rheology]}
     if scene == "kymograph":
-        bar = MaxwellBar(
+        bar = make_bar(
+            rheology,
             "glass",
-            E_Pa=phys["E_Pa"],
-            eta_Pa_s=phys["eta_Pa_s"],
             gamma_Pa_s_per_um2=phys["gamma_Pa_s_per_um2"],
             L_um=L_um,
             l0_um=l0_um,
+            **material,
         )
     else:
-        bar = MaxwellBar(
-            "substrate",
-            E_Pa=phys["E_Pa"],
-            eta_Pa_s=phys["eta_Pa_s"],
-            lp_um=phys["lp_um"],
-            width_um=width_um,
-            L_um=L_um,
-            l0_um=l0_um,
+        springs = (
+            {"lp_um": phys["lp_um"]}
+            if "lp_um" in phys
+            else {"kN_Pa_per_um2": phys["kN_Pa_per_um2"]}
+        )
+        bar = make_bar(
+            rheology, "substrate", width_um=width_um, L_um=L_um, l0_um=l0_um, **springs, **material
         )
 
     def of_pulse(pid: str, i: int, default: float | None = None) -> float:
@@ -266,10 +283,11 @@ def build_model(
             raise KeyError(f"{pid} (or {pid}_{i})")
         return default
 
+    lag = phys.get("lag_s", 0.0)
     prot_pulses = tuple(
         Pulse(
-            a,
-            b,
+            a + lag,
+            b + lag,
             of_pulse("sigma_act_Pa", i),
             of_pulse("tau_act_s", i),
             of_pulse("tau_rel_s", i),

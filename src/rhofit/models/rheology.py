@@ -65,6 +65,7 @@ __all__ = [
     "BurgersBar",
     "Compliance",
     "compliance",
+    "RHEOLOGY_PARAMETERS",
     "bar_class",
     "make_bar",
 ]
@@ -310,6 +311,16 @@ class BurgersBar(_SceneBar):
         )
         self._check_scene()
 
+
+#: the moduli and viscosities of each rheology (beside the scene's friction or springs): the
+#: keyword fields of its bar that a fit sets
+RHEOLOGY_PARAMETERS = {
+    "elastic": ("E_Pa",),
+    "kelvin_voigt": ("E_Pa", "eta_Pa_s"),
+    "sls": ("E_Pa", "eta_Pa_s", "E_inf_Pa"),
+    "maxwell": ("E_Pa", "eta_Pa_s"),
+    "burgers": ("E_Pa", "eta_Pa_s", "E2_Pa", "eta2_Pa_s"),
+}
 
 _CLASSES = {
     "elastic": ElasticBar,

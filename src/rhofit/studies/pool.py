@@ -85,6 +85,21 @@ def pool_parameters(
     return df.reset_index(drop=True)
 
 
+#: the nuisance terms' tests in the pooled table: (metadata key, column prefix)
+_NUISANCE_TESTS = (("drift_pJ_per_h", "drift"), ("lag_s", "lag"))
+
+
+def _nuisance_columns(tests: dict) -> dict:
+    """``drift_p, drift_delta_aicc, lag_p, lag_delta_aicc``: did the term improve the fit
+    (likelihood-ratio p; AICc with it minus without, < 0: it did)? NaN where not fitted."""
+    out = {}
+    for key, prefix in _NUISANCE_TESTS:
+        t = tests.get(key, {})
+        out[f"{prefix}_p"] = t.get("p", float("nan"))
+        out[f"{prefix}_delta_aicc"] = t.get("delta_aicc", float("nan"))
+    return out
+
+
 def pool_meta(paths: Iterable[str | Path]) -> pd.DataFrame:
     """One row per cell: the fit's metadata (status, objective, noise, nfev, seed, times)."""
     rows = []
@@ -107,6 +122,7 @@ def pool_meta(paths: Iterable[str | Path]) -> pd.DataFrame:
                 "misfit_p": m.get("misfit_p", float("nan")),
                 "misfit": bool(m.get("misfit", False)),
                 "loglik": m.get("loglik", float("nan")),
+                **_nuisance_columns(m.get("nuisance_tests", {})),
                 "interval_threshold": m["interval_threshold"],
                 "nfev": m["nfev"],
                 "seed_entropy": m["seed"]["entropy"],

@@ -127,6 +127,8 @@ class CohortSpec:
     # a linear baseline drift of the traces, as a fraction of their mean per hour (0: none,
     # the shipped cohort); a realistic record runs down by a few per cent an hour
     energy_drift_per_h: float = 0.0
+    # the stress's delay behind the light in the traces (s; 0: none, the shipped cohort)
+    energy_lag_s: float = 0.0
     width_range_um: tuple[float, float] = (20.0, 40.0)
     area_fraction: tuple[float, float] = (0.08, 0.15)
     # how long the background stress has acted before each record (s; written to the sheet):
@@ -330,6 +332,8 @@ def _energy_cell(
     for i in range(1, len(spec.energy_pulses) + 1):
         sa, ta, tr_ = tr.sigma_act_Pa.draw(rng), tr.tau_act_s.draw(rng), tr.tau_rel_s.draw(rng)
         p[f"sigma_act_Pa_{i}"], p[f"tau_act_s_{i}"], p[f"tau_rel_s_{i}"] = sa, ta, tr_
+    if spec.energy_lag_s:
+        p["lag_s"] = spec.energy_lag_s  # build_model delays every pulse
     L = float(np.round(rng.uniform(*spec.L_range_um), 1))
     l0 = float(np.round(L * math.sqrt(rng.uniform(*spec.area_fraction)), 2))
     width = float(np.round(rng.uniform(*spec.width_range_um), 1))
