@@ -25,6 +25,11 @@ fit:
   xatol_decades: 1.0e-3
   fatol: 1.0e-3
   maxfev_per_dim: 400
+  # stop the multistart once two starts reach the lowest f within this (chi-square units of
+  # f); 0: every start runs. Off by default: on the shipped zyxin_null_k02 the nominal start
+  # and the first random one agree on a local optimum 1.7 above the best, which only the
+  # third and fourth starts find
+  starts_agree: 0
   # relative accuracy of the exact solver inside the objective
   solver_tol: 1.0e-5
   # profile likelihoods (intervals, identifiability); false for a quick look

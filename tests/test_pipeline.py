@@ -331,10 +331,14 @@ def test_slurm_run_equals_the_local_run(tiny_run, tmp_path):
         pytest.skip(f"{why}: start one with profiles/slurm/cluster.sh start (root)")
     shutil.copytree(tiny_run / "config", tmp_path / "config")
     profile = ["--profile", str(ROOT / "profiles/slurm"), "--slurm-no-account"]
-    proc = _run(tmp_path, *profile, "--slurm-init-seconds-before-status-checks", "2")
+    # the tables it compares, and the jobs they need (checks, fits, pooling), through SLURM;
+    # the figures, comparison, verification, 2D and network jobs were run by the local run
+    tables = ("parameters.parquet", "fits.parquet", "flow.parquet", "recovery.parquet")
+    targets = [f"results/{name}" for name in tables]
+    proc = _run(tmp_path, *profile, "--slurm-init-seconds-before-status-checks", "2", *targets)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert "has been submitted with SLURM jobid" in proc.stdout + proc.stderr
-    for name in ("parameters.parquet", "fits.parquet", "flow.parquet", "recovery.parquet"):
+    for name in tables:
         a = pd.read_parquet(tiny_run / "results" / name)
         b = pd.read_parquet(tmp_path / "results" / name)
         cols = [c for c in a.columns if not c.startswith("time_")]  # run times differ

@@ -24,6 +24,7 @@ fit:
   xatol_decades: 1.0e-3
   fatol: 1.0e-3
   maxfev_per_dim: 400
+  starts_agree: 0
   # relative accuracy of the exact solver inside the objective
   solver_tol: 1.0e-5
   # profile likelihoods (intervals, identifiability); false for a quick look

@@ -19,6 +19,7 @@ properties:
       xatol_decades: {type: number, exclusiveMinimum: 0}
       fatol: {type: number, exclusiveMinimum: 0}
       maxfev_per_dim: {type: integer, minimum: 10}
+      starts_agree: {type: number, minimum: 0, description: "stop the multistart once two starts reach the best f within this; 0: every start runs"}
       solver_tol: {type: number, exclusiveMinimum: 0, maximum: 0.1}
       profiles: {type: boolean}
       level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}

@@ -39,6 +39,9 @@ class FitOptions:
     xatol: float = 1e-3
     fatol: float = 1e-3
     maxfev_per_dim: int = 400
+    # the multistart stops early once two starts reach the best f within this (chi-square
+    # units of f; 0: every start runs)
+    starts_agree: float = 0.0
     solver_tol: float = 1e-5
     profiles: bool = True
     level: float = 0.95
@@ -138,6 +141,14 @@ def nelder_mead(
     return res.x, float(res.fun), int(res.nfev), status, str(res.message)
 
 
+def _agree(results: list[StartResult], tol: float) -> bool:
+    """Two starts end within ``tol`` of the lowest f (neither stopped by the budget)."""
+    if tol <= 0 or len(results) < 2:
+        return False
+    f = sorted(r.f for r in results if r.status != "time_limit")
+    return len(f) >= 2 and f[1] - f[0] <= tol
+
+
 def multistart(
     fun: Callable[[np.ndarray], float],
     nominal: np.ndarray,
@@ -151,7 +162,11 @@ def multistart(
     """All starts (sorted by f), the best (restarted once) and the wall time in s.
 
     The starts: the nominal point, ``extra_starts`` (e.g. the optimum of a nested model),
-    then ``options.n_starts - 1`` random points around the nominal one.
+    then ``options.n_starts - 1`` random points around the nominal one. The nominal and the
+    extra starts always run; once two starts end within ``options.starts_agree`` of the
+    lowest f, the remaining random ones are not run: two starts found the same lowest basin
+    (a start that finds a lower one makes the two no longer the lowest, and the search goes
+    on).
     """
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
@@ -185,6 +200,11 @@ def multistart(
         results.append(StartResult(i, x0, x, f, nfev, status, msg))
         if progress:
             progress(f"start {i + 1}/{len(starts)}: f = {f:.4f} ({status}, {nfev} evaluations)")
+        # the nominal and the given starts always run; random ones only until two agree
+        if i >= len(extra_starts) and i + 1 < len(starts) and _agree(results, options.starts_agree):
+            if progress:
+                progress(f"two starts agree within {options.starts_agree:g} in f: the rest skipped")
+            break
     if not results:  # not one evaluation finished within the budget
         msg = "the time budget ran out before the first evaluation of the first start ended"
         raise FitTimeLimit(msg)
@@ -234,6 +254,7 @@ def fit_options(cfg: dict | None) -> FitOptions:
         "xatol_decades": "xatol",
         "fatol": "fatol",
         "maxfev_per_dim": "maxfev_per_dim",
+        "starts_agree": "starts_agree",
         "solver_tol": "solver_tol",
         "profiles": "profiles",
         "level": "level",
