@@ -188,17 +188,6 @@ def test_versions_and_seeds_are_recorded_next_to_the_results(tiny_run):
         assert c["seed_spawn_key"] == fits.loc[cell_id, "seed_spawn_key"]
 
 
-def test_rerun_gives_identical_values(tiny_run, tmp_path):
-    shutil.copytree(tiny_run / "config", tmp_path / "config")
-    proc = _run(tmp_path, "--cores", "1", "results/parameters.parquet")
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    a = pd.read_parquet(tiny_run / "results/parameters.parquet")
-    b = pd.read_parquet(tmp_path / "results/parameters.parquet")
-    pd.testing.assert_frame_equal(a, b)
-    prov = "results/provenance.json"
-    assert (tiny_run / prov).read_bytes() == (tmp_path / prov).read_bytes()
-
-
 def _dry_jobs(workdir: Path) -> list[tuple[str, str]]:
     """(rule, cell wildcard or '') of every job a dry run of ``workdir`` would run."""
     proc = _run(workdir, "-n", "--cores", "1")
@@ -277,6 +266,8 @@ def test_a_bad_cell_fails_alone_and_names_its_file(tiny_run, tmp_path):
 
 
 def test_a_run_killed_in_a_fit_resumes_to_the_same_results(tiny_run, tmp_path):
+    """A second run of the fits, killed mid-fit and resumed, gives the first run's numbers
+    and provenance (a rerun is deterministic, and a killed job leaves nothing half-done)."""
     import os
     import signal
     import time
@@ -303,6 +294,8 @@ def test_a_run_killed_in_a_fit_resumes_to_the_same_results(tiny_run, tmp_path):
     a = pd.read_parquet(tiny_run / "results/parameters.parquet")
     b = pd.read_parquet(tmp_path / "results/parameters.parquet")
     pd.testing.assert_frame_equal(a, b)
+    prov = "results/provenance.json"
+    assert (tiny_run / prov).read_bytes() == (tmp_path / prov).read_bytes()
     assert not list((tmp_path / "results").rglob("*.tmp"))  # nothing partial left behind
 
 

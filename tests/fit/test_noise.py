@@ -32,6 +32,28 @@ def test_rho_is_recovered_from_short_paths_with_fitted_offsets(rng, rho):
     assert abs(est - rho) < 0.08, (est, rho)
 
 
+def test_rho_is_corrected_for_what_the_fit_absorbs(rng):
+    """10 paths of 13 marks, as the seed's design: each path's offset and slope and a shared
+    curve in time (3 values) fitted by least squares. The fit bends to the errors, so its
+    residuals are less correlated than they are: the correction for the means alone leaves
+    rho far too low (0.47 for 0.7); with the fit's Jacobian it is recovered."""
+    n_series, n, rho = 10, 13, 0.7
+    groups, t, perm = _model(n_series, n, rng)
+    model = AR1(groups, t)
+    offsets = (groups[:, None] == np.arange(n_series)[None, :]).astype(float)
+    slopes = offsets * ((t - 6.0) / 6.0)[:, None]
+    J = np.column_stack([offsets, slopes, *(((t - 6.0) / 6.0) ** k for k in range(2, 5))])
+    means, corrected = [], []
+    for _ in range(150):
+        e = _ar1(rng, n_series, n, rho).ravel()[perm]
+        r = e - J @ np.linalg.lstsq(J, e, rcond=None)[0]
+        means.append(model.estimate(r))
+        corrected.append(model.estimate(r, J))
+    assert np.mean(means) < rho - 0.15  # biased low
+    assert abs(np.median(corrected) - rho) < 0.04, np.median(corrected)
+    assert model.estimate(rng.normal(size=t.size) - 0.0, J) < 0.2  # independent: about 0
+
+
 def test_whitening_makes_ar1_errors_independent(rng):
     e = _ar1(rng, 300, 13, 0.7)
     groups, t, perm = _model(300, 13, rng)

@@ -495,9 +495,34 @@ def _loglik(ev, n: int, noise: AR1) -> float:
     )
 
 
+def _fit_jacobian(raw, obj, x: np.ndarray, ev, h: float = 1e-4) -> np.ndarray:
+    """Derivatives of the raw residuals at the fit in every fitted value: the non-linear
+    coordinates (forward differences of the residuals with the linear values and nuisances
+    solved inside), the values solved inside (the kymograph's X and s_j) and the drift."""
+    r0 = ev.extra["raw_residuals"]
+    cols = []
+    for i in range(x.size):
+        e = np.zeros(x.size)
+        e[i] = h
+        cols.append((obj.evaluate(x + e).extra["raw_residuals"] - r0) / h)
+    inner = ev.extra.get("inner_jacobian")
+    if inner is not None:
+        cols.extend(inner.T)
+    if getattr(raw, "drift", False):
+        cols.append(raw._hours)
+    return np.column_stack(cols) if cols else np.zeros((r0.size, 0))
+
+
 def _refit_ar1(raw, obj, best, ev, lo, hi, options, progress):
-    """Feasible GLS: rho from the independent-error fit, then the optimum refined under it."""
-    rho = raw.noise.estimate(ev.residuals)
+    """Feasible GLS: rho from the independent-error fit (corrected for what the fit itself
+    absorbs of the errors), then the optimum refined under it."""
+    x = np.asarray(best.x, dtype=float)
+    try:
+        jac = _fit_jacobian(raw, obj, x, ev)
+    except FitTimeLimit:  # no time for the fit's own bias: the correction for the means
+        jac = None
+    rho = raw.noise.estimate(ev.residuals, jac)
+    ev = raw.evaluate(x)  # the differences moved the inner warm start: back to the fit
     if rho == 0.0:
         return best, ev, best.status
     raw.noise.rho = rho

@@ -201,7 +201,8 @@ class KymographObjective:
         r"""The reference positions :math:`X_p` and the free :math:`s_j` by Gauss–Newton on
         the whitened joint least squares (module docstring: :math:`\partial r/\partial X_p
         = -(1 + \partial_X u)`, :math:`\partial r/\partial s_j = -U_j`), warm-started from
-        the previous evaluation, the s_j kept within their bounds; X, s and the iterations."""
+        the previous evaluation, the s_j kept within their bounds; X, s, the iterations and
+        the last Jacobian of the raw residuals in (X, s) (for the error model's estimate)."""
         widest = max(fields.values(), key=lambda fld: fld.modes)
         lo = np.array([self.lin_lo[self.linear.index(n)] for n in free])
         hi = np.array([self.lin_hi[self.linear.index(n)] for n in free])
@@ -239,7 +240,7 @@ class KymographObjective:
             X, s = X_new, s_new
             if done:
                 break
-        return X, s, iterations
+        return X, s, iterations, -J
 
     @staticmethod
     def _all_stresses(solved: dict, fixed: dict, prop: dict, const: dict) -> dict[str, float]:
@@ -257,7 +258,7 @@ class KymographObjective:
         fields = self.unit_fields(theta_nl)
         prop, const = self._fixed_stress_weights(theta_nl)
         free = [n for n in self.linear if n not in fixed]
-        X, s, iterations = self._gauss_newton(theta_nl, fields, fixed, prop, const, free)
+        X, s, iterations, J = self._gauss_newton(theta_nl, fields, fixed, prop, const, free)
         p, ti, n = self.p_idx, self.t_idx, self.n
         trig = max(fields.values(), key=lambda fld: fld.modes).trig(X)
         U = {
@@ -283,7 +284,13 @@ class KymographObjective:
             rss,
             theta,
             res,
-            {"X_um": X, "iterations": iterations, "truncation": trunc, "raw_residuals": raw},
+            {
+                "X_um": X,
+                "iterations": iterations,
+                "truncation": trunc,
+                "raw_residuals": raw,
+                "inner_jacobian": J,  # of the raw residuals in X and the free s_j
+            },
         )
 
     def residual_table(self, ev: Evaluation) -> pd.DataFrame:

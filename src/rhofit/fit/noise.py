@@ -23,8 +23,9 @@ makes the errors independent:
 
 (:math:`-2\log L` with the noise variance profiled out, m series). :math:`\rho` is
 estimated from the residuals of the independent-error fit (feasible GLS, Cochrane–Orcutt's
-two steps): the pooled lag-1 autocorrelation, corrected for the bias of short series whose
-mean was fitted (:math:`E\hat\rho \approx \rho - (1 + 3\rho)/n_s`, Marriott and Pope 1954),
+two steps): the pooled lag-1 autocorrelation, corrected for the share of the errors the fit
+itself absorbed (given its Jacobian, :meth:`AR1.estimate`; without one, for the series
+means alone: :math:`E\hat\rho \approx \rho - (1 + 3\rho)/n_s`, Marriott and Pope 1954),
 clipped to [0, ``RHO_MAX``]; the fit is then refined under it and the profiles are walked
 on the GLS likelihood.
 
@@ -44,6 +45,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.optimize import brentq
 from scipy.stats import norm
 
 __all__ = ["AR1", "RHO_MAX", "diagnostics", "runs_test"]
@@ -94,14 +96,70 @@ class AR1:
         den = float(c @ c)
         return float(np.sum(c[1:][same] * c[:-1][same]) / den) if den > 0 else 0.0
 
-    def estimate(self, r: np.ndarray) -> float:
-        """Bias-corrected rho from residuals, clipped to [0, RHO_MAX] (module docstring)."""
+    def estimate(self, r: np.ndarray, jacobian: np.ndarray | None = None) -> float:
+        r"""Bias-corrected rho from the residuals of the independent-error fit, clipped to
+        [0, RHO_MAX] (module docstring).
+
+        ``jacobian``: the residuals' derivatives in every fitted value (n x p, at the fit).
+        With it the bias of the fit itself is corrected: least-squares residuals are
+        :math:`r = (I - H)e`, H the projection onto the Jacobian's columns, so a fit that
+        bends to the errors leaves residuals less correlated than the errors. rho is then the
+        value whose expected pooled lag-1 autocorrelation of the residuals (series means
+        removed, :meth:`lag1`) is the observed one,
+
+        .. math:: E\hat r_1(\rho) \approx
+            \frac{\operatorname{tr}(M^T A M \Sigma_\rho)}{\operatorname{tr}(M^T M \Sigma_\rho)},
+            \qquad M = C(I - H),
+
+        with C the removal of the series means, A the within-series lag-1 pairs and
+        :math:`\Sigma_\rho` the AR(1) correlation (a ratio of two polynomials in rho,
+        solved on [0, RHO_MAX]). Without it: Marriott and Pope's correction for the mean
+        alone, which leaves rho too low when the model has other values to fit.
+        """
         raw = self.lag1(r)
         n_s = self.n / max(self.n_series, 1)
         if n_s <= 3:
             return 0.0
+        if jacobian is not None:
+            return self._estimate_given_fit(raw, np.asarray(jacobian, dtype=float))
         corrected = (raw * n_s + 1.0) / (n_s - 3.0)
         return float(min(max(corrected, 0.0), RHO_MAX))
+
+    def _series_positions(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each point's series (0..m-1) and its position within the series, in mark order."""
+        label_sorted = np.cumsum(self.first[self._idx]) - 1
+        starts = np.flatnonzero(self.first[self._idx])
+        pos_sorted = np.arange(self.n) - starts[label_sorted]
+        label, pos = np.empty(self.n, dtype=int), np.empty(self.n, dtype=int)
+        label[self._idx], pos[self._idx] = label_sorted, pos_sorted
+        return label, pos
+
+    def _estimate_given_fit(self, observed: float, J: np.ndarray) -> float:
+        n = self.n
+        label, pos = self._series_positions()
+        u, sv, _ = np.linalg.svd(J, full_matrices=False)
+        keep = sv > sv.max() * 1e-9 if sv.size else np.zeros(0, dtype=bool)
+        Q = u[:, keep]
+        sizes = np.bincount(label)
+        same = label[:, None] == label[None, :]
+        C = np.eye(n) - same / sizes[label][:, None]
+        M = C - (C @ Q) @ Q.T
+        lag = np.abs(pos[:, None] - pos[None, :])
+        A = 0.5 * (same & (lag == 1))
+        B1, B0 = M.T @ A @ M, M.T @ M
+        d = lag[same]
+        s1 = np.bincount(d, B1[same], minlength=int(sizes.max()))
+        s0 = np.bincount(d, B0[same], minlength=int(sizes.max()))
+
+        def expected(rho: float) -> float:
+            powers = rho ** np.arange(s1.size)
+            return float(s1 @ powers / (s0 @ powers))
+
+        if observed <= expected(0.0):
+            return 0.0
+        if observed >= expected(RHO_MAX):
+            return RHO_MAX
+        return float(brentq(lambda rho: expected(rho) - observed, 0.0, RHO_MAX, xtol=1e-6))
 
 
 def runs_test(signs_by_series: list[np.ndarray]) -> tuple[int, float, float]:
