@@ -260,3 +260,37 @@ def test_rheology_bars_check_their_scene_as_the_maxwell_bar():
     with pytest.raises(ValueError, match="rheology must be one of"):
         make_bar("jeffreys", "glass")
     assert isinstance(make_bar("maxwell", "glass", **GLASS), MaxwellBar)
+
+
+@pytest.mark.parametrize(
+    ("rheology", "extra"),
+    [
+        ("elastic", {}),
+        ("kelvin_voigt", {"eta_Pa_s": 30.0}),
+        ("sls", {"eta_Pa_s": 30.0, "E_inf_Pa": 0.01}),
+    ],
+)
+def test_a_solid_after_an_infinite_history_of_a_constant_stress_does_not_move(rheology, extra):
+    """Its steady state is static: the field since the record's start is 0 exactly (the
+    modal series sums only rounding errors of it, 1e-14, which no relative test accepts)."""
+    from rhofit.models.protocol import Pulse, StressProtocol
+    from rhofit.models.rheology import make_bar
+    from rhofit.solvers import SolverOptions, modal_field
+    from rhofit.solvers.rheology import AtRestField, RheologyField
+
+    bar = make_bar(
+        rheology, "glass", E_Pa=0.05, gamma_Pa_s_per_um2=1.0, L_um=25.0, l0_um=2.5, **extra
+    )
+    t, X = np.linspace(10.0, 2700.0, 13), np.array([-18.0, -4.0, 1.0, 10.0, 17.0])
+    steady = StressProtocol(1.0, history_s=np.inf)
+    field = modal_field(bar, steady, t, np.abs(X))
+    assert isinstance(field, AtRestField) and field.modes == 0
+    series = RheologyField(bar, steady, t, np.abs(X), SolverOptions(tol=1e-3, strict=False))
+    np.testing.assert_allclose(series.displacement(X), 0.0, atol=1e-12)
+    u, e = field.displacement_and_strain(X)
+    assert u.shape == e.shape == (t.size, X.size) and not u.any() and not e.any()
+    pulsed = StressProtocol(1.0, (Pulse(600.0, 1500.0, 1.0, 60.0, 120.0),), np.inf)
+    assert not isinstance(modal_field(bar, pulsed, t, np.abs(X)), AtRestField)
+    maxwell = make_bar("maxwell", "glass", E_Pa=0.05, eta_Pa_s=30.0, gamma_Pa_s_per_um2=1.0,
+                       L_um=25.0, l0_um=2.5)  # fmt: skip
+    assert np.abs(modal_field(maxwell, steady, t, np.abs(X)).displacement(X)).max() > 1e-3

@@ -24,7 +24,7 @@ from rhofit.models.protocol import StressProtocol
 from rhofit.solvers.base import NonFiniteSolutionError, Request, Solution, SolverOptions
 from rhofit.solvers.exact import TruncationError, solve_exact
 from rhofit.solvers.fe import solve_fe
-from rhofit.solvers.rheology import RheologyField, solve_rheology
+from rhofit.solvers.rheology import AtRestField, RheologyField, at_rest, solve_rheology
 from rhofit.solvers.seed import solve_seed
 
 __all__ = [
@@ -81,4 +81,6 @@ def modal_field(bar, protocol: StressProtocol, t_s, probe_x_um, options=None):
 
     if getattr(bar, "rheology", "maxwell") == "maxwell":
         return ModalField(bar, protocol, t_s, probe_x_um, options)
+    if at_rest(bar, protocol):  # a solid after an infinite history of a constant stress
+        return AtRestField(bar, protocol, t_s)
     return RheologyField(bar, protocol, t_s, probe_x_um, options)

@@ -49,7 +49,7 @@ from rhofit.solvers.exact import TruncationError, _with_start
 from rhofit.solvers.modal import Modes, Timeline, coefficients
 from rhofit.solvers.transfer import mode_transfer, wavenumbers
 
-__all__ = ["solve_rheology", "RheologyField", "check_rheology_history"]
+__all__ = ["solve_rheology", "RheologyField", "AtRestField", "at_rest", "check_rheology_history"]
 
 _N0 = 64
 _CHUNK = 1 << 20  # at most this many (time, mode) pairs in memory at once
@@ -396,3 +396,48 @@ class RheologyField:
         )
         e[at0] = 0.0
         return u, e[keep]
+
+
+def at_rest(bar, protocol: StressProtocol) -> bool:
+    """A solid under a constant stress it has borne for ever: nothing moves during the record.
+
+    (Its steady state is static; a fluid's is a steady flow.) The displacement and strain
+    since the record's start are then 0 exactly, and a modal series would only sum rounding
+    errors of that 0 (a relative test of their convergence never passes).
+    """
+    return not protocol.pulses and math.isinf(protocol.history_s) and not compliance(bar).fluid
+
+
+class AtRestField:
+    """The field of a bar :func:`at_rest`: 0 at every material point and time, exactly.
+
+    The interface of :class:`RheologyField`; it has no modes.
+    """
+
+    modes = 0
+    estimated_error = 0.0
+
+    def __init__(self, bar, protocol: StressProtocol, t_s: np.ndarray) -> None:
+        if not at_rest(bar, protocol):
+            raise ValueError("AtRestField: the bar is not at rest under this protocol")
+        self.bar, self.protocol = bar, protocol
+        self.t = np.asarray(t_s, dtype=float)
+        if np.any(np.diff(self.t) <= 0):
+            raise ValueError("AtRestField needs strictly increasing times")
+
+    def trig(self, x_um: np.ndarray, n_modes: int | None = None) -> tuple:
+        x_um = np.asarray(x_um, dtype=float)
+        empty = np.zeros((0, x_um.size))
+        return x_um, empty, empty
+
+    def displacement(self, x_um: np.ndarray) -> np.ndarray:
+        return np.zeros((self.t.size, np.asarray(x_um).size))
+
+    def strain(self, x_um: np.ndarray) -> np.ndarray:
+        return self.displacement(x_um)
+
+    def displacement_and_strain(
+        self, x_um: np.ndarray, strain: bool = True, trig: tuple | None = None
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        u = self.displacement(x_um)
+        return u, (u.copy() if strain else None)
