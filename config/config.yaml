@@ -88,10 +88,10 @@ comparison:
   # on springs is 17-55x slower than the Maxwell one (it lacks the closed-form elastic part).
   # sls is left out by default: after an infinite history (the kymographs' default) the
   # solid starts at rest while a Maxwell fluid starts in steady contraction, so Maxwell is no
-  # limit of it there, and its fits near that limit are slow (docs/rheologies.md); add it
-  # for cells with a finite history_s. burgers (Maxwell in series with a Kelvin-Voigt element)
-  # is left out by default for its cost: ~110 s a cell on a loaded 2-core machine, 4x the
-  # others; add it to ask whether a second, retarded element is needed.
+  # limit of it there (docs/rheologies.md); add it for cells with a finite history_s. burgers
+  # (Maxwell in series with a Kelvin-Voigt element) is left out by default for its cost,
+  # about twice the rest of the comparison (benchmarks/compare/ of a run); add it to ask
+  # whether a second, retarded element is needed.
   models: [elastic, kelvin_voigt, maxwell]
   scenes: [kymograph]
 
