@@ -89,8 +89,8 @@ comparison:
   # sls is left out by default: after an infinite history (the kymographs' default) the
   # solid starts at rest while a Maxwell fluid starts in steady contraction, so Maxwell is no
   # limit of it there (docs/rheologies.md); add it for cells with a finite history_s. burgers
-  # (Maxwell in series with a Kelvin-Voigt element) is left out by default for its cost,
-  # about twice the rest of the comparison (benchmarks/compare/ of a run); add it to ask
+  # (Maxwell in series with a Kelvin-Voigt element) is left out by default for its cost: it
+  # about doubles the comparison's (benchmarks/compare/ of a run); add it to ask
   # whether a second, retarded element is needed.
   models: [elastic, kelvin_voigt, maxwell]
   scenes: [kymograph]

@@ -122,3 +122,16 @@ def test_the_comparison_refuses_maxwell_and_unknown_models():
         fit_rheology(rec, TABLE, "maxwell")
     with pytest.raises(ValueError, match="rheology must be one of"):
         fit_rheology(rec, TABLE, "plastic")
+
+
+def test_a_solid_at_rest_is_not_charged_for_the_background_stress_it_cannot_show():
+    """After an infinite history a solid under the background stress does not move, so its
+    sigma_out/gamma is no fitted value of the comparison (AICc, BIC, likelihood ratios)."""
+    rec = _cell("elastic", np.random.default_rng(6), E_Pa=2300.0)
+    counts = {}
+    for history in (0.0, math.inf):
+        opts = FitOptions(
+            n_starts=1, profiles=False, history_s={"kymograph": history, "strain_energy": 0.0}
+        )
+        counts[history] = fit_rheology(rec, TABLE, "elastic", opts).n_params
+    assert counts[math.inf] == counts[0.0] - 1

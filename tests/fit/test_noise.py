@@ -51,7 +51,45 @@ def test_rho_is_corrected_for_what_the_fit_absorbs(rng):
         corrected.append(model.estimate(r, J))
     assert np.mean(means) < rho - 0.15  # biased low
     assert abs(np.median(corrected) - rho) < 0.04, np.median(corrected)
-    assert model.estimate(rng.normal(size=t.size) - 0.0, J) < 0.2  # independent: about 0
+    white = rng.normal(size=t.size)
+    white_residuals = white - J @ np.linalg.lstsq(J, white, rcond=None)[0]
+    assert model.estimate(white_residuals, J) < 0.2  # independent errors: about 0
+
+
+def _dense_expected(model: AR1, J: np.ndarray, rho: float) -> float:
+    """E lag-1 of C (I - H) e under AR(1) errors, with n x n matrices (the definition)."""
+    n = model.n
+    order = np.empty(n, dtype=int)
+    label = np.cumsum(model.first[model._idx]) - 1
+    lab = np.empty(n, dtype=int)
+    lab[model._idx] = label
+    starts = np.flatnonzero(model.first[model._idx])
+    order[model._idx] = np.arange(n) - starts[label]
+    same = lab[:, None] == lab[None, :]
+    lag = np.abs(order[:, None] - order[None, :])
+    Q = np.linalg.qr(J)[0]
+    C = np.eye(n) - same / np.bincount(lab)[lab][:, None]
+    M = C - (C @ Q) @ Q.T
+    A = 0.5 * (same & (lag == 1))
+    Sigma = np.where(same, rho**lag, 0.0)
+    return float(np.trace(M.T @ A @ M @ Sigma) / np.trace(M.T @ M @ Sigma))
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.35, 0.8])
+def test_the_banded_estimate_is_the_dense_definition(rng, rho):
+    """rho from lag sums (no n x n matrix) against the traces of the definition, on uneven
+    series of marks in any row order and a Jacobian with columns of very different scales."""
+    groups = np.repeat(np.arange(4), [13, 9, 2, 20])
+    t = np.concatenate([rng.permutation(k).astype(float) for k in (13, 9, 2, 20)])
+    model = AR1(groups, t)
+    offsets = (groups[:, None] == np.arange(4)[None, :]).astype(float)
+    J = np.column_stack([offsets, 1e-6 * t, 1e4 * np.sin(t / 3.0)])
+    target = _dense_expected(model, J, rho)
+    found = model._estimate_given_fit(target, J)
+    if rho == 0.0:
+        assert found == 0.0 or _dense_expected(model, J, found) == pytest.approx(target, abs=1e-9)
+    else:
+        assert found == pytest.approx(rho, abs=1e-5)
 
 
 def test_whitening_makes_ar1_errors_independent(rng):

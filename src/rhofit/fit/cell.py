@@ -353,6 +353,8 @@ def _profile_nuisance(raw, obj, est, out: _Profiles, options, progress) -> None:
         out.nuisance_tests["drift_pJ_per_h"] = _nuisance_test(
             raw, obj, est.best, ev, est.lo, est.hi, options
         )
+        if out.nuisance_tests["drift_pJ_per_h"].get("time_limit"):
+            out.late_notes.append("time_limit (the drift's test: no fit without it in time)")
     except FitTimeLimit as exc:
         out.timed_out = True
         out.late_notes.append(f"time_limit (drift: {exc})")
@@ -366,6 +368,8 @@ def _test_lag(raw, obj, est, out: _Profiles, options, progress) -> None:
         out.nuisance_tests["lag_s"] = _nuisance_test(
             raw, obj, est.best, est.ev, est.lo, est.hi, options, "lag_s"
         )
+        if out.nuisance_tests["lag_s"].get("time_limit"):
+            out.late_notes.append("time_limit (the lag's test: no fit without it in time)")
     except FitTimeLimit as exc:
         out.timed_out = True
         out.late_notes.append(f"time_limit (lag: {exc})")
@@ -580,7 +584,9 @@ def _nuisance_test(raw, obj, best, ev, lo, hi, options, term="drift_pJ_per_h") -
 
     The fit without the term (no drift; a lag of 0, its coordinate dropped) is refined from
     this one's estimate (one Nelder–Mead run under the same error model); LR = f(without) -
-    f(with), p from chi2 with 1 degree of freedom.
+    f(with), p from chi2 with 1 degree of freedom. A lag of 0 is the edge of what a lag can
+    be (a delay, not an advance), where the ratio follows half chi2_0 and half chi2_1: that
+    p is half this one, so this p is conservative for the lag.
     """
     nl = raw.nl_pos
     keep = np.array([term != "lag_s" or name != "lag_s" for name in raw.nonlinear])

@@ -56,7 +56,7 @@ from rhofit.fit.record import CellRecord
 from rhofit.models.bar import lame_factor
 from rhofit.models.parameters import ParameterSpec, build_model, unit_of
 from rhofit.models.rheology import RHEOLOGIES, RHEOLOGY_PARAMETERS, make_bar
-from rhofit.solvers import modal_field
+from rhofit.solvers import AtRestField, modal_field
 
 __all__ = [
     "RHEOLOGY_PARAMETERS",
@@ -194,6 +194,13 @@ class _Kymograph(KymographObjective):
     def _field(self, bar, protocol, probe, opts):
         return modal_field(bar, protocol, self.t, probe, opts)
 
+    def unit_fields(self, theta_nl: np.ndarray) -> dict:
+        fields = super().unit_fields(theta_nl)
+        # a solid at rest under the background stress: its s_out moves nothing, the data
+        # cannot see it, and it is no fitted value (n_params)
+        self.unseen = {name for name, fld in fields.items() if isinstance(fld, AtRestField)}
+        return fields
+
     def model(self, phys: dict[str, float]):
         r = self.record
         return build_model(
@@ -218,8 +225,10 @@ class _Energy(EnergyObjective):
 
 
 def _n_params(obj, options: FitOptions) -> int:
-    """Fitted values: coordinates, nuisance terms, the noise variance and rho (ar1)."""
-    return len(obj.coords.names) + obj.n_nuisance + 1 + int(options.error_model == "ar1")
+    """Fitted values: coordinates, nuisance terms, the noise variance and rho (ar1), less the
+    stresses the data cannot see (a solid at rest under the background stress)."""
+    seen = len(obj.coords.names) - len(getattr(obj, "unseen", ()))
+    return seen + obj.n_nuisance + 1 + int(options.error_model == "ar1")
 
 
 #: how a nested model's optimum starts a larger model: the larger model's extra elements set

@@ -125,34 +125,35 @@ class AR1:
         corrected = (raw * n_s + 1.0) / (n_s - 3.0)
         return float(min(max(corrected, 0.0), RHO_MAX))
 
-    def _series_positions(self) -> tuple[np.ndarray, np.ndarray]:
-        """Each point's series (0..m-1) and its position within the series, in mark order."""
-        label_sorted = np.cumsum(self.first[self._idx]) - 1
-        starts = np.flatnonzero(self.first[self._idx])
-        pos_sorted = np.arange(self.n) - starts[label_sorted]
-        label, pos = np.empty(self.n, dtype=int), np.empty(self.n, dtype=int)
-        label[self._idx], pos[self._idx] = label_sorted, pos_sorted
-        return label, pos
-
     def _estimate_given_fit(self, observed: float, J: np.ndarray) -> float:
-        n = self.n
-        label, pos = self._series_positions()
-        u, sv, _ = np.linalg.svd(J, full_matrices=False)
-        keep = sv > sv.max() * 1e-9 if sv.size else np.zeros(0, dtype=bool)
-        Q = u[:, keep]
-        sizes = np.bincount(label)
-        same = label[:, None] == label[None, :]
-        C = np.eye(n) - same / sizes[label][:, None]
-        M = C - (C @ Q) @ Q.T
-        lag = np.abs(pos[:, None] - pos[None, :])
-        A = 0.5 * (same & (lag == 1))
-        B1, B0 = M.T @ A @ M, M.T @ M
-        d = lag[same]
-        s1 = np.bincount(d, B1[same], minlength=int(sizes.max()))
-        s0 = np.bincount(d, B0[same], minlength=int(sizes.max()))
+        """rho whose expected lag-1 autocorrelation of the fit's residuals is ``observed``.
+
+        The traces tr(B Sigma_rho) = sum_d s_d rho^d need only the sums s_d of B's entries
+        over the pairs of marks d apart in one series (d <= _MAX_LAG: rho^d is negligible
+        beyond), computed from the band of C and K = CAC (block diagonal) and the rank-p
+        terms of P = QQ^T: O(n p _MAX_LAG), no n x n matrix.
+        """
+        idx = self._idx
+        first = self.first[idx]
+        label = np.cumsum(first) - 1  # the series of each mark, marks in series order
+        sizes = np.diff(np.append(np.flatnonzero(first), self.n))
+        Js = np.asarray(J, dtype=float)[idx]
+        norms = np.linalg.norm(Js, axis=0)
+        Js = Js[:, norms > 0] / norms[norms > 0]  # the rank cut must not depend on units
+        if Js.shape[1]:
+            u, sv, _ = np.linalg.svd(Js, full_matrices=False)
+            Q = u[:, sv > sv.max() * 1e-9]
+        else:
+            Q = np.zeros((self.n, 0))
+        D = int(min(sizes.max() - 1, _MAX_LAG))
+        s0 = _projected_band(Q, label, sizes, D, _center, _band_center)
+        s1 = _projected_band(
+            Q, label, sizes, D, lambda v, lab: _center(_adjacent(_center(v, lab), lab), lab),
+            _band_cac,
+        )  # fmt: skip
 
         def expected(rho: float) -> float:
-            powers = rho ** np.arange(s1.size)
+            powers = rho ** np.arange(D + 1)
             return float(s1 @ powers / (s0 @ powers))
 
         if observed <= expected(0.0):
@@ -160,6 +161,81 @@ class AR1:
         if observed >= expected(RHO_MAX):
             return RHO_MAX
         return float(brentq(lambda rho: expected(rho) - observed, 0.0, RHO_MAX, xtol=1e-6))
+
+
+#: the largest lag the estimate of rho sums (0.9**200 ~ 1e-9)
+_MAX_LAG = 200
+
+
+def _center(v: np.ndarray, label: np.ndarray) -> np.ndarray:
+    """C v: each series' mean removed (v of marks in series order, columns kept)."""
+    v2 = v.reshape(v.shape[0], -1)
+    sums = np.zeros((label.max() + 1, v2.shape[1]))
+    np.add.at(sums, label, v2)
+    means = sums / np.bincount(label)[:, None]
+    return (v2 - means[label]).reshape(v.shape)
+
+
+def _adjacent(v: np.ndarray, label: np.ndarray) -> np.ndarray:
+    """A v, A = half the within-series lag-1 pairs: (v_(k-1) + v_(k+1)) / 2 in a series."""
+    v2 = v.reshape(v.shape[0], -1)
+    out = np.zeros_like(v2)
+    same = (label[1:] == label[:-1])[:, None]
+    out[1:] += 0.5 * np.where(same, v2[:-1], 0.0)
+    out[:-1] += 0.5 * np.where(same, v2[1:], 0.0)
+    return out.reshape(v.shape)
+
+
+def _lag_sums(U: np.ndarray, V: np.ndarray, label: np.ndarray, D: int) -> np.ndarray:
+    """Sums over the ordered pairs (k, l) of one series |k - l| = d of (U V^T)_kl, d <= D."""
+    out = np.empty(D + 1)
+    out[0] = float(np.sum(U * V))
+    for d in range(1, D + 1):
+        same = label[:-d] == label[d:]
+        out[d] = float(np.sum((U[:-d] * V[d:])[same]) + np.sum((V[:-d] * U[d:])[same]))
+    return out
+
+
+def _band_center(sizes: np.ndarray, D: int) -> np.ndarray:
+    """Lag sums of C: 1 - 1/n_s on the diagonal, -1/n_s off it, within each series."""
+    d = np.arange(D + 1)[:, None]
+    n = sizes[None, :].astype(float)
+    pairs = np.where(d == 0, n, 2.0 * np.maximum(n - d, 0.0))
+    return np.sum(pairs * (np.where(d == 0, 1.0, 0.0) - 1.0 / n), axis=1)
+
+
+def _band_cac(sizes: np.ndarray, D: int) -> np.ndarray:
+    """Lag sums of K = C A C per series, K = A - (a 1^T + 1 a^T)/n + (1^T a) 1 1^T / n^2
+    with a = A 1 (1 inside a series, 1/2 at its ends)."""
+    out = np.zeros(D + 1)
+    for n in sizes:
+        if n < 2:
+            continue
+        a = np.ones(n)
+        a[0] = a[-1] = 0.5
+        total = a.sum()
+        for d in range(min(D, n - 1) + 1):
+            if d == 0:
+                out[0] += -2.0 * total / n + n * total / n**2
+                continue
+            pair_a = float(np.sum(a[:-d] + a[d:]))
+            out[d] += 2.0 * (-pair_a / n + (n - d) * total / n**2) + (
+                2.0 * (n - 1) * 0.5 if d == 1 else 0.0
+            )
+    return out
+
+
+def _projected_band(Q, label, sizes, D, apply_x, band_x) -> np.ndarray:
+    """Lag sums of (I - P) X (I - P), P = Q Q^T, X symmetric and block diagonal:
+    band(X) - 2 band(Q Y^T) + band(Q G Q^T), Y = X Q, G = Q^T Y."""
+    out = band_x(sizes, D)
+    if Q.shape[1] == 0:
+        return out
+    Y = apply_x(Q, label)
+    G = Q.T @ Y
+    return (
+        out - _lag_sums(Q, Y, label, D) - _lag_sums(Y, Q, label, D) + _lag_sums(Q @ G, Q, label, D)
+    )
 
 
 def runs_test(signs_by_series: list[np.ndarray]) -> tuple[int, float, float]:

@@ -116,7 +116,8 @@ def null_directions(H: np.ndarray, flat: float = 0.1) -> np.ndarray:
 #: how closely a profile point's f is minimised (chi-square units): f = n log(RSS/n) moves by
 #: about n times a relative change of RSS, so the solver's ftol is this over n
 F_TOL = 0.01
-#: relative tolerance on the step of the other coordinates (log10 units)
+#: tolerance on the step of the other coordinates: scipy's test is relative to their norm
+#: (log10 units, a few), so steps of a few thousandths of a decade; f's test decides first
 X_TOL = 1e-3
 
 

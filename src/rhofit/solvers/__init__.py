@@ -31,6 +31,8 @@ __all__ = [
     "SOLVERS",
     "NonFiniteSolutionError",
     "RheologyField",
+    "AtRestField",
+    "at_rest",
     "Request",
     "Solution",
     "SolverOptions",
@@ -72,7 +74,9 @@ def modal_field(bar, protocol: StressProtocol, t_s, probe_x_um, options=None):
     """The exact solution at fixed times as a field of material points, any rheology.
 
     :class:`~rhofit.solvers.exact.ModalField` for the Maxwell bar,
-    :class:`~rhofit.solvers.rheology.RheologyField` otherwise (the same interface). The
+    :class:`~rhofit.solvers.rheology.RheologyField` otherwise (the same interface), or
+    :class:`~rhofit.solvers.rheology.AtRestField` (0 exactly) for a solid under a constant
+    stress borne for ever (:func:`~rhofit.solvers.rheology.at_rest`). The
     displacement is linear in the stresses: a field of ``StressProtocol(1.0, ...)`` is the
     unit response to sigma_out, one with unit pulses that to sigma_act (as the kymograph fit
     builds them), for every rheology.
