@@ -289,6 +289,8 @@ def test_a_solid_after_an_infinite_history_of_a_constant_stress_does_not_move(rh
     np.testing.assert_allclose(series.displacement(X), 0.0, atol=1e-12)
     u, e = field.displacement_and_strain(X)
     assert u.shape == e.shape == (t.size, X.size) and not u.any() and not e.any()
+    with pytest.raises(ValueError, match="material points must lie in"):
+        field.displacement(np.array([30.0]))  # outside the bar, as for a series
     pulsed = StressProtocol(1.0, (Pulse(600.0, 1500.0, 1.0, 60.0, 120.0),), np.inf)
     assert not isinstance(modal_field(bar, pulsed, t, np.abs(X)), AtRestField)
     maxwell = make_bar("maxwell", "glass", E_Pa=0.05, eta_Pa_s=30.0, gamma_Pa_s_per_um2=1.0,

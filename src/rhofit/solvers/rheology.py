@@ -425,12 +425,7 @@ class AtRestField:
         if np.any(np.diff(self.t) <= 0):
             raise ValueError("AtRestField needs strictly increasing times")
 
-    def _check_x(self, x_um) -> np.ndarray:
-        x_um = np.asarray(x_um, dtype=float)
-        if x_um.size and np.max(np.abs(x_um)) > self.bar.L_um * (1 + 1e-12):
-            msg = f"material points must lie in [-L_um, L_um] = +-{self.bar.L_um:g} um"
-            raise ValueError(msg)
-        return x_um
+    _check_x = RheologyField._check_x  # points within the bar
 
     def trig(self, x_um: np.ndarray, n_modes: int | None = None) -> tuple:
         x_um = self._check_x(x_um)
