@@ -161,9 +161,7 @@ class _Coords(LagCoordinate):
                 name = friction_name(s)
                 out[s] = v[name] * g if name in v else self.specs[s].nominal
             out |= {k: x for k, x in v.items() if k.startswith("tau_")}
-            if self.has_lag:
-                out["lag_s"] = self._lag_value(v)
-            return out
+            return self._add_lag(out, v)
         out["E_Pa"] = self.scale_value
         out |= {k: x for k, x in v.items()}
         for i in range(1, self.n + 1):
@@ -171,9 +169,7 @@ class _Coords(LagCoordinate):
                 out.setdefault(f"{base}_{i}", self.specs[base].nominal)
             out[f"sigma_rel_Pa_{i}"] = self.specs["sigma_rel_Pa"].nominal
         out.setdefault("sigma_out_Pa", self.specs["sigma_out_Pa"].nominal)
-        if self.has_lag:
-            out["lag_s"] = self._lag_value(v)
-        return out
+        return self._add_lag(out, v)
 
 
 class _Kymograph(KymographObjective):

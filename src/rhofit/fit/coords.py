@@ -96,8 +96,15 @@ class LagCoordinate:
         if self.lag_fitted:
             coords.append(Coordinate("lag_s", "s", *_spec_log(spec)))
 
-    def _lag_value(self, v: dict[str, float]) -> float:
+    def lag_value(self, v: dict[str, float]) -> float:
+        """The lag of the coordinates' values ``v`` (linear units): fitted, nominal or 0."""
         return 0.0 if self.lag_off else v.get("lag_s", self.lag_nominal)
+
+    def _add_lag(self, out: dict[str, float], v: dict[str, float]) -> dict[str, float]:
+        """``out`` with ``lag_s`` where the table has a lag row (physical parameters)."""
+        if self.has_lag:
+            out["lag_s"] = self.lag_value(v)
+        return out
 
 
 class KymographCoords(LagCoordinate):
@@ -174,9 +181,7 @@ class KymographCoords(LagCoordinate):
                 out[s] = self.specs[s].nominal  # fixed, in the units of the scale choice
         for t in ("tau_act_s", "tau_rel_s"):
             out[t] = v[t] if self.specs[t].estimate else self.specs[t].nominal
-        if self.has_lag:
-            out["lag_s"] = self._lag_value(v)
-        return out
+        return self._add_lag(out, v)
 
     def combinations(self, phys: dict[str, float]) -> dict[str, float]:
         """Every identifiable combination (including those of fixed parameters)."""
@@ -314,9 +319,7 @@ class EnergyCoords(LagCoordinate):
                 out[key] = v[key] if key in v else self.specs[base].nominal
         for i in range(1, self.n + 1):
             out[f"sigma_rel_Pa_{i}"] = self.specs["sigma_rel_Pa"].nominal
-        if self.has_lag:
-            out["lag_s"] = self._lag_value(v)
-        return out
+        return self._add_lag(out, v)
 
     def _fixed_stress(self, sid: str) -> float:
         return self.specs["sigma_out_Pa" if sid == "sigma_out_Pa" else "sigma_act_Pa"].nominal

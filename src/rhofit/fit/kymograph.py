@@ -93,8 +93,7 @@ class KymographObjective:
         v = dict(zip(self.nonlinear, (10.0 ** np.asarray(theta_nl)).tolist(), strict=True))
         for t in ("tau_act_s", "tau_rel_s"):
             v.setdefault(t, self.coords.specs[t].nominal)
-        if self.coords.lag_off or "lag_s" not in v:  # not fitted: the table's value, or none
-            v["lag_s"] = 0.0 if self.coords.lag_off else self.coords.lag_nominal
+        v["lag_s"] = self.coords.lag_value(v)  # not fitted: the table's value, or none
         return v
 
     def unit_fields(self, theta_nl: np.ndarray) -> dict[str, ModalField]:
