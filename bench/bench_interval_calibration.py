@@ -60,6 +60,7 @@ def main() -> None:
     spec = CohortSpec(
         seed=args.seed,
         kymograph_cells={c: args.cells for c in conditions},
+        control_cells={},
         strain_energy_cells=0,
         marking_rho=args.marking_rho,
         marking_offset_px=args.marking_offset_px,

@@ -65,9 +65,9 @@ def one(args) -> pd.DataFrame:
     rec = draw_cell(rheology, i, seed)
     opts = FitOptions(n_starts=2, profiles=False)
     mx = fit_cell(rec, specs, opts)
-    table, _, _ = compare_cell(
+    table = compare_cell(
         rec, specs, opts, mx.meta, mx.curves, MODELS, maxwell_parameters=mx.parameters
-    )
+    ).table
     return table.assign(truth=rheology)
 
 

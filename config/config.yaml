@@ -7,6 +7,11 @@
 cells: data/synthetic/cells.tsv
 # conditions the sheet may use, in the order of the figures
 conditions: [3T3, zyxin_null, rescue]
+# synthetic positive controls the sheet may also use: cells drawn from another rheology (the
+# shipped cohort's kv_control, Kelvin-Voigt cells). Fitted, compared (results/
+# model_comparison.parquet) and pooled like any cell, but left out of the conditions'
+# boxplots, tests and flow figure; [] for none
+controls: [kv_control]
 # known truth of the cells (the synthetic cohort); "" for experimental data
 truth: data/synthetic/truth.parquet
 

@@ -40,7 +40,7 @@ def test_the_tiny_sheet_is_a_subset_of_the_shipped_one():
 
     full = rows(ROOT / "data/synthetic/cells.tsv")
     tiny = rows(ROOT / ".test/config/cells.tsv", prefix="../")
-    assert len(tiny) == 7
+    assert len(tiny) == 8
     for cell_id, line in tiny.items():
         assert line == full[cell_id], cell_id
 
@@ -77,8 +77,8 @@ def test_parameters_table(tiny_run):
         "truth",
     ]
     assert set(cols) <= set(df.columns)
-    assert df.cell_id.nunique() == 7
-    assert set(df.condition) == {"3T3", "zyxin_null", "rescue"}
+    assert df.cell_id.nunique() == 8
+    assert set(df.condition) == {"3T3", "zyxin_null", "rescue", "kv_control"}
     kym = df[df.scene == "kymograph"]
     e = kym[kym.parameter == "E_Pa"]
     assert (e.identifiability == "structurally_non_identifiable").all()
@@ -95,7 +95,7 @@ def test_parameters_table(tiny_run):
 
 def test_fits_recovery_and_figures(tiny_run):
     fits = pd.read_parquet(tiny_run / "results/fits.parquet")
-    assert len(fits) == 7 and fits.status.str.len().gt(0).all()
+    assert len(fits) == 8 and fits.status.str.len().gt(0).all()
     # the marking noise of the cohort is one pixel, 0.1 um
     assert (fits.noise_sd.between(0.07, 0.14) | (fits.scene == "strain_energy")).all()
     # the profiles' small-sample threshold, from each cell's points and fitted values
@@ -131,6 +131,37 @@ def test_fits_recovery_and_figures(tiny_run):
     assert {"parameter", "condition_a", "condition_b", "U", "p", "p_holm"} <= set(tests.columns)
     assert (tests.groupby("parameter").size() == 3).all()
     assert (tests.p_holm >= tests.p).all() and (tests.p_holm <= 1).all()
+
+
+def test_the_rheology_comparison_and_its_control(tiny_run):
+    """The comparison's tables, report and figures; the Kelvin-Voigt control (a synthetic
+    cell drawn from a solid) is won by its own model, which finds its truth, while its
+    Maxwell fit carries no truth into the recovery and stays out of the conditions' tests."""
+    res = tiny_run / "results"
+    table = pd.read_parquet(res / "model_comparison.parquet")
+    assert set(table.model) == {"elastic", "kelvin_voigt", "maxwell"}
+    assert table.cell_id.nunique() == 7  # the kymograph cells
+    best = table[table.best].set_index("cell_id").model
+    assert best["kv_control_k01"] == "kelvin_voigt"
+    conf = pd.read_parquet(res / "model_comparison_confusion.parquet").set_index(
+        ["truth_model", "model"]
+    )
+    assert conf.loc[("kelvin_voigt", "kelvin_voigt"), "share"] == 1.0
+    assert conf.loc[("maxwell", "maxwell"), "cells"] == 6
+    params = pd.read_parquet(res / "model_parameters.parquet")
+    kv = params[params.cell_id == "kv_control_k01"]
+    own = kv[(kv.model == "kelvin_voigt") & (kv.parameter == "tau_s")].iloc[0]
+    assert own.truth == pytest.approx(own.truth_unscaled) and 0.5 < own.value / own.truth < 2
+    assert kv[kv.model != "kelvin_voigt"].truth.isna().all()
+    assert params[(params.cell_id == "3T3_k01") & (params.model == "maxwell")].truth.notna().any()
+    text = (res / "model_comparison.md").read_text()
+    assert "| kymograph | kv_control | 1 | kelvin_voigt |" in text
+    maxwell = pd.read_parquet(res / "parameters.parquet")
+    assert maxwell[maxwell.cell_id == "kv_control_k01"].truth.isna().all()
+    tests = pd.read_parquet(res / "condition_tests.parquet")  # the conditions', not controls'
+    assert "kv_control" not in set(tests.condition_a) | set(tests.condition_b)
+    for name in ("model_comparison", "model_comparison_cells"):
+        assert (res / "figures" / f"{name}.png").stat().st_size > 20_000
 
 
 def test_the_2d_half_cell_outputs(tiny_run):
@@ -182,7 +213,7 @@ def test_versions_and_seeds_are_recorded_next_to_the_results(tiny_run):
     record = json.loads((tiny_run / "results/provenance.json").read_text())
     assert record["environment"]["packages"]["numpy"] == np.__version__
     assert record["environment"]["packages"]["rhofit"]
-    assert len(record["cells"]) == 7 and record["fit"]["n_starts"] == 2
+    assert len(record["cells"]) == 8 and record["fit"]["n_starts"] == 2
     fits = pd.read_parquet(tiny_run / "results/fits.parquet").set_index("cell_id")
     for cell_id, c in record["cells"].items():
         assert c["seed_spawn_key"] == fits.loc[cell_id, "seed_spawn_key"]

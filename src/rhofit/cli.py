@@ -82,9 +82,12 @@ def _simulate(args: argparse.Namespace) -> int:
 
 def _check_inputs(args: argparse.Namespace) -> int:
     from rhofit.io.cells import describe, read_cell_data
-    from rhofit.io.sheet import DEFAULT_CONDITIONS, read_cell_sheet
+    from rhofit.io.sheet import DEFAULT_CONDITIONS, DEFAULT_CONTROLS, read_cell_sheet
 
-    conditions = tuple(args.conditions.split(",")) if args.conditions else DEFAULT_CONDITIONS
+    conditions = (
+        tuple(args.conditions.split(",")) if args.conditions
+        else DEFAULT_CONDITIONS + DEFAULT_CONTROLS
+    )  # fmt: skip
     sheet_errors: list[InputError] = []
     cells = read_cell_sheet(args.sheet, conditions=conditions, root=args.root, errors=sheet_errors)
     for exc in sheet_errors:
@@ -125,7 +128,7 @@ def _fit(args: argparse.Namespace) -> int:
     from rhofit.io.cells import read_cell_data
     from rhofit.io.fit_tables import write_fit
     from rhofit.io.parameter_table import read_parameter_table
-    from rhofit.io.sheet import DEFAULT_CONDITIONS, read_cell_sheet
+    from rhofit.io.sheet import read_cell_sheet, sheet_conditions
 
     cfg = {}
     if args.config and Path(args.config).is_file():
@@ -138,7 +141,7 @@ def _fit(args: argparse.Namespace) -> int:
     options = fit_options(fcfg)
     params = args.params or fcfg.get("parameters", "config/parameters.tsv")
     table = read_parameter_table(params)
-    conditions = tuple(cfg.get("conditions", DEFAULT_CONDITIONS))
+    conditions = sheet_conditions(cfg)
     sheet = args.sheet or cfg.get("cells")  # default: the sheet the pipeline fits
     if not sheet:
         print(f"rhofit fit: no --sheet, and no cells in {args.config}", file=sys.stderr)
@@ -209,7 +212,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument(
         "--conditions",
         default=None,
-        help="allowed conditions, comma separated (default: 3T3,zyxin_null,rescue)",
+        help="allowed conditions, comma separated (default: 3T3,zyxin_null,rescue,kv_control)",
     )
     c.set_defaults(func=_check_inputs)
 

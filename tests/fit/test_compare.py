@@ -15,6 +15,7 @@ from rhofit.fit.compare import (
     comparison_table,
     fit_rheology,
     likelihood_ratios,
+    model_parameters,
 )
 from rhofit.fit.optimize import FitOptions
 from rhofit.fit.record import CellRecord
@@ -89,10 +90,11 @@ def test_a_kelvin_voigt_cell_is_told_from_maxwell_and_elastic():
     AICc (by a factor > 10 in the weights), its backflow ratio is the data's, and no larger
     model ends below a model nested in it (the nested optima start the larger fits)."""
     rec = _cell("kelvin_voigt", np.random.default_rng(3), E_Pa=2300.0, eta_Pa_s=2e6)
-    opts = FitOptions(n_starts=2, profiles=False)
+    # fitted with the history the data were drawn with (the solid at rest at t = 0)
+    opts = FitOptions(n_starts=2, profiles=False, history_s={"kymograph": math.inf})
     mx = fit_cell(rec, TABLE, opts)
     models = ("elastic", "kelvin_voigt", "sls", "maxwell")
-    table, lr, curves = compare_cell(
+    table, lr, curves, params = compare_cell(
         rec, TABLE, opts, mx.meta, mx.curves, models, maxwell_parameters=mx.parameters
     )
     t = table.set_index("model")
@@ -100,10 +102,39 @@ def test_a_kelvin_voigt_cell_is_told_from_maxwell_and_elastic():
     assert t.weight.kelvin_voigt > 10 * max(t.weight.elastic, t.weight.maxwell)
     assert abs(t.backflow_ratio.kelvin_voigt - t.backflow_ratio_data.kelvin_voigt) < 0.1
     assert set(curves.model) == {"data", *models}
-    ll = t.loglik
-    assert ll.kelvin_voigt >= ll.elastic - 0.01
-    assert ll.sls >= max(ll.kelvin_voigt, ll.maxwell) - 0.01
+    ll = t.loglik  # after an infinite history Maxwell is no limit of the SLS (module doc)
+    assert ll.kelvin_voigt >= ll.elastic - 0.01 and ll.sls >= ll.kelvin_voigt - 0.01
     assert lr.set_index("smaller").loc["elastic", "p"] < 0.01
+    # every model's parameters; the Maxwell rows are the Maxwell fit's own
+    assert list(params.model.unique()) == list(models)
+    assert "tau_s" not in set(params[params.model == "elastic"].parameter)  # no viscosity
+    maxwell = params[params.model == "maxwell"]
+    pd.testing.assert_frame_equal(
+        maxwell.drop(columns="model").reset_index(drop=True), mx.parameters
+    )
+
+
+def test_a_models_parameters_are_reported_under_the_scale_choice():
+    """A quiet Kelvin-Voigt cell: its fit, reported with sigma_act fixed at the truth's 5 kPa
+    (the config's scale choice, as the Maxwell fit), finds E, eta, gamma and the retardation
+    time; the background stress of the solid at rest, which moves nothing, is unseen."""
+    rec = _cell("kelvin_voigt", np.random.default_rng(3), noise=0.005, E_Pa=2300.0, eta_Pa_s=2e6)
+    opts = FitOptions(n_starts=2, profiles=False, history_s={"kymograph": math.inf})
+    fit = fit_rheology(rec, TABLE, "kelvin_voigt", opts)
+    kv = model_parameters(rec, fit, opts).set_index("parameter")
+    assert set(kv.model) == {"kelvin_voigt"} and kv.ci_low.isna().all()
+    assert kv.value.sigma_act_Pa == pytest.approx(5000.0)
+    assert kv.identifiability.sigma_act_Pa == kv.identifiability.sigma_rel_Pa == "fixed"
+    for name, truth in (("E_Pa", 2300.0), ("eta_Pa_s", 2e6), ("gamma_Pa_s_per_um2", 3e4),
+                        ("tau_s", 2e6 / 2300.0), ("tau_act_s", 60.0)):  # fmt: skip
+        assert kv.value[name] == pytest.approx(truth, rel=0.1), name
+        assert kv.identifiability[name] == "not_profiled"
+    for name in ("sigma_out_Pa", "sigma_out_over_gamma_um2_per_s", "sigma_out_over_c_eta_per_s"):
+        assert np.isnan(kv.value[name]) and kv.identifiability[name] == "unseen"
+    # the fit's own values are in the units of gamma at its table value
+    assert fit.phys["gamma_Pa_s_per_um2"] == TABLE["kymograph"]["gamma_Pa_s_per_um2"].nominal
+    k = 5000.0 / fit.phys["sigma_act_Pa"]
+    assert kv.value.E_Pa == pytest.approx(fit.phys["E_Pa"] * k)
 
 
 @pytest.mark.slow

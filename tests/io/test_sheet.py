@@ -7,7 +7,15 @@ import pytest
 import yaml
 
 from rhofit.io.errors import InputError
-from rhofit.io.sheet import COLUMNS, REQUIRED, SCENES, Cell, parse_pulses, read_cell_sheet
+from rhofit.io.sheet import (
+    COLUMNS,
+    REQUIRED,
+    SCENES,
+    Cell,
+    parse_pulses,
+    read_cell_sheet,
+    sheet_conditions,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 SHEET = ROOT / "data" / "synthetic" / "cells.tsv"
@@ -43,9 +51,19 @@ def test_shipped_sheet_parses():
     cells = read_cell_sheet(SHEET, root=ROOT)
     assert len(cells) >= 30
     conds = {c.condition for c in cells if c.scene == "kymograph"}
-    assert conds == {"3T3", "zyxin_null", "rescue"}
+    assert conds == {"3T3", "zyxin_null", "rescue", "kv_control"}  # and the controls
     assert sum(c.scene == "strain_energy" for c in cells) >= 6
     assert all(c.data.is_file() for c in cells)
+
+
+def test_the_controls_are_conditions_only_where_the_config_allows_them():
+    """sheet_conditions: the config's conditions, then its controls (default: kv_control);
+    a sheet with a control the config does not list fails naming the row."""
+    assert sheet_conditions({"conditions": ["a", "b"]}) == ("a", "b", "kv_control")
+    assert sheet_conditions({"conditions": ["a"], "controls": []}) == ("a",)
+    assert sheet_conditions({"conditions": ["a", "kv_control"]}) == ("a", "kv_control")
+    with pytest.raises(InputError, match="unknown condition 'kv_control'"):
+        read_cell_sheet(SHEET, ("3T3", "zyxin_null", "rescue"), root=ROOT)
 
 
 def test_schema_and_reader_agree():

@@ -50,7 +50,14 @@ def test_dataset_is_small():
 
 def test_truth_table(regenerated):
     truth = pd.read_parquet(DATA / "truth.parquet")
-    assert set(truth.columns) == {"cell_id", "condition", "scene", "parameter", "value", "unit"}
+    assert set(truth.columns) == {
+        "cell_id", "condition", "scene", "model", "parameter", "value", "unit"
+    }  # fmt: skip
+    # the rheology comparison's positive controls: three cells drawn from a Kelvin-Voigt solid
+    model = truth.drop_duplicates("cell_id").set_index("cell_id").model
+    assert sorted(model[model != "maxwell"].index) == [f"kv_control_k0{i}" for i in (1, 2, 3)]
+    assert set(model[model != "maxwell"]) == {"kelvin_voigt"}
+    assert set(truth[truth.model != "maxwell"].condition) == {"kv_control"}
     wide = truth[truth.scene == "kymograph"].pivot(
         index="cell_id", columns="parameter", values="value"
     )
@@ -104,6 +111,7 @@ def _true_recoil(row) -> float:
 
 def test_true_flow_reverses_in_every_wild_type_cell_and_in_no_zyxin_null_cell():
     truth = pd.read_parquet(DATA / "truth.parquet")
+    truth = truth[truth.model == "maxwell"]  # the Kelvin-Voigt controls: below
     wide = truth[truth.scene == "kymograph"].pivot(
         index="cell_id", columns="parameter", values="value"
     )
@@ -120,7 +128,9 @@ def test_marked_flow_reverses_in_3T3_and_rescue_but_not_in_zyxin_null():
     back = {}
     for cell in cells:
         back.setdefault(cell.condition, []).append(_outward_after_activation(read_cell_data(cell)))
+    controls = back.pop("kv_control")
     assert min(len(v) for v in back.values()) >= 8
+    assert len(controls) == 3 and min(controls) > 0.15  # a solid flows back, every cell
     assert np.median(back["3T3"]) > 0.15 and np.median(back["rescue"]) > 0.15
     assert np.median(back["zyxin_null"]) < -0.15
     assert sum(v > 0 for v in back["3T3"] + back["rescue"]) >= 14
@@ -141,8 +151,8 @@ def test_paths_look_hand_marked():
 def test_check_inputs_passes_on_the_shipped_cohort(capsys):
     assert main(["check-inputs", str(SHEET), "--root", str(ROOT)]) == 0
     out = capsys.readouterr().out
-    assert out.count("\nok ") + out.startswith("ok ") == 30
-    assert "30 of 30 cells passed" in out
+    assert out.count("\nok ") + out.startswith("ok ") == 33
+    assert "33 of 33 cells passed" in out
 
 
 def test_check_inputs_fails_naming_file_and_line(tmp_path, capsys):
@@ -164,7 +174,7 @@ def test_check_inputs_fails_naming_file_and_line(tmp_path, capsys):
     out = capsys.readouterr().out
     assert f"{sheet}:5: column condition: unknown condition '3T4'" in out
     assert f"{broken}:6: column strain_energy_pJ: 'oops' is not a number" in out
-    assert "28 of 30 cells passed" in out
+    assert "31 of 33 cells passed" in out
 
 
 def test_marks_where_the_paths_bend_crowd_after_light_on_and_off(tmp_path):
@@ -191,7 +201,7 @@ def test_a_lag_delays_the_synthetic_traces(tmp_path):
     delays every pulse), and the truth says so; the kymographs do not change."""
     from rhofit.studies.synth import CohortSpec
 
-    small = dict(kymograph_cells={"3T3": 1}, strain_energy_cells=1)
+    small = dict(kymograph_cells={"3T3": 1}, strain_energy_cells=1, control_cells={})
     plain = make_cohort(tmp_path / "a", tmp_path / "a.tsv", CohortSpec(**small), root=tmp_path)
     late = make_cohort(
         tmp_path / "b", tmp_path / "b.tsv", CohortSpec(energy_lag_s=60.0, **small), root=tmp_path

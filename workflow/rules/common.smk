@@ -6,7 +6,7 @@ from snakemake.utils import validate
 
 from snakemake.exceptions import WorkflowError
 
-from rhofit.io.sheet import read_cell_sheet
+from rhofit.io.sheet import read_cell_sheet, sheet_conditions
 from rhofit.io.tables import csv_rows, read_text_checked
 from rhofit.pipeline.provenance import CODE_PARTS, source_hash
 
@@ -39,8 +39,9 @@ VERIFICATION_TABLES = ("work_precision", "stiff_cases", "stability")
 
 # The cell sheet is the contract of the run: a bad row stops the workflow here, with the
 # file and line in the message; a bad data file fails only its own cell's job.
-CELLS = {c.cell_id: c for c in read_cell_sheet(config["cells"], tuple(config["conditions"]),
-                                               root=Path.cwd())}
+# The sheet may use the conditions and the controls (config conditions, controls)
+ALL_CONDITIONS = sheet_conditions(config | {"controls": config.get("controls", [])})
+CELLS = {c.cell_id: c for c in read_cell_sheet(config["cells"], ALL_CONDITIONS, root=Path.cwd())}
 validate(pd.DataFrame([c.as_row(Path.cwd()) for c in CELLS.values()]),
          "../schemas/cells.schema.yaml")
 KYMOGRAPH_CELLS = [cid for cid, c in CELLS.items() if c.scene == "kymograph"]

@@ -14,6 +14,7 @@ rule compare:
         table="results/compare/{cell}.parquet",
         lr="results/compare/{cell}.lr.parquet",
         curves="results/compare/{cell}.curves.parquet",
+        parameters="results/compare/{cell}.parameters.parquet",
     params:
         cell=cell_params,
         fit=config["fit"],
@@ -37,16 +38,23 @@ rule model_comparison:
         tables=expand("results/compare/{cell}.parquet", cell=COMPARE_CELLS),
         lr=expand("results/compare/{cell}.lr.parquet", cell=COMPARE_CELLS),
         curves=expand("results/compare/{cell}.curves.parquet", cell=COMPARE_CELLS),
+        parameters=expand("results/compare/{cell}.parameters.parquet", cell=COMPARE_CELLS),
     output:
         table="results/model_comparison.parquet",
         lr="results/model_comparison_lr.parquet",
         pooled="results/model_comparison_pooled.parquet",
+        parameters="results/model_parameters.parquet",
+        confusion="results/model_comparison_confusion.parquet",
+        text=report("results/model_comparison.md", caption="../report/model_comparison_text.rst",
+                    category="Rheology"),
         png=report("results/figures/model_comparison.png", caption="../report/model_comparison.rst",
                    category="Rheology"),
         cells=report("results/figures/model_comparison_cells.png",
                      caption="../report/model_comparison_cells.rst", category="Rheology"),
     params:
         code=CODE["comparison"],
+        truth=TRUTH if HAS_TRUTH else "",
+        scale=config["fit"]["scale"],
     log:
         "logs/model_comparison.log",
     conda:

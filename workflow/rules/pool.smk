@@ -15,7 +15,7 @@ rule pool:
         fit=config["fit"],
         truth=TRUTH if HAS_TRUTH else "",
         scale=config["fit"]["scale"],
-        conditions=config["conditions"],
+        conditions=list(ALL_CONDITIONS),
     log:
         "logs/pool.log",
     conda:

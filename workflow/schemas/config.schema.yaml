@@ -8,6 +8,10 @@ properties:
     type: array
     items: {type: string}
     minItems: 1
+  controls:
+    type: array
+    items: {type: string}
+    default: []
   fit:
     type: object
     properties:

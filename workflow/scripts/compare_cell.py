@@ -20,7 +20,7 @@ with logged(snakemake.log[0]):
     table = read_parameter_table(snakemake.input.params)
     options = fit_options(snakemake.params.fit)
     t0 = time.perf_counter()
-    compared, lr, curves = compare_cell(
+    compared, lr, curves, parameters = compare_cell(
         record,
         table,
         options,
@@ -34,5 +34,6 @@ with logged(snakemake.log[0]):
     write_parquet(curves, snakemake.output.curves, tag)
     write_parquet(lr, snakemake.output.lr, tag)
     write_parquet(compared, snakemake.output.table, tag)
+    write_parquet(parameters, snakemake.output.parameters, tag)
     best = compared.loc[compared.best, "model"].tolist()
     print(f"{record.cell_id}: best {best}, {time.perf_counter() - t0:.1f} s")

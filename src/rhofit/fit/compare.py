@@ -34,13 +34,15 @@ fixed at the config's scale value, kN is that of the Maxwell fit (:math:`cE/l_p^
 model, and the rest are fitted in log10.
 
 Only the Maxwell model has profile intervals (:mod:`rhofit.fit.cell`); the other models'
-parameters are reported as estimates (``not_profiled``).
+parameters are reported as estimates (``not_profiled``, :func:`model_parameters`), under the
+config's scale choice like the Maxwell fit's, with the same scale-free combinations.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -48,13 +50,13 @@ from scipy.stats import chi2
 
 from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
 from rhofit.fit.cell import _loglik, _refit_ar1, cell_history
-from rhofit.fit.coords import STRESSES, Coordinate, LagCoordinate, friction_name
+from rhofit.fit.coords import STRESSES, Coordinate, LagCoordinate, friction_name, rate_name
 from rhofit.fit.energy import EnergyObjective
 from rhofit.fit.kymograph import KymographObjective
 from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart
 from rhofit.fit.record import CellRecord
 from rhofit.models.bar import lame_factor
-from rhofit.models.parameters import ParameterSpec, build_model, unit_of
+from rhofit.models.parameters import ParameterSpec, build_model, scaling_of, unit_of
 from rhofit.models.rheology import RHEOLOGIES, RHEOLOGY_PARAMETERS, make_bar
 from rhofit.solvers import AtRestField, modal_field
 
@@ -63,11 +65,13 @@ __all__ = [
     "NESTED",
     "ModelFit",
     "fit_rheology",
+    "model_parameters",
     "comparison_table",
     "likelihood_ratios",
     "backflow_ratio",
     "maxwell_row",
     "compare_cell",
+    "Comparison",
 ]
 
 #: (smaller, larger) nested pairs tested by the likelihood ratio
@@ -95,6 +99,9 @@ class ModelFit:
     nfev: int
     phys: dict
     curves: pd.DataFrame
+    #: the fit's coordinates, and those the data cannot see (a solid at rest's background)
+    fitted: tuple = ()
+    unseen: frozenset = frozenset()
 
 
 class _Coords(LagCoordinate):
@@ -321,8 +328,98 @@ def fit_rheology(
     phys = coords.to_physical(ev.theta)
     return ModelFit(
         rheology, _loglik(ev, raw.n, raw.noise), _n_params(raw, options), raw.n, ev.f, rho,
-        status, raw.nevals, phys, raw.curves(ev),
+        status, raw.nevals, phys, raw.curves(ev), tuple(coords.names),
+        frozenset(getattr(raw, "unseen", ())),
     )  # fmt: skip
+
+
+def _rescaled(phys: dict[str, float], scene: str, scale: tuple[str, float]) -> dict:
+    """``phys`` under the config's scale choice (``fit.scale`` of the scene), as the Maxwell
+    fit reports it: every quantity times k**power (:func:`scaling_of`), k from the scale
+    parameter's value. A model fitted in the units of gamma thus reports sigma_act = 5 kPa
+    like the Maxwell fit, and moduli and viscosities that compare with its."""
+    pid, value = scale
+    power = scaling_of(pid, scene)
+    if not power or not phys.get(pid):
+        return dict(phys)
+    k = (value / phys[pid]) ** (1.0 / power)
+    return {n: v * k ** scaling_of(n, scene) for n, v in phys.items()}
+
+
+def _combinations(phys: dict[str, float], scene: str, stresses: list[str]) -> dict:
+    """The scale-free combinations of a model's optimum, named as in the Maxwell tables.
+
+    Glass: ``tau_s`` = eta/E (the Maxwell time of a Maxwell bar, the retardation time of a
+    Kelvin–Voigt one, the ratio of the table's E and eta for the others), ``ell_um`` =
+    sqrt(c eta/gamma), ``diffusivity_um2_per_s`` = c E/gamma, each stress over gamma and over
+    c eta. Substrate: ``tau_s`` and each stress squared over E.
+    """
+    E, eta = phys["E_Pa"], phys.get("eta_Pa_s")
+    out = {} if eta is None else {"tau_s": eta / E}
+    if scene == "kymograph":
+        c, g = lame_factor(), phys["gamma_Pa_s_per_um2"]
+        if eta is not None:
+            out["ell_um"] = math.sqrt(c * eta / g)
+        out |= {friction_name(s): phys[s] / g for s in stresses}
+        out["diffusivity_um2_per_s"] = c * E / g
+        if eta is not None:
+            out |= {rate_name(s): phys[s] / (c * eta) for s in stresses}
+        return out
+    return out | {s.replace("_Pa", "_sq_over_E_Pa"): phys[s] ** 2 / E for s in stresses}
+
+
+def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> pd.DataFrame:
+    """One row per physical parameter and combination of one rheology's fit of a cell.
+
+    Columns as the Maxwell fit's parameter table (``cell_id, condition, scene, model,
+    parameter, kind, value, ci_low, ci_high, identifiability, unit``). Values under the
+    config's scale choice (:func:`_rescaled`); no profiles, so the intervals are NaN and a
+    fitted quantity is ``not_profiled``; a quantity held at its table value (or the scale
+    choice) is ``fixed``; a stress the data cannot see (the background stress of a solid at
+    rest after an infinite history) and its combinations are NaN, ``unseen``.
+    """
+    scene, model = record.scene, fit.model
+    phys = _rescaled(fit.phys, scene, options.scale[scene])
+    fitted, unseen = set(fit.fitted), set()
+    moduli = list(RHEOLOGY_PARAMETERS[model])
+    if scene == "kymograph":
+        ids = [*moduli, "gamma_Pa_s_per_um2", *STRESSES, "tau_act_s", "tau_rel_s"]
+        free = {pid for pid in moduli if f"{pid}/gamma" in fitted} | {"gamma_Pa_s_per_um2"}
+        for s in STRESSES:
+            if friction_name(s) in fit.unseen:
+                unseen.add(s)
+            elif friction_name(s) in fitted:
+                free.add(s)
+        stresses = [s for s in STRESSES if s in free or s in unseen or phys[s] != 0.0]
+    else:
+        n = len(record.pulses)
+        per = [f"{b}_{i}" for i in range(1, n + 1) for b in ("sigma_act_Pa", "tau_act_s",
+                                                             "tau_rel_s")]  # fmt: skip
+        ids = [*moduli, "sigma_out_Pa", *per]
+        free = set(fitted)
+        stresses = ["sigma_out_Pa", *(f"sigma_act_Pa_{i}" for i in range(1, n + 1))]
+    free |= {t for t in ("tau_act_s", "tau_rel_s") if t in fitted}
+    free.discard(options.scale[scene][0])  # the scale choice
+    if "lag_s" in fitted or phys.get("lag_s", 0.0) != 0.0:
+        ids.append("lag_s")
+    combos = _combinations(phys, scene, stresses)
+    rows = []
+    for kind, values in (("parameter", {i: phys[i] for i in ids}), ("combination", combos)):
+        for name, value in values.items():
+            if kind == "combination" and name in ids:
+                continue
+            seen_by = [s for s in unseen if s.replace("_Pa", "") in name]
+            if seen_by:
+                value, ident = math.nan, "unseen"
+            elif kind == "parameter":
+                ident = "not_profiled" if name in free else "fixed"
+            else:
+                ident = "not_profiled"
+            rows.append({"cell_id": record.cell_id, "condition": record.condition,
+                         "scene": scene, "model": model, "parameter": name, "kind": kind,
+                         "value": float(value), "ci_low": math.nan, "ci_high": math.nan,
+                         "identifiability": ident, "unit": unit_of(name)})  # fmt: skip
+    return pd.DataFrame(rows)
 
 
 def comparison_table(fits: list[dict]) -> pd.DataFrame:
@@ -393,6 +490,15 @@ def maxwell_row(meta: dict, options: FitOptions) -> dict:
             "status": str(meta["status"])}  # fmt: skip
 
 
+class Comparison(NamedTuple):
+    """One cell's comparison (:func:`compare_cell`)."""
+
+    table: pd.DataFrame
+    lr: pd.DataFrame
+    curves: pd.DataFrame
+    parameters: pd.DataFrame
+
+
 def compare_cell(
     record: CellRecord,
     specs: dict,
@@ -402,20 +508,22 @@ def compare_cell(
     models: tuple[str, ...] = RHEOLOGIES,
     progress=None,
     maxwell_parameters: pd.DataFrame | None = None,
-) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+) -> Comparison:
     """Fit each of ``models`` to one cell; the Maxwell row is the given Maxwell fit.
 
     The models are fitted simplest first (:data:`RHEOLOGIES`), and each nested model's
     optimum starts the larger ones (the Maxwell one from ``maxwell_parameters``, the Maxwell
     fit's parameter table).
 
-    Returns the comparison table (:func:`comparison_table` columns, plus ``rho, status,
-    nfev``, and for kymographs ``backflow_ratio`` of the model and ``backflow_ratio_data``),
-    the likelihood ratios of the nested pairs, and every model's fitted curves with the data
-    (a ``model`` column, ``data`` for the record's own table).
+    Returns a :class:`Comparison`: the comparison table (:func:`comparison_table` columns,
+    plus ``rho, status, nfev``, and for kymographs ``backflow_ratio`` of the model and
+    ``backflow_ratio_data``), the likelihood ratios of the nested pairs, every model's fitted
+    curves with the data (a ``model`` column, ``data`` for the record's own table) and every
+    model's parameters (:func:`model_parameters`; the Maxwell rows are ``maxwell_parameters``
+    with their profile intervals).
     """
     ident = {"cell_id": record.cell_id, "condition": record.condition, "scene": record.scene}
-    rows, curves, optima = [], [], {}
+    rows, curves, optima, params = [], [], {}, []
     if maxwell_parameters is not None:
         mp = maxwell_parameters[maxwell_parameters.kind == "parameter"]
         optima["maxwell"] = dict(zip(mp.parameter, mp.value.astype(float), strict=True))
@@ -427,6 +535,7 @@ def compare_cell(
                 progress(f"rheology {model}")
             fit = fit_rheology(record, specs, model, options, progress, optima)
             optima[model] = fit.phys
+            params.append(model_parameters(record, fit, options))
             row = {"model": model, "loglik": fit.loglik, "n_params": fit.n_params,
                    "n_points": fit.n_points, "rho": fit.rho, "status": fit.status,
                    "nfev": fit.nfev}  # fmt: skip
@@ -441,4 +550,13 @@ def compare_cell(
     curves.append(record.table.assign(model="data"))
     table = comparison_table(rows)
     lr = likelihood_ratios(table, cell_history(record, options)).assign(**ident)
-    return table, lr, pd.concat(curves, ignore_index=True).assign(cell_id=record.cell_id)
+    if maxwell_parameters is not None and "maxwell" in models:
+        params.insert(0, maxwell_parameters.assign(model="maxwell"))
+    order = {m: i for i, m in enumerate(RHEOLOGIES)}
+    parameters = pd.concat(params, ignore_index=True) if params else pd.DataFrame()
+    if len(parameters):
+        parameters = parameters.sort_values("model", key=lambda m: m.map(order), kind="stable")
+    return Comparison(
+        table, lr, pd.concat(curves, ignore_index=True).assign(cell_id=record.cell_id),
+        parameters.reset_index(drop=True),
+    )  # fmt: skip

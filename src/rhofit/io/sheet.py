@@ -30,6 +30,8 @@ __all__ = [
     "read_cell_sheet",
     "parse_pulses",
     "DEFAULT_CONDITIONS",
+    "DEFAULT_CONTROLS",
+    "sheet_conditions",
     "SCENES",
     "COLUMNS",
     "REQUIRED",
@@ -37,6 +39,19 @@ __all__ = [
 ]
 
 DEFAULT_CONDITIONS = ("3T3", "zyxin_null", "rescue")
+#: synthetic positive controls a sheet may also hold (the shipped cohort's Kelvin-Voigt cells):
+#: fitted and compared like any cell, left out of the conditions' figures and tests
+DEFAULT_CONTROLS = ("kv_control",)
+
+
+def sheet_conditions(config: dict) -> tuple[str, ...]:
+    """The conditions a sheet may use under ``config``: its ``conditions``, then its
+    ``controls`` (the defaults where a key is missing)."""
+    conditions = tuple(config.get("conditions", DEFAULT_CONDITIONS))
+    controls = tuple(c for c in config.get("controls", DEFAULT_CONTROLS) if c not in conditions)
+    return conditions + controls
+
+
 SCENES = ("kymograph", "strain_energy")
 REQUIRED = ("cell_id", "condition", "scene", "data", "L_um", "l0_um", "pulses")
 OPTIONAL = (
@@ -218,7 +233,7 @@ def _number(path: Path, line: int, column: str, text: str, positive: bool = True
 
 def read_cell_sheet(
     path: str | Path,
-    conditions: tuple[str, ...] = DEFAULT_CONDITIONS,
+    conditions: tuple[str, ...] = DEFAULT_CONDITIONS + DEFAULT_CONTROLS,
     root: str | Path | None = None,
     errors: list[InputError] | None = None,
 ) -> list[Cell]:

@@ -42,6 +42,7 @@ def design_study(
         spec = CohortSpec(
             seed=seed,
             kymograph_cells={condition: 1},
+            control_cells={},
             strain_energy_cells=0,
             n_paths=n_paths,
             n_points=n_points,

@@ -64,9 +64,16 @@ def pool_parameters(
     scale: dict | None = None,
     conditions: Iterable[str] | None = None,
 ) -> pd.DataFrame:
-    """Concatenate the per-cell parameter tables, with the truth where known."""
+    """Concatenate the per-cell parameter tables, with the truth where known.
+
+    The tables are the Maxwell fits': a cell drawn from another rheology (the truth's
+    ``model``, e.g. the Kelvin-Voigt controls) has no truth here (its own model's fit and
+    truth are in ``results/model_parameters.parquet``).
+    """
     frames = [pd.read_parquet(p) for p in paths]
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    if truth is not None and "model" in truth:
+        truth = truth[truth.model == "maxwell"]
     if truth is not None and len(df):
         t = scaled_truth(truth, scale or {})
         t = t.rename(columns={"scaled": "truth", "value": "truth_unscaled"})

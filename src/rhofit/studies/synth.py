@@ -11,7 +11,10 @@ known. Per condition, each parameter is drawn log-normally around a median
   (tau ~ 100 s): the fibres flow in during activation and do not flow back (with E x 3, or a
   Maxwell time above ~200 s, the elastic recoil still reverses the flow near the activation
   region for a while);
-* rescue close to 3T3.
+* rescue close to 3T3;
+* and a positive control of the rheology comparison, ``kv_control`` (:data:`CONTROLS`):
+  cells drawn from a Kelvin-Voigt solid (E = 2.3 kPa, eta = 1.4 MPa s, retardation time
+  ~10 min), whose paths flow back to where they were before the light (in the long run).
 
 Kymograph cells (glass scene): a fibre of half length L in [20, 30] um, activation region
 5 um wide, light on from 600 s to 1500 s (900 s, as the seed), 10 s frames to 2700 s. A
@@ -44,7 +47,7 @@ from rhofit.io.tables import write_parquet
 from rhofit.models.parameters import build_model, unit_of
 from rhofit.solvers import Request, SolverOptions, simulate
 
-__all__ = ["CohortSpec", "CONDITIONS", "make_cohort", "combinations"]
+__all__ = ["CohortSpec", "CONDITIONS", "CONTROLS", "make_cohort", "combinations"]
 
 
 @dataclass(frozen=True)
@@ -70,6 +73,9 @@ class ConditionTruth:
     sigma_rel_fraction: LogNormal | None = None
     tau_act_s: LogNormal = LogNormal(60.0, 0.25)
     tau_rel_s: LogNormal = LogNormal(120.0, 0.25)
+    # the rheology of the bar the cells are drawn from (rhofit.models.rheology); for a solid
+    # (kelvin_voigt) E and eta are its modulus and its parallel viscosity
+    rheology: str = "maxwell"
 
 
 #: per-condition truth of the kymograph cells
@@ -80,6 +86,18 @@ CONDITIONS = {
     ),
     "rescue": ConditionTruth(LogNormal(2600.0, 0.2), LogNormal(6.2e6, 0.2), LogNormal(2.8e4, 0.2)),
 }
+
+#: positive controls of the rheology comparison (rhofit.fit.compare): kymograph cells drawn
+#: from a Kelvin-Voigt solid with the seed's E and friction and a retardation time eta/E of
+#: ~10 min, the values of bench/bench_model_confusion.py (their paths flow back towards
+#: where they were before the light, all the way in the long run; a Maxwell fluid keeps part
+#: of its inflow). Not a biological condition: the config lists it under controls
+CONTROLS = {
+    "kv_control": ConditionTruth(
+        LogNormal(2300.0, 0.2), LogNormal(1.4e6, 0.2), LogNormal(3.0e4, 0.2),
+        rheology="kelvin_voigt",
+    ),
+}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -102,6 +120,9 @@ class CohortSpec:
     seed: int = 20170619
     kymograph_cells: dict = field(default_factory=lambda: {"3T3": 8, "zyxin_null": 8, "rescue": 8})
     strain_energy_cells: int = 6
+    # kymograph cells of the controls (CONTROLS), drawn after every other cell so that
+    # adding or removing them leaves the other cells bit for bit
+    control_cells: dict = field(default_factory=lambda: {"kv_control": 3})
     n_paths: int = 10
     n_points: int = 13
     # where the marks go along a path: "uniform" over the record, or "bends", denser where
@@ -221,7 +242,7 @@ def _kymograph_cell(
     import roifile
     import tifffile
 
-    truth = CONDITIONS[cond]
+    truth = CONDITIONS[cond] if cond in CONDITIONS else CONTROLS[cond]
     p = {
         "E_Pa": truth.E_Pa.draw(rng),
         "eta_Pa_s": truth.eta_Pa_s.draw(rng),
@@ -236,7 +257,9 @@ def _kymograph_cell(
     L = float(np.round(rng.uniform(*spec.L_range_um), 1))
     l0 = spec.l0_um
     t_on, t_off = spec.pulse_s
-    bar, prot = build_model(p, "kymograph", L, l0, (spec.pulse_s,), spec.kymograph_history_s)
+    bar, prot = build_model(
+        p, "kymograph", L, l0, (spec.pulse_s,), spec.kymograph_history_s, rheology=truth.rheology
+    )
     # material points: the marked ones stratified on both sides, the others anywhere
     half = spec.n_paths // 2
     lo, hi = l0 + 1.0, L - 2.0
@@ -311,7 +334,8 @@ def _kymograph_cell(
         time_axis="y",  # one row per frame: the ROIs are (x = position, y = frame)
         image=str(cell_dir / "kymograph.tif"),
         history_s=_history_text(spec.kymograph_history_s),
-        notes="synthetic; tidy copy in paths.csv",
+        notes="synthetic; tidy copy in paths.csv"
+        + ("" if truth.rheology == "maxwell" else f"; drawn from a {truth.rheology} bar"),
     )
     truth_vals = {**p, **combinations(p, bar.c), "L_um": L, "l0_um": l0}
     return row, truth_vals
@@ -391,6 +415,11 @@ def make_cohort(
         for i in range(1, n + 1)
     ]
     ids += [(f"3T3_s{i:02d}", "3T3") for i in range(1, spec.strain_energy_cells + 1)]
+    for cond, n in spec.control_cells.items():
+        if cond not in CONTROLS:
+            msg = f"control_cells: unknown control {cond!r}; known: {', '.join(CONTROLS)}"
+            raise ValueError(msg)
+        ids += [(f"{cond}_k{i:02d}", cond) for i in range(1, n + 1)]
     seeds = np.random.SeedSequence(spec.seed).spawn(len(ids))
     rows, truth = [], []
     for (cid, cond), ss in zip(ids, seeds, strict=True):
@@ -398,9 +427,10 @@ def make_cohort(
         if "_k" in cid:
             row, vals = _kymograph_cell(cid, cond, spec, rng, out)
             scene = "kymograph"
+            model = (CONDITIONS | CONTROLS)[cond].rheology
         else:
             row, vals = _energy_cell(cid, spec, rng, out)
-            scene = "strain_energy"
+            scene, model = "strain_energy", "maxwell"
         for key in ("data", "image"):
             if row[key]:
                 try:
@@ -414,6 +444,7 @@ def make_cohort(
                     cell_id=cid,
                     condition=cond,
                     scene=scene,
+                    model=model,
                     parameter=name,
                     value=float(value),
                     unit=unit_of(name),
@@ -439,7 +470,8 @@ _README = """# The synthetic cohort
 
 Made by `rhofit synth` (seed 20170619; see `src/rhofit/studies/synth.py` for the distributions),
 listed in `cells.tsv` here, truth in `truth.parquet` (one row per cell and parameter:
-`cell_id, condition, scene, parameter, value, unit`; parameters named as the keys of
+`cell_id, condition, scene, model, parameter, value, unit`, where `model` is the rheology the
+cell was drawn from; parameters named as the keys of
 `rhofit simulate`'s P.yaml, identifiable combinations as `tau_s`, `ell_um`,
 `sigma_act_over_gamma_um2_per_s`, ...; strain-energy cells number their pulses, e.g.
 `tau_act_s_2`).
@@ -449,6 +481,9 @@ listed in `cells.tsv` here, truth in `truth.parquet` (one row per cell and param
   as ImageJ segmented lines, in pixels; the sheet's `data`), `paths.csv` (the same paths as
   a tidy table in µm and s).
 * `3T3_sNN/strain_energy.csv`: a strain-energy trace (substrate scene, three pulses).
+* `kv_control_kNN/`: kymograph cells as above, drawn from a Kelvin–Voigt solid (truth
+  `model` kelvin_voigt; `tau_s` is its retardation time eta/E): the positive control of the
+  rheology comparison, listed under `controls` in the config, not a biological condition.
 
 The cells' records start after a history of the background stress (the sheet's
 `history_s`): the kymograph cells in its steady state (`inf`, long adhered on glass), the
