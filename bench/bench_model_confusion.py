@@ -4,23 +4,29 @@ Run by hand (not a test):  python bench/bench_model_confusion.py [--cells 6] [--
 Synthetic kymograph cells are drawn from each rheology with the seed's design (10 marked
 paths x 13 points over 2700 s, light 600-1500 s, marking errors 0.1 um = 1 px, L 20-30 um,
 l0 2.5 um) and the seed's 3T3 values around which each cell's parameters scatter by 0.15
-decades; every cell is fitted with every model (rhofit.fit.compare) and the winner by AICc
-is counted. Prints the confusion table (rows: the model drawn from; columns: the share of
-cells each model wins) and the median Akaike weight of the true model.
+decades, after the history of the config's kymograph cells (infinite: long adhered); every
+cell is fitted with every model (rhofit.fit.compare) with the config's fit options (2 starts,
+no profiles) and that same history, and the winner by AICc is counted. Prints the confusion
+table (rows: the model drawn from; columns: the share of cells each model wins) and the
+median Akaike weight of the true model. ``--record-s``, ``--points`` and ``--history-s``
+change the design (a longer record, more marks per path, a finite history).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import yaml
 
 from rhofit.fit.cell import fit_cell
 from rhofit.fit.compare import compare_cell
-from rhofit.fit.optimize import FitOptions
+from rhofit.fit.optimize import fit_options
 from rhofit.fit.record import CellRecord
 from rhofit.io.parameter_table import read_parameter_table
 from rhofit.models.protocol import Pulse, StressProtocol
@@ -38,17 +44,20 @@ TRUTH = {
 }
 
 
-def draw_cell(rheology: str, i: int, seed: int) -> CellRecord:
+def draw_cell(
+    rheology: str, i: int, seed: int, record_s: float = 2700.0, points: int = 13,
+    history_s: float = math.inf,
+) -> CellRecord:  # fmt: skip
     rng = np.random.default_rng([seed, MODELS.index(rheology), i])
     moduli = {k: v * 10 ** rng.normal(0, 0.15) for k, v in TRUTH[rheology].items()}
     L = float(np.round(rng.uniform(20.0, 30.0), 1))
     bar = make_bar(rheology, "glass", gamma_Pa_s_per_um2=3e4, L_um=L, l0_um=2.5, **moduli)
     sa = 5000.0 * 10 ** rng.normal(0, 0.15)
-    prot = StressProtocol(0.1 * sa, (Pulse(600.0, 1500.0, sa, 60.0, 120.0),), np.inf)
+    prot = StressProtocol(0.1 * sa, (Pulse(600.0, 1500.0, sa, 60.0, 120.0),), history_s)
     half = 5
     d = 3.5 + (L - 5.5) * (np.arange(half) + rng.uniform(0.1, 0.9, half)) / half
     X = np.concatenate([-d[::-1], d])
-    t = np.unique(np.round(np.linspace(0.0, 2700.0, 13) / 10.0) * 10.0)
+    t = np.unique(np.round(np.linspace(0.0, record_s, points) / 10.0) * 10.0)
     u = simulate(bar, prot, Request(t_s=t, x_um=X), "exact", SolverOptions(tol=1e-9))
     rows = [
         pd.DataFrame({"path_id": f"p{j:02d}", "t_s": t,
@@ -56,14 +65,18 @@ def draw_cell(rheology: str, i: int, seed: int) -> CellRecord:
         for j in range(X.size)
     ]  # fmt: skip
     table = pd.concat(rows, ignore_index=True)
-    return CellRecord(f"{rheology}_{i:02d}", rheology, "kymograph", L, 2.5, ((600, 1500),), table)
+    return CellRecord(
+        f"{rheology}_{i:02d}", rheology, "kymograph", L, 2.5, ((600, 1500),), table,
+        history_s=history_s,
+    )  # fmt: skip
 
 
 def one(args) -> pd.DataFrame:
-    rheology, i, seed = args
+    rheology, i, seed, record_s, points, history_s = args
     specs = read_parameter_table(ROOT / "config" / "parameters.tsv")
-    rec = draw_cell(rheology, i, seed)
-    opts = FitOptions(n_starts=2, profiles=False)
+    rec = draw_cell(rheology, i, seed, record_s, points, history_s)
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["fit"]
+    opts = replace(fit_options(cfg), n_starts=2, profiles=False)
     mx = fit_cell(rec, specs, opts)
     table = compare_cell(
         rec, specs, opts, mx.meta, mx.curves, MODELS, maxwell_parameters=mx.parameters
@@ -77,8 +90,16 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=None, help="parquet of every cell's table")
+    ap.add_argument("--record-s", type=float, default=2700.0, help="record length (s)")
+    ap.add_argument("--points", type=int, default=13, help="marks per path")
+    ap.add_argument("--history-s", type=float, default=math.inf,
+                    help="history of the background stress before the record (s)")  # fmt: skip
+    ap.add_argument("--models", default=",".join(MODELS), help="rheologies drawn from")
     args = ap.parse_args()
-    tasks = [(m, i, args.seed) for m in MODELS for i in range(args.cells)]
+    tasks = [
+        (m, i, args.seed, args.record_s, args.points, args.history_s)
+        for m in args.models.split(",") for i in range(args.cells)
+    ]  # fmt: skip
     if args.jobs > 1:
         with ProcessPoolExecutor(args.jobs) as pool:
             tables = list(pool.map(one, tasks))
@@ -88,8 +109,9 @@ def main() -> None:
     if args.out:
         df.to_parquet(args.out)
     wins = df[df.best].groupby(["truth", "model"]).size().unstack(fill_value=0)
-    share = wins.div(wins.sum(axis=1), axis=0).reindex(index=MODELS, columns=MODELS).fillna(0)
-    own = df[df.model == df.truth].groupby("truth").weight.median().reindex(MODELS)
+    drawn = [m for m in MODELS if m in set(df.truth)]
+    share = wins.div(wins.sum(axis=1), axis=0).reindex(index=drawn, columns=MODELS).fillna(0)
+    own = df[df.model == df.truth].groupby("truth").weight.median().reindex(drawn)
     print("confusion (rows: drawn from; columns: share of cells won, by AICc)")
     print(share.round(2).to_string())
     print("\nmedian Akaike weight of the true model:")

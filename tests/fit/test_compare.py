@@ -10,6 +10,7 @@ import pytest
 
 from rhofit.fit.cell import fit_cell
 from rhofit.fit.compare import (
+    ModelFit,
     backflow_ratio,
     compare_cell,
     comparison_table,
@@ -135,6 +136,36 @@ def test_a_models_parameters_are_reported_under_the_scale_choice():
     assert fit.phys["gamma_Pa_s_per_um2"] == TABLE["kymograph"]["gamma_Pa_s_per_um2"].nominal
     k = 5000.0 / fit.phys["sigma_act_Pa"]
     assert kv.value.E_Pa == pytest.approx(fit.phys["E_Pa"] * k)
+
+
+def test_a_strain_energy_models_parameters_and_combinations():
+    """The substrate scene: E is the scale (fixed), the rest as fitted, each stress squared
+    over E and tau = eta/E as combinations (a ModelFit by hand: no solve needed)."""
+    phys = {"E_Pa": 2300.0, "eta_Pa_s": 2300.0 * 600.0, "sigma_out_Pa": 3000.0, "lag_s": 0.0}
+    for i in (1, 2):
+        phys |= {f"sigma_act_Pa_{i}": 6000.0 * i, f"tau_act_s_{i}": 60.0,
+                 f"tau_rel_s_{i}": 150.0, f"sigma_rel_Pa_{i}": 0.0}  # fmt: skip
+    fitted = ("eta_Pa_s", "tau_act_s_1", "tau_rel_s_1", "tau_act_s_2", "tau_rel_s_2",
+              "sigma_out_Pa", "sigma_act_Pa_1", "sigma_act_Pa_2")  # fmt: skip
+    fit = ModelFit("kelvin_voigt", 0.0, 10, 300, 0.0, 0.0, "converged", 1, phys,
+                   pd.DataFrame(), fitted)  # fmt: skip
+    rec = CellRecord(
+        "s1",
+        "3T3",
+        "strain_energy",
+        25.0,
+        8.0,
+        ((300, 600), (1500, 1800)),
+        pd.DataFrame({"t_s": [10.0], "strain_energy_pJ": [1.0]}),
+        width_um=30.0,
+    )
+    out = model_parameters(rec, fit, FitOptions()).set_index("parameter")
+    assert out.identifiability.E_Pa == "fixed" and out.value.E_Pa == 2300.0
+    assert (out.drop(index="E_Pa").identifiability == "not_profiled").all()
+    assert out.value.tau_s == pytest.approx(600.0)
+    assert out.value.sigma_act_sq_over_E_Pa_2 == pytest.approx(12000.0**2 / 2300.0)
+    assert out.value.sigma_out_sq_over_E_Pa == pytest.approx(3000.0**2 / 2300.0)
+    assert "lag_s" not in out.index  # held at 0: no row, as in the Maxwell tables
 
 
 @pytest.mark.slow

@@ -350,29 +350,32 @@ def _profile_nuisance(raw, obj, est, out: _Profiles, options, progress) -> None:
                 progress("profile of the drift")
             lo_b, hi_b, ident = _profile_drift(raw, obj, ev, est.lo, est.hi, options, out.threshold)
             out.nuisance["drift_pJ_per_h"] = (b, lo_b, hi_b, ident)
-        out.nuisance_tests["drift_pJ_per_h"] = _nuisance_test(
-            raw, obj, est.best, ev, est.lo, est.hi, options
-        )
-        if out.nuisance_tests["drift_pJ_per_h"].get("time_limit"):
-            out.late_notes.append("time_limit (the drift's test: no fit without it in time)")
     except FitTimeLimit as exc:
         out.timed_out = True
         out.late_notes.append(f"time_limit (drift: {exc})")
+        return
+    _record_test(raw, obj, est, out, options, "drift_pJ_per_h", "drift")
 
 
 def _test_lag(raw, obj, est, out: _Profiles, options, progress) -> None:
     """Whether the lag improved the fit (its interval is its coordinate's profile)."""
     if progress:
         progress("fit without the lag (its likelihood ratio)")
+    _record_test(raw, obj, est, out, options, "lag_s", "lag")
+
+
+def _record_test(raw, obj, est, out: _Profiles, options, term: str, label: str) -> None:
+    """:func:`_nuisance_test` of ``term`` into ``out.nuisance_tests``; a time limit is noted
+    in the status (the fit without the term did not end in time, or the fit's budget ran
+    out)."""
     try:
-        out.nuisance_tests["lag_s"] = _nuisance_test(
-            raw, obj, est.best, est.ev, est.lo, est.hi, options, "lag_s"
-        )
-        if out.nuisance_tests["lag_s"].get("time_limit"):
-            out.late_notes.append("time_limit (the lag's test: no fit without it in time)")
+        test = _nuisance_test(raw, obj, est.best, est.ev, est.lo, est.hi, options, term)
+        out.nuisance_tests[term] = test
+        if test.get("time_limit"):
+            out.late_notes.append(f"time_limit (the {label}'s test: no fit without it in time)")
     except FitTimeLimit as exc:
         out.timed_out = True
-        out.late_notes.append(f"time_limit (lag: {exc})")
+        out.late_notes.append(f"time_limit ({label}: {exc})")
 
 
 def _classify(obj, est: _Estimate, prof: _Profiles, margin: float) -> tuple[str, dict]:

@@ -35,7 +35,7 @@ from rhofit.fit.noise import AR1
 from rhofit.fit.record import CellRecord
 from rhofit.models.bar import MaxwellBar
 from rhofit.models.parameters import build_model
-from rhofit.models.protocol import Pulse, StressProtocol
+from rhofit.models.protocol import Pulse, StressProtocol, delayed
 from rhofit.solvers import Request, SolverOptions, simulate
 from rhofit.solvers.exact import ModalField
 
@@ -122,7 +122,7 @@ class KymographObjective:
     def _unit_protocols(self, v: dict[str, float]) -> dict[str, StressProtocol]:
         """A unit of each stress that is not fixed at 0, the pulses delayed by the lag."""
         ta, tr, lag = v["tau_act_s"], v["tau_rel_s"], v["lag_s"]
-        pulses = tuple((a + lag, b + lag) for a, b in self.record.pulses)
+        pulses = delayed(self.record.pulses, lag)
         protocols = {
             friction_name("sigma_out_Pa"): StressProtocol(1.0, history_s=self.history_s),
             friction_name("sigma_act_Pa"): StressProtocol(

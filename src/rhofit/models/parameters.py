@@ -24,7 +24,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from rhofit.models.protocol import Pulse, StressProtocol
+from rhofit.models.protocol import Pulse, StressProtocol, delayed
 from rhofit.models.rheology import RHEOLOGY_PARAMETERS, make_bar
 
 __all__ = [
@@ -283,16 +283,15 @@ def build_model(
             raise KeyError(f"{pid} (or {pid}_{i})")
         return default
 
-    lag = phys.get("lag_s", 0.0)
     prot_pulses = tuple(
         Pulse(
-            a + lag,
-            b + lag,
+            a,
+            b,
             of_pulse("sigma_act_Pa", i),
             of_pulse("tau_act_s", i),
             of_pulse("tau_rel_s", i),
             of_pulse("sigma_rel_Pa", i, 0.0),
         )
-        for i, (a, b) in enumerate(pulses, start=1)
+        for i, (a, b) in enumerate(delayed(pulses, phys.get("lag_s", 0.0)), start=1)
     )
     return bar, StressProtocol(phys.get("sigma_out_Pa", 0.0), prot_pulses, history_s)

@@ -39,7 +39,13 @@ import numpy as np
 
 from rhofit.models._checks import require_finite, require_nonnegative, require_positive
 
-__all__ = ["Pulse", "StressProtocol", "Segment", "parse_history"]
+__all__ = ["Pulse", "StressProtocol", "Segment", "parse_history", "delayed"]
+
+
+def delayed(pulses, lag_s: float) -> tuple[tuple[float, float], ...]:
+    """The light's ``(t_on_s, t_off_s)`` pulses as the stress follows them, ``lag_s`` later
+    (the optional light-to-stress lag of the parameter table; 0: none)."""
+    return tuple((a + lag_s, b + lag_s) for a, b in pulses)
 
 
 def parse_history(value: object) -> float:
