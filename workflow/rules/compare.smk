@@ -55,6 +55,7 @@ rule model_comparison:
         code=CODE["comparison"],
         truth=TRUTH if HAS_TRUTH else "",
         scale=config["fit"]["scale"],
+        conditions=list(ALL_CONDITIONS),
     log:
         "logs/model_comparison.log",
     conda:

@@ -26,7 +26,12 @@ with logged(snakemake.log[0]):
     parameters = pool_model_parameters(
         [pd.read_parquet(p) for p in snakemake.input.parameters], truth, scale
     )
-    pooled = pooled_verdict(table)
+    order = {c: i for i, c in enumerate(snakemake.params.conditions)}
+    pooled = pooled_verdict(table).sort_values(  # the config's conditions, then its controls
+        ["scene", "condition"],
+        key=lambda col: col.map(order) if col.name == "condition" else col,
+        kind="stable",
+    )
     conf = confusion(table, truth)
     write_parquet(table, snakemake.output.table)
     write_parquet(lr, snakemake.output.lr)
@@ -34,7 +39,7 @@ with logged(snakemake.log[0]):
     write_parquet(parameters, snakemake.output.parameters)
     write_parquet(conf, snakemake.output.confusion)
     write_text(snakemake.output.text, comparison_markdown(pooled, conf, parameters))
-    save(weights_figure(table, pooled), snakemake.output.png)
+    save(weights_figure(table, pooled, snakemake.params.conditions), snakemake.output.png)
     save(cells_figure(table, curves), snakemake.output.cells)
     print(pooled.to_string())
     print(conf.to_string())

@@ -18,10 +18,16 @@ MODEL_COLOURS = {
 }
 
 
-def weights_figure(table: pd.DataFrame, pooled: pd.DataFrame):
-    """Stacked Akaike weights per cell, one panel per condition and scene; the title gives
-    the pooled verdict (the model of largest pooled weight, and how many cells it wins)."""
-    groups = list(table.groupby(["scene", "condition"], sort=True))
+def weights_figure(table: pd.DataFrame, pooled: pd.DataFrame, conditions=None):
+    """Stacked Akaike weights per cell, one panel per condition and scene (in the order of
+    ``conditions``, the config's conditions then its controls; default: alphabetical); the
+    title gives the pooled verdict (the model of largest pooled weight, and how many cells it
+    wins)."""
+    order = {c: i for i, c in enumerate(conditions or ())}
+    groups = sorted(
+        table.groupby(["scene", "condition"], sort=True),
+        key=lambda g: (g[0][0], order.get(g[0][1], len(order))),
+    )
     fig, axes = plt.subplots(1, max(len(groups), 1), figsize=(3.2 * max(len(groups), 1), 3.4),
                              squeeze=False, sharey=True)  # fmt: skip
     models = [m for m in MODEL_COLOURS if m in set(table.model)]
