@@ -124,6 +124,7 @@ def test_a_models_parameters_are_reported_under_the_scale_choice():
     fit = fit_rheology(rec, TABLE, "kelvin_voigt", opts)
     kv = model_parameters(rec, fit, opts).set_index("parameter")
     assert set(kv.model) == {"kelvin_voigt"} and kv.ci_low.isna().all()
+    assert fit.status == "converged" and (kv.bound == "").all()
     assert kv.value.sigma_act_Pa == pytest.approx(5000.0)
     assert kv.identifiability.sigma_act_Pa == kv.identifiability.sigma_rel_Pa == "fixed"
     for name, truth in (("E_Pa", 2300.0), ("eta_Pa_s", 2e6), ("gamma_Pa_s_per_um2", 3e4),
@@ -147,8 +148,8 @@ def test_a_strain_energy_models_parameters_and_combinations():
                  f"tau_rel_s_{i}": 150.0, f"sigma_rel_Pa_{i}": 0.0}  # fmt: skip
     fitted = ("eta_Pa_s", "tau_act_s_1", "tau_rel_s_1", "tau_act_s_2", "tau_rel_s_2",
               "sigma_out_Pa", "sigma_act_Pa_1", "sigma_act_Pa_2")  # fmt: skip
-    fit = ModelFit("kelvin_voigt", 0.0, 10, 300, 0.0, 0.0, "converged", 1, phys,
-                   pd.DataFrame(), fitted)  # fmt: skip
+    fit = ModelFit("kelvin_voigt", 0.0, 10, 300, 0.0, 0.0, "at_bound", 1, phys,
+                   pd.DataFrame(), fitted, bounds={"tau_rel_s_2": "lower"})  # fmt: skip
     rec = CellRecord(
         "s1",
         "3T3",
@@ -166,6 +167,7 @@ def test_a_strain_energy_models_parameters_and_combinations():
     assert out.value.sigma_act_sq_over_E_Pa_2 == pytest.approx(12000.0**2 / 2300.0)
     assert out.value.sigma_out_sq_over_E_Pa == pytest.approx(3000.0**2 / 2300.0)
     assert "lag_s" not in out.index  # held at 0: no row, as in the Maxwell tables
+    assert out.bound.tau_rel_s_2 == "lower" and (out.drop(index="tau_rel_s_2").bound == "").all()
 
 
 @pytest.mark.slow

@@ -41,7 +41,7 @@ config's scale choice like the Maxwell fit's, with the same scale-free combinati
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -102,6 +102,8 @@ class ModelFit:
     #: the fit's coordinates, and those the data cannot see (a solid at rest's background)
     fitted: tuple = ()
     unseen: frozenset = frozenset()
+    #: coordinates within ``fit.bound_margin`` decades of a bound: ``lower`` or ``upper``
+    bounds: dict = field(default_factory=dict)
 
 
 class _Coords(LagCoordinate):
@@ -326,10 +328,16 @@ def fit_rheology(
         best, ev, status = _refit_ar1(raw, obj, best, ev, lo[nl], hi[nl], options, progress)
         rho = raw.noise.rho
     phys = coords.to_physical(ev.theta)
+    bounds = {}
+    for c, x in zip(coords.coords, ev.theta, strict=True):
+        if x - c.lower < options.bound_margin:
+            bounds[c.name] = "lower"
+        elif c.upper - x < options.bound_margin:
+            bounds[c.name] = "upper"
     return ModelFit(
         rheology, _loglik(ev, raw.n, raw.noise), _n_params(raw, options), raw.n, ev.f, rho,
         status, raw.nevals, phys, raw.curves(ev), tuple(coords.names),
-        frozenset(getattr(raw, "unseen", ())),
+        frozenset(getattr(raw, "unseen", ())), bounds,
     )  # fmt: skip
 
 
@@ -372,7 +380,9 @@ def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> 
     """One row per physical parameter and combination of one rheology's fit of a cell.
 
     Columns as the Maxwell fit's parameter table (``cell_id, condition, scene, model,
-    parameter, kind, value, ci_low, ci_high, identifiability, unit``). Values under the
+    parameter, kind, value, ci_low, ci_high, identifiability, unit, bound``; ``bound``:
+    ``lower``/``upper`` where the parameter's coordinate ended within ``fit.bound_margin``
+    decades of its bound, the fit's status then ``at_bound``). Values under the
     config's scale choice (:func:`_rescaled`); no profiles, so the intervals are NaN and a
     fitted quantity is ``not_profiled``; a quantity held at its table value (or the scale
     choice) is ``fixed``; a stress the data cannot see (the background stress of a solid at
@@ -403,6 +413,9 @@ def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> 
     if "lag_s" in fitted or phys.get("lag_s", 0.0) != 0.0:
         ids.append("lag_s")
     combos = _combinations(phys, scene, stresses)
+    # the parameter of each coordinate ("E_Pa/gamma" -> E_Pa, "sigma_act_over_gamma..." -> ...)
+    by_coord = {f"{pid}/gamma": pid for pid in moduli} | {friction_name(s): s for s in STRESSES}
+    bound = {by_coord.get(name, name): side for name, side in fit.bounds.items()}
     rows = []
     for kind, values in (("parameter", {i: phys[i] for i in ids}), ("combination", combos)):
         for name, value in values.items():
@@ -418,7 +431,9 @@ def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> 
             rows.append({"cell_id": record.cell_id, "condition": record.condition,
                          "scene": scene, "model": model, "parameter": name, "kind": kind,
                          "value": float(value), "ci_low": math.nan, "ci_high": math.nan,
-                         "identifiability": ident, "unit": unit_of(name)})  # fmt: skip
+                         "identifiability": ident, "unit": unit_of(name),
+                         "bound": bound.get(name, "") if kind == "parameter"
+                         else fit.bounds.get(name, "")})  # fmt: skip
     return pd.DataFrame(rows)
 
 
