@@ -11,6 +11,7 @@ import pytest
 from rhofit.fit.cell import fit_cell
 from rhofit.fit.compare import (
     ModelFit,
+    _rescaled,
     backflow_ratio,
     compare_cell,
     comparison_table,
@@ -168,6 +169,29 @@ def test_a_strain_energy_models_parameters_and_combinations():
     assert out.value.sigma_out_sq_over_E_Pa == pytest.approx(3000.0**2 / 2300.0)
     assert "lag_s" not in out.index  # held at 0: no row, as in the Maxwell tables
     assert out.bound.tau_rel_s_2 == "lower" and (out.drop(index="tau_rel_s_2").bound == "").all()
+    # sigma_out held at its table value: it and its combination are fixed
+    held = ModelFit("kelvin_voigt", 0.0, 10, 300, 0.0, 0.0, "converged", 1, phys,
+                    pd.DataFrame(), tuple(f for f in fitted if f != "sigma_out_Pa"))  # fmt: skip
+    out = model_parameters(rec, held, FitOptions()).set_index("parameter").identifiability
+    assert out.sigma_out_Pa == out.sigma_out_sq_over_E_Pa == "fixed"
+    assert out.sigma_act_sq_over_E_Pa_1 == "not_profiled"
+
+
+def test_rescaling_to_the_scale_choice_and_without_a_scale():
+    """Every modulus, viscosity and gamma goes with the scale (k), times and scale-free
+    combinations do not; a model without a positive value of the scale parameter, or with
+    one the data cannot see, reports the scaled quantities as NaN, never unscaled."""
+    phys = {"E_Pa": 100.0, "eta_Pa_s": 1e4, "E_inf_Pa": 30.0, "gamma_Pa_s_per_um2": 1.0,
+            "sigma_act_Pa": 2.0, "sigma_out_Pa": 0.5, "tau_act_s": 60.0}  # fmt: skip
+    out = _rescaled(phys, "kymograph", ("sigma_act_Pa", 5000.0))
+    k = 2500.0
+    for name in ("E_Pa", "eta_Pa_s", "E_inf_Pa", "gamma_Pa_s_per_um2", "sigma_out_Pa"):
+        assert out[name] == pytest.approx(phys[name] * k), name
+    assert out["tau_act_s"] == 60.0 and out["sigma_act_Pa"] == pytest.approx(5000.0)
+    by_out = _rescaled(phys, "kymograph", ("sigma_out_Pa", 5000.0), unseen={"sigma_out_Pa"})
+    assert np.isnan(by_out["E_Pa"]) and by_out["tau_act_s"] == 60.0
+    no_scale = _rescaled(phys | {"sigma_act_Pa": 0.0}, "kymograph", ("sigma_act_Pa", 5000.0))
+    assert np.isnan(no_scale["E_Pa"])
 
 
 @pytest.mark.slow

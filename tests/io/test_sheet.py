@@ -57,11 +57,14 @@ def test_shipped_sheet_parses():
 
 
 def test_the_controls_are_conditions_only_where_the_config_allows_them():
-    """sheet_conditions: the config's conditions, then its controls (default: kv_control);
-    a sheet with a control the config does not list fails naming the row."""
-    assert sheet_conditions({"conditions": ["a", "b"]}) == ("a", "b", "kv_control")
-    assert sheet_conditions({"conditions": ["a"], "controls": []}) == ("a",)
-    assert sheet_conditions({"conditions": ["a", "kv_control"]}) == ("a", "kv_control")
+    """sheet_conditions: the config's conditions, then its controls (default: none, as the
+    config schema says); a sheet with a control the config does not list fails naming it."""
+    schema = yaml.safe_load((ROOT / "workflow/schemas/config.schema.yaml").read_text())
+    assert schema["properties"]["controls"]["default"] == []
+    assert sheet_conditions({"conditions": ["a", "b"]}) == ("a", "b")
+    assert sheet_conditions({"conditions": ["a"], "controls": ["k"]}) == ("a", "k")
+    assert sheet_conditions({"conditions": ["a", "k"], "controls": ["k"]}) == ("a", "k")
+    assert sheet_conditions({}) == ("3T3", "zyxin_null", "rescue")
     with pytest.raises(InputError, match="unknown condition 'kv_control'"):
         read_cell_sheet(SHEET, ("3T3", "zyxin_null", "rescue"), root=ROOT)
 

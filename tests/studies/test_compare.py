@@ -62,3 +62,34 @@ def test_model_parameters_take_the_truth_of_their_own_model_only():
     )
     assert "| kymograph | kv_control | 1 | kelvin_voigt |" in text
     assert "| kymograph | kelvin_voigt | tau_s | 1 | 1.7% |" in text  # |610 - 600| / 600
+
+
+def test_a_tie_counts_one_win_and_a_failed_cell_none():
+    tie = comparison_table(
+        [dict(cell_id="t", condition="3T3", scene="kymograph", model=m, loglik=-5.0,
+              n_params=6, n_points=100) for m in ("kelvin_voigt", "maxwell")]
+    )  # fmt: skip
+    failed = comparison_table(
+        [dict(cell_id="f", condition="3T3", scene="kymograph", model=m, loglik=float("nan"),
+              n_params=6, n_points=100) for m in ("kelvin_voigt", "maxwell")]
+    )  # fmt: skip
+    truth = pd.DataFrame(dict(cell_id=["t", "f"], model="maxwell", scene="kymograph",
+                              condition="3T3", parameter="tau_s", value=1.0, unit="s"))  # fmt: skip
+    conf = confusion(pd.concat([tie, failed], ignore_index=True), truth).set_index("model")
+    assert conf.cells.max() == 2 and conf.wins.sum() == 1  # the tie once, the failure never
+    assert conf.wins.kelvin_voigt == 1  # the first model of the tie in the table's order
+
+
+def test_the_maxwell_pool_takes_only_the_truth_of_maxwell_cells(tmp_path):
+    from rhofit.studies.pool import in_condition_order, pool_parameters
+
+    rows = pd.DataFrame(
+        dict(cell_id=["k", "a"], condition=["kv_control", "3T3"], scene="kymograph",
+             parameter="tau_s", kind="combination", value=[1e9, 2900.0])
+    )  # fmt: skip
+    rows.to_parquet(tmp_path / "fits.parquet")
+    pooled = pool_parameters([tmp_path / "fits.parquet"], TRUTH, {}, ["3T3", "kv_control"])
+    assert pooled.cell_id.tolist() == ["a", "k"]  # the conditions, then the controls
+    assert pooled.truth.tolist()[0] == 3000.0 and pd.isna(pooled.truth.tolist()[1])
+    mixed = pd.DataFrame(dict(condition=["x", "kv_control", "3T3", "3T3"], n=[1, 2, 3, 4]))
+    assert in_condition_order(mixed, ["3T3", "kv_control"]).n.tolist() == [3, 4, 2, 1]

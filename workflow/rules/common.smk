@@ -40,7 +40,7 @@ VERIFICATION_TABLES = ("work_precision", "stiff_cases", "stability")
 # The cell sheet is the contract of the run: a bad row stops the workflow here, with the
 # file and line in the message; a bad data file fails only its own cell's job.
 # The sheet may use the conditions and the controls (config conditions, controls)
-ALL_CONDITIONS = sheet_conditions(config | {"controls": config.get("controls", [])})
+ALL_CONDITIONS = sheet_conditions(config)
 CELLS = {c.cell_id: c for c in read_cell_sheet(config["cells"], ALL_CONDITIONS, root=Path.cwd())}
 validate(pd.DataFrame([c.as_row(Path.cwd()) for c in CELLS.values()]),
          "../schemas/cells.schema.yaml")
@@ -145,7 +145,9 @@ def _network_cell():
     for cid in KYMOGRAPH_CELLS:
         if CELLS[cid].condition == "3T3":
             return cid
-    return KYMOGRAPH_CELLS[0] if KYMOGRAPH_CELLS else None
+    # else the first of a condition (a control's fit is no cell's to build a network on)
+    cells = [cid for cid in KYMOGRAPH_CELLS if CELLS[cid].condition in config["conditions"]]
+    return cells[0] if cells else None
 
 
 NETWORK_CELL = _network_cell()

@@ -2,6 +2,7 @@
 
 import pandas as pd
 
+from rhofit.fit.optimize import scale_choice
 from rhofit.io.tables import write_parquet, write_text
 from rhofit.pipeline.scripting import logged
 from rhofit.plots import save
@@ -12,6 +13,7 @@ from rhofit.studies.compare import (
     pool_model_parameters,
     pooled_verdict,
 )
+from rhofit.studies.pool import in_condition_order
 
 snakemake = globals()["snakemake"]  # injected by Snakemake
 
@@ -20,18 +22,12 @@ with logged(snakemake.log[0]):
     lr = pd.concat([pd.read_parquet(p) for p in snakemake.input.lr], ignore_index=True)
     curves = pd.concat([pd.read_parquet(p) for p in snakemake.input.curves], ignore_index=True)
     truth = pd.read_parquet(snakemake.params.truth) if snakemake.params.truth else None
-    scale = {
-        scene: (v["parameter"], float(v["value"])) for scene, v in snakemake.params.scale.items()
-    }
+    scale = scale_choice(snakemake.params.scale)
     parameters = pool_model_parameters(
         [pd.read_parquet(p) for p in snakemake.input.parameters], truth, scale
     )
-    order = {c: i for i, c in enumerate(snakemake.params.conditions)}
-    pooled = pooled_verdict(table).sort_values(  # the config's conditions, then its controls
-        ["scene", "condition"],
-        key=lambda col: col.map(order) if col.name == "condition" else col,
-        kind="stable",
-    )
+    # the config's conditions, then its controls
+    pooled = in_condition_order(pooled_verdict(table), snakemake.params.conditions)
     conf = confusion(table, truth)
     write_parquet(table, snakemake.output.table)
     write_parquet(lr, snakemake.output.lr)

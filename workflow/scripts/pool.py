@@ -4,6 +4,7 @@ import json
 
 import pandas as pd
 
+from rhofit.fit.optimize import scale_choice
 from rhofit.io.tables import write_parquet, write_text
 from rhofit.pipeline.provenance import provenance
 from rhofit.pipeline.scripting import logged
@@ -14,9 +15,7 @@ snakemake = globals()["snakemake"]  # injected by Snakemake
 
 with logged(snakemake.log[0]):
     truth = pd.read_parquet(snakemake.params.truth) if snakemake.params.truth else None
-    scale = {
-        scene: (v["parameter"], float(v["value"])) for scene, v in snakemake.params.scale.items()
-    }
+    scale = scale_choice(snakemake.params.scale)
     params = pool_parameters(snakemake.input.fits, truth, scale, snakemake.params.conditions)
     meta = pool_meta(snakemake.input.fits)
     note = {

@@ -334,6 +334,9 @@ def fit_rheology(
             bounds[c.name] = "lower"
         elif c.upper - x < options.bound_margin:
             bounds[c.name] = "upper"
+    bounds = {k: v for k, v in bounds.items() if k not in getattr(raw, "unseen", ())}
+    if bounds and status == "converged":  # as the Maxwell fit (fit.bound_margin)
+        status = "at_bound"
     return ModelFit(
         rheology, _loglik(ev, raw.n, raw.noise), _n_params(raw, options), raw.n, ev.f, rho,
         status, raw.nevals, phys, raw.curves(ev), tuple(coords.names),
@@ -341,17 +344,23 @@ def fit_rheology(
     )  # fmt: skip
 
 
-def _rescaled(phys: dict[str, float], scene: str, scale: tuple[str, float]) -> dict:
+def _rescaled(
+    phys: dict[str, float], scene: str, scale: tuple[str, float], unseen=frozenset()
+) -> dict:
     """``phys`` under the config's scale choice (``fit.scale`` of the scene), as the Maxwell
     fit reports it: every quantity times k**power (:func:`scaling_of`), k from the scale
     parameter's value. A model fitted in the units of gamma thus reports sigma_act = 5 kPa
-    like the Maxwell fit, and moduli and viscosities that compare with its."""
+    like the Maxwell fit, and moduli and viscosities that compare with its. Where the model
+    has no positive value of the scale parameter (none in the model, fixed at 0, or one the
+    data cannot see: ``unseen``), every quantity that goes with the scale is NaN."""
     pid, value = scale
     power = scaling_of(pid, scene)
-    if not power or not phys.get(pid):
+    if not power:
         return dict(phys)
-    k = (value / phys[pid]) ** (1.0 / power)
-    return {n: v * k ** scaling_of(n, scene) for n, v in phys.items()}
+    own = phys.get(pid, 0.0)
+    k = (value / own) ** (1.0 / power) if own > 0 and pid not in unseen else math.nan
+    return {n: v * k ** scaling_of(n, scene) if scaling_of(n, scene) else v
+            for n, v in phys.items()}  # fmt: skip
 
 
 def _combinations(phys: dict[str, float], scene: str, stresses: list[str]) -> dict:
@@ -376,6 +385,11 @@ def _combinations(phys: dict[str, float], scene: str, stresses: list[str]) -> di
     return out | {s.replace("_Pa", "_sq_over_E_Pa"): phys[s] ** 2 / E for s in stresses}
 
 
+def _stress_combinations(stress: str) -> tuple[str, ...]:
+    """The names of the combinations of one stress (:func:`_combinations`)."""
+    return friction_name(stress), rate_name(stress), stress.replace("_Pa", "_sq_over_E_Pa")
+
+
 def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> pd.DataFrame:
     """One row per physical parameter and combination of one rheology's fit of a cell.
 
@@ -389,7 +403,6 @@ def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> 
     rest after an infinite history) and its combinations are NaN, ``unseen``.
     """
     scene, model = record.scene, fit.model
-    phys = _rescaled(fit.phys, scene, options.scale[scene])
     fitted, unseen = set(fit.fitted), set()
     moduli = list(RHEOLOGY_PARAMETERS[model])
     if scene == "kymograph":
@@ -400,14 +413,17 @@ def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> 
                 unseen.add(s)
             elif friction_name(s) in fitted:
                 free.add(s)
-        stresses = [s for s in STRESSES if s in free or s in unseen or phys[s] != 0.0]
+        stresses = STRESSES
     else:
         n = len(record.pulses)
         per = [f"{b}_{i}" for i in range(1, n + 1) for b in ("sigma_act_Pa", "tau_act_s",
                                                              "tau_rel_s")]  # fmt: skip
         ids = [*moduli, "sigma_out_Pa", *per]
         free = set(fitted)
-        stresses = ["sigma_out_Pa", *(f"sigma_act_Pa_{i}" for i in range(1, n + 1))]
+        stresses = ("sigma_out_Pa", *(f"sigma_act_Pa_{i}" for i in range(1, n + 1)))
+    phys = _rescaled(fit.phys, scene, options.scale[scene], unseen)
+    # a stress fixed at 0 has no combination (as in the Maxwell tables)
+    stresses = [s for s in stresses if s in free or s in unseen or phys[s] != 0.0]
     free |= {t for t in ("tau_act_s", "tau_rel_s") if t in fitted}
     free.discard(options.scale[scene][0])  # the scale choice
     if "lag_s" in fitted or phys.get("lag_s", 0.0) != 0.0:
@@ -416,24 +432,27 @@ def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> 
     # the parameter of each coordinate ("E_Pa/gamma" -> E_Pa, "sigma_act_over_gamma..." -> ...)
     by_coord = {f"{pid}/gamma": pid for pid in moduli} | {friction_name(s): s for s in STRESSES}
     bound = {by_coord.get(name, name): side for name, side in fit.bounds.items()}
+    bound |= {name: side for name, side in fit.bounds.items() if name in combos}
     rows = []
     for kind, values in (("parameter", {i: phys[i] for i in ids}), ("combination", combos)):
         for name, value in values.items():
             if kind == "combination" and name in ids:
                 continue
-            seen_by = [s for s in unseen if s.replace("_Pa", "") in name]
-            if seen_by:
+            of = [s for s in stresses if name in (s, *_stress_combinations(s))]  # its stress
+            if any(s in unseen for s in of) or (kind == "parameter" and name in unseen):
                 value, ident = math.nan, "unseen"
             elif kind == "parameter":
                 ident = "not_profiled" if name in free else "fixed"
+            elif scene == "strain_energy" and of and not set(of) & free:
+                ident = "fixed"  # a fixed stress over the fixed scale E
             else:
                 ident = "not_profiled"
             rows.append({"cell_id": record.cell_id, "condition": record.condition,
                          "scene": scene, "model": model, "parameter": name, "kind": kind,
                          "value": float(value), "ci_low": math.nan, "ci_high": math.nan,
                          "identifiability": ident, "unit": unit_of(name),
-                         "bound": bound.get(name, "") if kind == "parameter"
-                         else fit.bounds.get(name, "")})  # fmt: skip
+                         "bound": bound.get(name, "") if ident == "not_profiled"
+                         else ""})  # fmt: skip
     return pd.DataFrame(rows)
 
 

@@ -25,7 +25,7 @@ from scipy.optimize import minimize
 
 from rhofit.fit.budget import FitTimeLimit
 
-__all__ = ["FitOptions", "StartResult", "multistart", "nelder_mead", "cell_seed"]
+__all__ = ["FitOptions", "StartResult", "multistart", "nelder_mead", "cell_seed", "scale_choice"]
 
 
 @dataclass(frozen=True)
@@ -242,6 +242,12 @@ def multistart(
     return results, best, time.perf_counter() - t0
 
 
+def scale_choice(scale: dict) -> dict[str, tuple[str, float]]:
+    """Config ``fit.scale`` (``{scene: {parameter, value}}``) as ``{scene: (parameter,
+    value)}``, the form of :attr:`FitOptions.scale` and of the truth's scaling."""
+    return {scene: (v["parameter"], float(v["value"])) for scene, v in scale.items()}
+
+
 def fit_options(cfg: dict | None) -> FitOptions:
     """FitOptions from the ``fit`` section of config.yaml (missing keys: defaults)."""
     cfg = cfg or {}
@@ -273,9 +279,7 @@ def fit_options(cfg: dict | None) -> FitOptions:
         if key in cfg:
             kw[attr] = cfg[key]
     if "scale" in cfg:
-        kw["scale"] = {
-            scene: (v["parameter"], float(v["value"])) for scene, v in cfg["scale"].items()
-        }
+        kw["scale"] = scale_choice(cfg["scale"])
     if "history_s" in cfg:
         kw["history_s"] = {"kymograph": 0.0, "strain_energy": 0.0} | {
             scene: float(v) for scene, v in cfg["history_s"].items()

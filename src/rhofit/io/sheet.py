@@ -45,10 +45,10 @@ DEFAULT_CONTROLS = ("kv_control",)
 
 
 def sheet_conditions(config: dict) -> tuple[str, ...]:
-    """The conditions a sheet may use under ``config``: its ``conditions``, then its
-    ``controls`` (the defaults where a key is missing)."""
+    """The conditions a sheet may use under ``config``: its ``conditions`` (default
+    :data:`DEFAULT_CONDITIONS`), then its ``controls`` (default none, as the config schema)."""
     conditions = tuple(config.get("conditions", DEFAULT_CONDITIONS))
-    controls = tuple(c for c in config.get("controls", DEFAULT_CONTROLS) if c not in conditions)
+    controls = tuple(c for c in config.get("controls", ()) if c not in conditions)
     return conditions + controls
 
 

@@ -13,12 +13,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pandas as pd
 
-from rhofit.studies.pool import scaled_truth
+from rhofit.studies.pool import merge_truth
 
 __all__ = ["pooled_verdict", "pool_model_parameters", "confusion", "comparison_markdown"]
 
@@ -39,19 +37,14 @@ def pool_model_parameters(
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     if truth is None or df.empty:
         return df
-    t = scaled_truth(truth, scale or {})
-    t = t.assign(model=t.cell_id.map(_truth_models(truth)))
-    t = t.rename(columns={"scaled": "truth", "value": "truth_unscaled"})
-    return df.merge(
-        t[["cell_id", "model", "parameter", "truth", "truth_unscaled"]],
-        on=["cell_id", "model", "parameter"],
-        how="left",
-    )
+    return merge_truth(df, truth, scale)
 
 
 def confusion(table: pd.DataFrame, truth: pd.DataFrame | None) -> pd.DataFrame:
     """``scene, truth_model, model, cells, wins, share``: per rheology the cells were drawn
-    from, how many of them each compared model wins by AICc (empty without a truth)."""
+    from, how many of them each compared model wins by AICc (empty without a truth). A cell
+    counts one win, for its lowest AICc (the simpler model of a tie, in the table's order);
+    a cell whose AICc is nowhere finite counts in ``cells`` and for no model."""
     cols = ["scene", "truth_model", "model", "cells", "wins", "share"]
     if truth is None or table.empty:
         return pd.DataFrame(columns=cols)
@@ -61,7 +54,9 @@ def confusion(table: pd.DataFrame, truth: pd.DataFrame | None) -> pd.DataFrame:
     rows = []
     for (scene, tm), grp in t.groupby(["scene", "truth_model"], sort=True):
         cells = grp.cell_id.nunique()
-        wins = grp[grp.best].groupby("model").cell_id.nunique()
+        finite = grp[np.isfinite(grp.aicc.astype(float))]
+        winners = finite.loc[finite.groupby("cell_id").aicc.idxmin(), "model"]
+        wins = winners.value_counts()
         for model in grp.model.unique():
             n = int(wins.get(model, 0))
             rows.append(dict(scene=scene, truth_model=tm, model=model, cells=cells, wins=n,
@@ -78,10 +73,11 @@ def comparison_markdown(pooled: pd.DataFrame, conf: pd.DataFrame, parameters: pd
         lines += ["| scene | condition | cells | pooled verdict | its weight | cells won by |",
                   "|---|---|---|---|---|---|"]  # fmt: skip
         for (scene, cond), g in pooled.groupby(["scene", "condition"], sort=False):
-            best = g[g.best].iloc[0]
+            best = g[g.best & (g.weight > 0)]  # none: no model was fitted to every cell
+            verdict = (f"{best.model.iloc[0]} | {best.weight.iloc[0]:.3g}" if len(best)
+                       else "none (no model fitted to every cell) | ")  # fmt: skip
             won = ", ".join(f"{r.model} {r.wins}" for r in g.itertuples() if r.wins)
-            lines.append(f"| {scene} | {cond} | {best.of_cells} | {best.model} | "
-                         f"{best.weight:.3g} | {won} |")  # fmt: skip
+            lines.append(f"| {scene} | {cond} | {g.of_cells.iloc[0]} | {verdict} | {won} |")
         lines.append("")
     if not conf.empty:
         lines += ["Cells of known rheology (synthetic truth): the share each model wins.", "",
@@ -89,7 +85,7 @@ def comparison_markdown(pooled: pd.DataFrame, conf: pd.DataFrame, parameters: pd
                   "|---|---|---|" + "---|" * conf.model.nunique()]  # fmt: skip
         for (scene, tm), g in conf.groupby(["scene", "truth_model"], sort=False):
             share = g.set_index("model").share
-            vals = " | ".join(f"{share.get(m, math.nan):.0%}" for m in conf.model.unique())
+            vals = " | ".join(f"{share[m]:.0%}" if m in share else "–" for m in conf.model.unique())
             lines.append(f"| {scene} | {tm} | {g.cells.iloc[0]} | {vals} |")
         lines.append("")
     if "truth" in parameters:

@@ -29,6 +29,8 @@ from rhofit.models.parameters import scaling_of
 
 __all__ = [
     "pool_parameters",
+    "merge_truth",
+    "in_condition_order",
     "pool_meta",
     "recovery",
     "scaled_truth",
@@ -72,24 +74,34 @@ def pool_parameters(
     """
     frames = [pd.read_parquet(p) for p in paths]
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-    if truth is not None and "model" in truth:
-        truth = truth[truth.model == "maxwell"]
     if truth is not None and len(df):
-        t = scaled_truth(truth, scale or {})
-        t = t.rename(columns={"scaled": "truth", "value": "truth_unscaled"})
-        df = df.merge(
-            t[["cell_id", "parameter", "truth", "truth_unscaled"]],
-            on=["cell_id", "parameter"],
-            how="left",
-        )
+        df = merge_truth(df.assign(model="maxwell"), truth, scale).drop(columns="model")
     if conditions is not None and len(df):
-        order = {c: i for i, c in enumerate(conditions)}
-        df = (
-            df.assign(_o=df.condition.map(order))
-            .sort_values(["_o", "cell_id"], kind="stable")
-            .drop(columns="_o")
-        )
+        df = in_condition_order(df, conditions, "cell_id")
     return df.reset_index(drop=True)
+
+
+def merge_truth(df: pd.DataFrame, truth: pd.DataFrame, scale: dict | None = None) -> pd.DataFrame:
+    """``df`` (rows of ``cell_id, model, parameter``) with ``truth`` (under the scale choice,
+    :func:`scaled_truth`) and ``truth_unscaled`` on the rows of the model each cell was drawn
+    from (the truth's ``model``; ``maxwell`` for a truth table without that column)."""
+    t = scaled_truth(truth, scale or {})
+    if "model" not in t:
+        t = t.assign(model="maxwell")
+    t = t.rename(columns={"scaled": "truth", "value": "truth_unscaled"})
+    return df.merge(
+        t[["cell_id", "model", "parameter", "truth", "truth_unscaled"]],
+        on=["cell_id", "model", "parameter"],
+        how="left",
+    )
+
+
+def in_condition_order(df: pd.DataFrame, conditions: Iterable[str], *then: str) -> pd.DataFrame:
+    """``df`` sorted by ``conditions`` (the config's conditions, then its controls; others
+    last), then by the columns ``then``; stable."""
+    order = {c: i for i, c in enumerate(conditions)}
+    keys = df.condition.map(order).fillna(len(order))
+    return df.assign(_o=keys).sort_values(["_o", *then], kind="stable").drop(columns="_o")
 
 
 #: the nuisance terms' tests in the pooled table: (metadata key, column prefix)

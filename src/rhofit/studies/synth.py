@@ -242,7 +242,7 @@ def _kymograph_cell(
     import roifile
     import tifffile
 
-    truth = CONDITIONS[cond] if cond in CONDITIONS else CONTROLS[cond]
+    truth = (CONDITIONS | CONTROLS)[cond]
     p = {
         "E_Pa": truth.E_Pa.draw(rng),
         "eta_Pa_s": truth.eta_Pa_s.draw(rng),
