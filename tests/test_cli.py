@@ -305,6 +305,7 @@ def test_synth_writes_its_sheet_beside_the_cohort_and_fit_reads_the_configs_shee
         yaml.safe_dump(
             {
                 "cells": str(root / cfg["cells"]),
+                "controls": cfg["controls"],  # the shipped sheet holds the Kelvin-Voigt controls
                 "fit": {"parameters": str(root / "config/parameters.tsv")},
             }
         )
@@ -314,3 +315,10 @@ def test_synth_writes_its_sheet_beside_the_cohort_and_fit_reads_the_configs_shee
         ["fit", "--config", str(mine), "--cell", "nope", "--out", str(out), "--root", str(root)]
     )
     assert rc == 1 and f"no cell 'nope' in {root / cfg['cells']}" in capsys.readouterr().err
+    # without them in the config, their rows are refused, named
+    mine.write_text(yaml.safe_dump({"cells": str(root / cfg["cells"])}))
+    rc = main(
+        ["fit", "--config", str(mine), "--cell", "kv_control_k01", "--out", str(out), "--root",
+         str(root)]
+    )  # fmt: skip
+    assert rc == 1 and "unknown condition 'kv_control'" in capsys.readouterr().err
