@@ -196,8 +196,7 @@ def _estimate(raw, obj, budget, record, options, progress) -> _Estimate:
     if no_signal:
         status = "no_signal" if status == "converged" else f"no_signal; {status}"
     adequacy = diagnostics(raw.noise, ev.residuals)
-    theta, margin = ev.theta, options.bound_margin
-    at_lo, at_hi = theta - lo < margin, hi - theta < margin
+    at_lo, at_hi = _at_bounds(ev.theta, lo, hi, options.bound_margin)
     if np.any(at_lo | at_hi) and status == "converged":
         status = "at_bound"
     return _Estimate(
@@ -398,9 +397,18 @@ def _bounds_hit(obj, est: _Estimate, prof: _Profiles, margin: float) -> dict[str
     """Which reported quantity lies at which bound: physical parameters at their table
     bounds, coordinates at their boxes."""
     hit = _physical_bounds_hit(prof.phys, prof.pspecs, margin)
-    sides = np.where(est.at_hi, "upper", np.where(est.at_lo, "lower", ""))
-    hit |= {name: str(s) for name, s in zip(obj.coords.names, sides, strict=True) if s}
-    return hit
+    return hit | _bound_sides(obj.coords.names, est.at_lo, est.at_hi)
+
+
+def _at_bounds(theta, lo, hi, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Which coordinates lie within ``margin`` decades of their lower and upper bounds."""
+    return theta - lo < margin, hi - theta < margin
+
+
+def _bound_sides(names, at_lo: np.ndarray, at_hi: np.ndarray) -> dict[str, str]:
+    """``{name: "lower" | "upper"}`` of the coordinates at a bound (:func:`_at_bounds`)."""
+    sides = np.where(at_hi, "upper", np.where(at_lo, "lower", ""))
+    return {name: str(s) for name, s in zip(names, sides, strict=True) if s}
 
 
 def _tabulate(record, raw, obj, est, prof, bounds_hit, scene_specs, options) -> CellFit:

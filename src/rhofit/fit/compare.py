@@ -49,14 +49,14 @@ import pandas as pd
 from scipy.stats import chi2
 
 from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
-from rhofit.fit.cell import _loglik, _refit_ar1, cell_history
+from rhofit.fit.cell import _at_bounds, _bound_sides, _loglik, _refit_ar1, cell_history
 from rhofit.fit.coords import STRESSES, Coordinate, LagCoordinate, friction_name, rate_name
 from rhofit.fit.energy import EnergyObjective
 from rhofit.fit.kymograph import KymographObjective
 from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart
 from rhofit.fit.record import CellRecord
 from rhofit.models.bar import lame_factor
-from rhofit.models.parameters import ParameterSpec, build_model, scaling_of, unit_of
+from rhofit.models.parameters import ParameterSpec, build_model, rescaled, unit_of
 from rhofit.models.rheology import RHEOLOGIES, RHEOLOGY_PARAMETERS, make_bar
 from rhofit.solvers import AtRestField, modal_field
 
@@ -328,13 +328,8 @@ def fit_rheology(
         best, ev, status = _refit_ar1(raw, obj, best, ev, lo[nl], hi[nl], options, progress)
         rho = raw.noise.rho
     phys = coords.to_physical(ev.theta)
-    bounds = {}
-    for c, x in zip(coords.coords, ev.theta, strict=True):
-        if x - c.lower < options.bound_margin:
-            bounds[c.name] = "lower"
-        elif c.upper - x < options.bound_margin:
-            bounds[c.name] = "upper"
-    bounds = {k: v for k, v in bounds.items() if k not in getattr(raw, "unseen", ())}
+    sides = _bound_sides(coords.names, *_at_bounds(ev.theta, lo, hi, options.bound_margin))
+    bounds = {k: v for k, v in sides.items() if k not in getattr(raw, "unseen", ())}
     if bounds and status == "converged":  # as the Maxwell fit (fit.bound_margin)
         status = "at_bound"
     return ModelFit(
@@ -348,19 +343,13 @@ def _rescaled(
     phys: dict[str, float], scene: str, scale: tuple[str, float], unseen=frozenset()
 ) -> dict:
     """``phys`` under the config's scale choice (``fit.scale`` of the scene), as the Maxwell
-    fit reports it: every quantity times k**power (:func:`scaling_of`), k from the scale
-    parameter's value. A model fitted in the units of gamma thus reports sigma_act = 5 kPa
-    like the Maxwell fit, and moduli and viscosities that compare with its. Where the model
-    has no positive value of the scale parameter (none in the model, fixed at 0, or one the
-    data cannot see: ``unseen``), every quantity that goes with the scale is NaN."""
-    pid, value = scale
-    power = scaling_of(pid, scene)
-    if not power:
-        return dict(phys)
-    own = phys.get(pid, 0.0)
-    k = (value / own) ** (1.0 / power) if own > 0 and pid not in unseen else math.nan
-    return {n: v * k ** scaling_of(n, scene) if scaling_of(n, scene) else v
-            for n, v in phys.items()}  # fmt: skip
+    fit reports it (:func:`~rhofit.models.parameters.rescaled`). A model fitted in the units
+    of gamma thus reports sigma_act = 5 kPa like the Maxwell fit, and moduli and viscosities
+    that compare with its. A scale parameter the data cannot see (``unseen``) fixes no scale:
+    every quantity that goes with it is NaN, as without a positive value of it."""
+    if scale[0] in unseen:
+        phys = phys | {scale[0]: math.nan}
+    return rescaled(phys, scene, scale)
 
 
 def _combinations(phys: dict[str, float], scene: str, stresses: list[str]) -> dict:

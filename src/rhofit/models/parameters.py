@@ -21,6 +21,7 @@ the stresses as √k (the energy is σ²/E); ``scaling`` holds the exponent per 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -43,6 +44,7 @@ __all__ = [
     "unit_of",
     "label_of",
     "scaling_of",
+    "rescaled",
     "build_model",
 ]
 
@@ -206,6 +208,20 @@ def scaling_of(name: str, scene: str) -> float:
     """The exponent of the scale factor k that ``name`` goes with in ``scene`` (0: none)."""
     q = QUANTITIES.get(base_id(name))
     return dict(q.scaling).get(scene, 0.0) if q else 0.0
+
+
+def rescaled(values: Mapping[str, float], scene: str, scale: tuple[str, float]) -> dict:
+    """``values`` (by name) under the scale choice ``scale = (parameter, value)`` of
+    ``scene``: each quantity times k**power (:func:`scaling_of`), k such that the scale
+    parameter takes ``value``. Where ``values`` has no positive value of the scale parameter,
+    every quantity that goes with the scale is NaN; the others are unchanged."""
+    pid, value = scale
+    power = scaling_of(pid, scene)
+    if not power:
+        return dict(values)
+    own = values.get(pid, 0.0)
+    k = (value / own) ** (1.0 / power) if own > 0 else math.nan
+    return {n: v * k**p if (p := scaling_of(n, scene)) else v for n, v in values.items()}
 
 
 @dataclass(frozen=True)

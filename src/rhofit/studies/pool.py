@@ -21,11 +21,10 @@ import math
 from collections.abc import Iterable
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from rhofit.io.tables import read_metadata
-from rhofit.models.parameters import scaling_of
+from rhofit.models.parameters import rescaled
 
 __all__ = [
     "pool_parameters",
@@ -50,12 +49,9 @@ def scaled_truth(truth: pd.DataFrame, scale: dict[str, tuple[str, float]]) -> pd
         g["scaled"] = g["value"]
         if scene in scale:
             pid, value = scale[scene]
-            true_scale = g.loc[g.parameter == pid, "value"]
-            if len(true_scale):
-                # each quantity follows the scale as p -> p * k**power (the registry's)
-                k = (value / float(true_scale.iloc[0])) ** (1.0 / (scaling_of(pid, scene) or 1.0))
-                powers = np.array([scaling_of(n, scene) for n in g.parameter])
-                g["scaled"] = g["value"] * k**powers
+            if (g.parameter == pid).any():  # each quantity as p -> p * k**power
+                values = dict(zip(g.parameter, g.value.astype(float), strict=True))
+                g["scaled"] = g.parameter.map(rescaled(values, scene, (pid, value)))
         out.append(g)
     return pd.concat(out, ignore_index=True) if out else truth.assign(scaled=[])
 
