@@ -50,7 +50,16 @@ from scipy.stats import chi2
 
 from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
 from rhofit.fit.cell import _at_bounds, _bound_sides, _loglik, _refit_ar1, cell_history
-from rhofit.fit.coords import STRESSES, Coordinate, LagCoordinate, friction_name, rate_name
+from rhofit.fit.coords import (
+    STRESSES,
+    Coordinate,
+    LagCoordinate,
+    energy_name,
+    friction_name,
+    glass_combinations,
+    rate_name,
+    substrate_combinations,
+)
 from rhofit.fit.energy import EnergyObjective
 from rhofit.fit.kymograph import KymographObjective
 from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart
@@ -353,30 +362,17 @@ def _rescaled(
 
 
 def _combinations(phys: dict[str, float], scene: str, stresses: list[str]) -> dict:
-    """The scale-free combinations of a model's optimum, named as in the Maxwell tables.
-
-    Glass: ``tau_s`` = eta/E (the Maxwell time of a Maxwell bar, the retardation time of a
-    Kelvin–Voigt one, the ratio of the table's E and eta for the others), ``ell_um`` =
-    sqrt(c eta/gamma), ``diffusivity_um2_per_s`` = c E/gamma, each stress over gamma and over
-    c eta. Substrate: ``tau_s`` and each stress squared over E.
-    """
-    E, eta = phys["E_Pa"], phys.get("eta_Pa_s")
-    out = {} if eta is None else {"tau_s": eta / E}
+    """The scale-free combinations of a model's optimum, named and computed as in the
+    Maxwell tables (:func:`~rhofit.fit.coords.glass_combinations`,
+    :func:`~rhofit.fit.coords.substrate_combinations`)."""
     if scene == "kymograph":
-        c, g = lame_factor(), phys["gamma_Pa_s_per_um2"]
-        if eta is not None:
-            out["ell_um"] = math.sqrt(c * eta / g)
-        out |= {friction_name(s): phys[s] / g for s in stresses}
-        out["diffusivity_um2_per_s"] = c * E / g
-        if eta is not None:
-            out |= {rate_name(s): phys[s] / (c * eta) for s in stresses}
-        return out
-    return out | {s.replace("_Pa", "_sq_over_E_Pa"): phys[s] ** 2 / E for s in stresses}
+        return glass_combinations(phys, stresses, lame_factor())
+    return substrate_combinations(phys, stresses)
 
 
 def _stress_combinations(stress: str) -> tuple[str, ...]:
     """The names of the combinations of one stress (:func:`_combinations`)."""
-    return friction_name(stress), rate_name(stress), stress.replace("_Pa", "_sq_over_E_Pa")
+    return friction_name(stress), rate_name(stress), energy_name(stress)
 
 
 def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> pd.DataFrame:

@@ -46,6 +46,9 @@ __all__ = [
     "STRESSES",
     "rate_name",
     "friction_name",
+    "energy_name",
+    "glass_combinations",
+    "substrate_combinations",
 ]
 
 STRESSES = ("sigma_act_Pa", "sigma_rel_Pa", "sigma_out_Pa")
@@ -60,6 +63,34 @@ def rate_name(stress: str) -> str:
 def friction_name(stress: str) -> str:
     """``sigma_act_Pa`` -> ``sigma_act_over_gamma_um2_per_s`` (the fit coordinate s_j)."""
     return stress.replace("_Pa", "_over_gamma_um2_per_s")
+
+
+def energy_name(stress: str) -> str:
+    """``sigma_act_Pa_1`` -> ``sigma_act_sq_over_E_Pa_1`` (what a strain energy sees)."""
+    return stress.replace("_Pa", "_sq_over_E_Pa")
+
+
+def glass_combinations(phys: dict[str, float], stresses, c: float) -> dict[str, float]:
+    """The scale-free combinations of the glass scene (kymographs), seed eq. 1.6-1.8 in units
+    of gamma: ``tau_s`` = eta/E (the Maxwell time; the retardation time of a Kelvin–Voigt
+    bar), ``ell_um`` = sqrt(c eta/gamma), each stress over gamma, ``diffusivity_um2_per_s``
+    = c E/gamma, each stress over c eta. A bar without a viscosity (elastic) has no
+    ``tau_s``, ``ell_um`` or stress over c eta."""
+    g, E, eta = phys["gamma_Pa_s_per_um2"], phys["E_Pa"], phys.get("eta_Pa_s")
+    out = {} if eta is None else {"tau_s": eta / E, "ell_um": math.sqrt(c * eta / g)}
+    out |= {friction_name(s): phys[s] / g for s in stresses}
+    out["diffusivity_um2_per_s"] = c * E / g
+    if eta is not None:
+        out |= {rate_name(s): phys[s] / (c * eta) for s in stresses}
+    return out
+
+
+def substrate_combinations(phys: dict[str, float], stresses) -> dict[str, float]:
+    """The combinations a strain energy sees (substrate scene, l_p fixed): ``tau_s`` = eta/E
+    and each stress squared over E."""
+    E = phys["E_Pa"]
+    out = {"tau_s": phys["eta_Pa_s"] / E} if "eta_Pa_s" in phys else {}
+    return out | {energy_name(s): phys[s] ** 2 / E for s in stresses}
 
 
 @dataclass(frozen=True)
@@ -185,15 +216,9 @@ class KymographCoords(LagCoordinate):
 
     def combinations(self, phys: dict[str, float]) -> dict[str, float]:
         """Every identifiable combination (including those of fixed parameters)."""
-        g, eta = phys["gamma_Pa_s_per_um2"], phys["eta_Pa_s"]
-        out = {"tau_s": eta / phys["E_Pa"], "ell_um": math.sqrt(self.c * eta / g)}
         # a stress fixed at 0 (sigma_rel by default) has no combination to report
         stresses = [s for s in STRESSES if self.specs[s].estimate or phys[s] != 0.0]
-        for s in stresses:
-            out[friction_name(s)] = phys[s] / g
-        out["diffusivity_um2_per_s"] = self.c * phys["E_Pa"] / g
-        for s in stresses:
-            out[rate_name(s)] = phys[s] / (self.c * eta)
+        out = glass_combinations(phys, stresses, self.c)
         out["tau_act_s"], out["tau_rel_s"] = phys["tau_act_s"], phys["tau_rel_s"]
         return out
 
@@ -259,7 +284,7 @@ class EnergyCoords(LagCoordinate):
             if lp == "banerjee_marchetti":
                 coords.append(Coordinate(sid, "Pa", lo, hi, nom))
             else:
-                name = sid.replace("_Pa", "_sq_over_E_Pa")
+                name = energy_name(sid)
                 q_lo, q_hi = 2 * lo - E[1], 2 * hi - E[0]
                 if e_fixed is not None:
                     q_lo, q_hi = max(q_lo, 2 * lo - e_fixed), min(q_hi, 2 * hi - e_fixed)
@@ -298,11 +323,7 @@ class EnergyCoords(LagCoordinate):
                 out[sid] = v.get(sid, self._fixed_stress(sid))
             out["lp_um"] = self.bm.penetration_length_um(E)
         else:
-            q = {
-                sid: v[sid.replace("_Pa", "_sq_over_E_Pa")]
-                for sid in self.stress_ids
-                if sid.replace("_Pa", "_sq_over_E_Pa") in v
-            }
+            q = {sid: v[energy_name(sid)] for sid in self.stress_ids if energy_name(sid) in v}
             if self.scale_id == "E_Pa":
                 E = self.scale_value
             elif self.scale_id == "eta_Pa_s":
@@ -325,10 +346,7 @@ class EnergyCoords(LagCoordinate):
         return self.specs["sigma_out_Pa" if sid == "sigma_out_Pa" else "sigma_act_Pa"].nominal
 
     def combinations(self, phys: dict[str, float]) -> dict[str, float]:
-        E = phys["E_Pa"]
-        out = {"tau_s": phys["eta_Pa_s"] / E}
-        for sid in self.stress_ids:
-            out[sid.replace("_Pa", "_sq_over_E_Pa")] = phys[sid] ** 2 / E
+        out = substrate_combinations(phys, self.stress_ids)
         for base in ("tau_act_s", "tau_rel_s"):
             for i in range(1, self.n + 1):
                 out[f"{base}_{i}"] = phys[f"{base}_{i}"]
