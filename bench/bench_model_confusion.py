@@ -48,6 +48,15 @@ def draw_cell(
     rheology: str, i: int, seed: int, record_s: float = 2700.0, points: int = 13,
     history_s: float = math.inf,
 ) -> CellRecord:  # fmt: skip
+    """One synthetic kymograph cell drawn from ``rheology`` (module docstring)."""
+    return draw_cell_and_truth(rheology, i, seed, record_s, points, history_s)[0]
+
+
+def draw_cell_and_truth(
+    rheology: str, i: int, seed: int, record_s: float = 2700.0, points: int = 13,
+    history_s: float = math.inf,
+) -> tuple[CellRecord, dict]:  # fmt: skip
+    """:func:`draw_cell` and the physical parameters it was drawn with."""
     rng = np.random.default_rng([seed, MODELS.index(rheology), i])
     moduli = {k: v * 10 ** rng.normal(0, 0.15) for k, v in TRUTH[rheology].items()}
     L = float(np.round(rng.uniform(20.0, 30.0), 1))
@@ -65,10 +74,13 @@ def draw_cell(
         for j in range(X.size)
     ]  # fmt: skip
     table = pd.concat(rows, ignore_index=True)
-    return CellRecord(
+    record = CellRecord(
         f"{rheology}_{i:02d}", rheology, "kymograph", L, 2.5, ((600, 1500),), table,
         history_s=history_s,
     )  # fmt: skip
+    truth = moduli | {"gamma_Pa_s_per_um2": 3e4, "sigma_act_Pa": sa, "sigma_out_Pa": 0.1 * sa,
+                      "sigma_rel_Pa": 0.0, "tau_act_s": 60.0, "tau_rel_s": 120.0}  # fmt: skip
+    return record, truth
 
 
 def one(args) -> pd.DataFrame:
@@ -82,6 +94,20 @@ def one(args) -> pd.DataFrame:
         rec, specs, opts, mx.meta, mx.curves, MODELS, maxwell_parameters=mx.parameters
     ).table
     return table.assign(truth=rheology)
+
+
+def run_cells(fun, tasks: list, jobs: int = 1, out: Path | None = None) -> pd.DataFrame:
+    """``fun`` of every task (one cell's table each), on ``jobs`` processes, concatenated;
+    written to ``out`` (parquet) if given."""
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            tables = list(pool.map(fun, tasks))
+    else:
+        tables = [fun(t) for t in tasks]
+    df = pd.concat(tables, ignore_index=True)
+    if out:
+        df.to_parquet(out)
+    return df
 
 
 def main() -> None:
@@ -100,14 +126,7 @@ def main() -> None:
         (m, i, args.seed, args.record_s, args.points, args.history_s)
         for m in args.models.split(",") for i in range(args.cells)
     ]  # fmt: skip
-    if args.jobs > 1:
-        with ProcessPoolExecutor(args.jobs) as pool:
-            tables = list(pool.map(one, tasks))
-    else:
-        tables = [one(t) for t in tasks]
-    df = pd.concat(tables, ignore_index=True)
-    if args.out:
-        df.to_parquet(args.out)
+    df = run_cells(one, tasks, args.jobs, args.out)
     wins = df[df.best].groupby(["truth", "model"]).size().unstack(fill_value=0)
     drawn = [m for m in MODELS if m in set(df.truth)]
     share = wins.div(wins.sum(axis=1), axis=0).reindex(index=drawn, columns=MODELS).fillna(0)

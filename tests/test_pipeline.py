@@ -153,6 +153,13 @@ def test_the_rheology_comparison_and_its_control(tiny_run):
     own = kv[(kv.model == "kelvin_voigt") & (kv.parameter == "tau_s")].iloc[0]
     assert own.truth == pytest.approx(own.truth_unscaled) and 0.5 < own.value / own.truth < 2
     assert kv[kv.model != "kelvin_voigt"].truth.isna().all()
+    # the control's own model has Wald intervals (comparison.intervals), the Maxwell rows the
+    # profiles of its fit; every interval holds its estimate
+    fitted = kv[kv.interval != ""]
+    assert set(fitted.interval) == {"wald", "profile"}
+    assert set(fitted[fitted.model == "maxwell"].interval) == {"profile"}
+    assert ((fitted.ci_low <= fitted.value) & (fitted.value <= fitted.ci_high)).all()
+    assert own.interval == "wald" and own.ci_low < own.value < own.ci_high
     assert params[(params.cell_id == "3T3_k01") & (params.model == "maxwell")].truth.notna().any()
     text = (res / "model_comparison.md").read_text()
     assert "| kymograph | kv_control | 1 | kelvin_voigt |" in text

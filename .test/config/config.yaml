@@ -82,6 +82,12 @@ comparison:
   # on springs is 17-55x slower than the Maxwell one (it lacks the closed-form elastic part).
   models: [elastic, kelvin_voigt, maxwell]
   scenes: [kymograph]
+  # intervals of the other models' parameters (results/model_parameters.parquet), at the
+  # level and threshold of the Maxwell profiles: wald (from the Gauss-Newton Hessian, ~2
+  # evaluations per coordinate; on Kelvin-Voigt cells of the seed's design as good a cover
+  # of the truth as profiles, bench/bench_model_intervals.py), profile (the Maxwell fit's
+  # profiles; about doubles the comparison's cost) or none
+  intervals: wald
 
 verification:
   # true: a coarse sweep of resolutions (seconds); false: the full sweep of the report (~1 min)

@@ -12,6 +12,7 @@ from rhofit.fit.cell import fit_cell
 from rhofit.fit.compare import (
     ModelFit,
     _rescaled,
+    _wald,
     backflow_ratio,
     compare_cell,
     comparison_table,
@@ -112,8 +113,11 @@ def test_a_kelvin_voigt_cell_is_told_from_maxwell_and_elastic():
     assert "tau_s" not in set(params[params.model == "elastic"].parameter)  # no viscosity
     maxwell = params[params.model == "maxwell"]
     pd.testing.assert_frame_equal(
-        maxwell.drop(columns="model").reset_index(drop=True), mx.parameters
+        maxwell.drop(columns=["model", "interval"]).reset_index(drop=True), mx.parameters
     )
+    assert set(maxwell.interval) == {""}  # not profiled here (profiles=False)
+    kv = params[params.model == "kelvin_voigt"]
+    assert set(kv.interval) == {"wald", ""} and set(t.interval) == {"none", "wald"}
 
 
 def test_a_models_parameters_are_reported_under_the_scale_choice():
@@ -122,9 +126,11 @@ def test_a_models_parameters_are_reported_under_the_scale_choice():
     time; the background stress of the solid at rest, which moves nothing, is unseen."""
     rec = _cell("kelvin_voigt", np.random.default_rng(3), noise=0.005, E_Pa=2300.0, eta_Pa_s=2e6)
     opts = FitOptions(n_starts=2, profiles=False, history_s={"kymograph": math.inf})
-    fit = fit_rheology(rec, TABLE, "kelvin_voigt", opts)
+    fit = fit_rheology(rec, TABLE, "kelvin_voigt", opts, intervals="none")
     kv = model_parameters(rec, fit, opts).set_index("parameter")
-    assert set(kv.model) == {"kelvin_voigt"} and kv.ci_low.isna().all()
+    assert set(kv.model) == {"kelvin_voigt"}
+    fitted = kv[kv.identifiability == "not_profiled"]
+    assert fitted.ci_low.isna().all() and (fitted.interval == "").all() and fit.nfev_intervals == 0
     assert fit.status == "converged" and (kv.bound == "").all()
     assert kv.value.sigma_act_Pa == pytest.approx(5000.0)
     assert kv.identifiability.sigma_act_Pa == kv.identifiability.sigma_rel_Pa == "fixed"
@@ -223,3 +229,56 @@ def test_a_solid_at_rest_is_not_charged_for_the_background_stress_it_cannot_show
         )
         counts[history] = fit_rheology(rec, TABLE, "elastic", opts).n_params
     assert counts[math.inf] == counts[0.0] - 1
+
+
+def test_wald_intervals_by_hand():
+    """c = a . theta with H = diag(w): half-width z sqrt(2 sum a_i^2 / w_i); a direction H
+    does not see, or a side beyond the coordinates' bounds, leaves the interval open."""
+    w, V = np.array([8.0, 2.0]), np.eye(2)
+    lo, hi = np.array([-5.0, -5.0]), np.array([5.0, 5.0])
+    a = np.array([1.0, 1.0])
+    prof = _wald("c", a, 0.5, w, V, 2.0, lo, hi, 1e5)
+    half = 2.0 * math.sqrt(2 * (1 / 8 + 1 / 2))
+    assert prof.ci == pytest.approx((0.5 - half, 0.5 + half)) and prof.closed == (True, True)
+    assert prof.identifiability == "identifiable"  # 2 x 2.24 decades: within a factor 1e5
+    narrow = _wald("c", a, 0.5, w * 1e4, V, 2.0, lo, hi, 2.0)
+    assert narrow.identifiability == "identifiable"
+    wide = _wald("c", a, 0.5, w, V, 2.0, lo, hi, 2.0)
+    assert wide.identifiability == "practically_non_identifiable" and all(wide.closed)
+    blind = _wald("c", a, 0.5, np.array([8.0, 0.0]), V, 2.0, lo, hi, 100.0)
+    assert blind.ci == (-math.inf, math.inf) and blind.identifiability != "identifiable"
+    unseen = _wald("c", np.array([1.0, 0.0]), 0.5, np.array([8.0, 0.0]), V, 2.0, lo, hi, 100.0)
+    assert all(unseen.closed)  # the blind direction is not c's
+    edge = _wald("c", a, 9.5, w, V, 2.0, lo, hi, 100.0)  # c's range within the bounds: +-10
+    assert edge.closed == (True, False) and edge.ci[1] == math.inf
+
+
+@pytest.mark.slow
+def test_wald_and_profile_intervals_of_a_kelvin_voigt_cell_cover_its_truth():
+    """The two interval methods of comparison.intervals on a quiet Kelvin-Voigt cell: both
+    cover the truth of E, eta, gamma and tau = eta/E (under the scale choice sigma_act = 5
+    kPa, the truth's), agree where the profile is near quadratic, and the Wald intervals
+    cost 2 evaluations per coordinate."""
+    rec = _cell("kelvin_voigt", np.random.default_rng(3), noise=0.02, E_Pa=2300.0, eta_Pa_s=2e6)
+    opts = FitOptions(n_starts=2, profiles=False, history_s={"kymograph": math.inf})
+    out = {}
+    for method in ("wald", "profile"):
+        fit = fit_rheology(rec, TABLE, "kelvin_voigt", opts, intervals=method)
+        out[method] = model_parameters(rec, fit, opts).set_index("parameter")
+        assert fit.interval == method
+        if method == "wald":
+            assert fit.nfev_intervals == 2 * len(fit.fitted) + 1  # and the centre
+        else:
+            assert fit.nfev_intervals > 10 * len(fit.fitted)
+    truth = {"E_Pa": 2300.0, "eta_Pa_s": 2e6, "gamma_Pa_s_per_um2": 3e4, "tau_s": 2e6 / 2300.0}
+    for method, kv in out.items():
+        assert (kv.interval[kv.identifiability != "fixed"].drop(
+            index=kv.index[kv.identifiability == "unseen"]) == method).all()  # fmt: skip
+        for name, value in truth.items():
+            assert kv.ci_low[name] < value < kv.ci_high[name], (method, name)
+            assert kv.ci_low[name] < kv.value[name] < kv.ci_high[name], (method, name)
+    wald, prof = out["wald"], out["profile"]
+    for name in ("E_Pa", "gamma_Pa_s_per_um2"):
+        width = math.log10(prof.ci_high[name] / prof.ci_low[name])
+        for side in ("ci_low", "ci_high"):
+            assert abs(math.log10(wald[side][name] / prof[side][name])) < 0.3 * width, name

@@ -19,6 +19,7 @@ rule compare:
         cell=cell_params,
         fit=config["fit"],
         models=config["comparison"]["models"],
+        intervals=config["comparison"]["intervals"],
         code=CODE["compare"],
     log:
         "logs/compare/{cell}.log",

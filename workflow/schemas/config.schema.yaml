@@ -75,6 +75,10 @@ properties:
         items: {type: string, enum: [kymograph, strain_energy]}
         uniqueItems: true
         description: "the scenes whose cells are compared (empty: no comparison)"
+      intervals:
+        enum: [wald, profile, none]
+        default: wald
+        description: "the other models' intervals: Wald (Gauss-Newton Hessian), profiles, none"
     required: [models, scenes]
     additionalProperties: false
   verification:

@@ -29,6 +29,7 @@ with logged(snakemake.log[0]):
         tuple(snakemake.params.models),
         progress=lambda m: print(f"[{time.perf_counter() - t0:6.1f} s] {m}", flush=True),
         maxwell_parameters=pd.read_parquet(snakemake.input.maxwell),
+        intervals=snakemake.params.intervals,
     )
     tag = {"cell_id": record.cell_id}
     write_parquet(curves, snakemake.output.curves, tag)

@@ -277,17 +277,12 @@ def _profile_all(raw, obj, est, scene_specs, options, progress) -> _Profiles:
 def _profile_targets(obj, est, out: _Profiles, options, progress) -> None:
     """Gauss–Newton covariance, then the profile of every target (coordinates and the
     reported combinations of them)."""
-    nl, lin, theta, lo, hi = obj.nl_pos, obj.lin_pos, est.ev.theta, est.lo, est.hi
-
-    def res_full(th):
-        fixed = {name: 10.0 ** th[pos] for name, pos in zip(obj.linear, lin, strict=True)}
-        return obj.evaluate(th[nl], fixed=fixed).residuals
-
+    theta, lo, hi = est.ev.theta, est.lo, est.hi
     try:
         if progress:
             progress("Gauss-Newton Hessian of the coordinates")
-        H = gauss_newton_hessian(res_full, np.clip(theta, lo + 1e-3, hi - 1e-3))
-        out.cov = 2.0 * np.linalg.pinv(0.5 * (H + H.T))
+        H = coordinate_hessian(obj, theta, lo, hi)
+        out.cov = 2.0 * np.linalg.pinv(H)
         for i, (name, a) in enumerate(out.targets.items()):
             if progress:
                 progress(f"profile {i + 1}/{len(out.targets)}: {name}")
@@ -300,6 +295,21 @@ def _profile_targets(obj, est, out: _Profiles, options, progress) -> None:
     except FitTimeLimit as exc:
         out.timed_out = True
         out.notes.append(f"time_limit (profiles: {exc})")
+
+
+def coordinate_hessian(obj, theta: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The Gauss–Newton Hessian of f in every coordinate (log10), the linear ones included
+    (held at their values rather than solved inside), at ``theta`` moved 1e-3 decades
+    inside its bounds (:func:`~rhofit.fit.profiles.gauss_newton_hessian`); symmetric.
+    2 evaluations per coordinate. Half the inverse is the coordinates' covariance."""
+    nl, lin = obj.nl_pos, obj.lin_pos
+
+    def res_full(th):
+        fixed = {name: 10.0 ** th[pos] for name, pos in zip(obj.linear, lin, strict=True)}
+        return obj.evaluate(th[nl], fixed=fixed).residuals
+
+    H = gauss_newton_hessian(res_full, np.clip(theta, lo + 1e-3, hi - 1e-3))
+    return 0.5 * (H + H.T)
 
 
 def _null_directions(obj, ev, out: _Profiles, progress) -> None:

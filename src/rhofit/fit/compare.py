@@ -33,9 +33,13 @@ viscosities scale by k and the stresses by √k (with the springs' stiffness kN 
 fixed at the config's scale value, kN is that of the Maxwell fit (:math:`cE/l_p^2`) for every
 model, and the rest are fitted in log10.
 
-Only the Maxwell model has profile intervals (:mod:`rhofit.fit.cell`); the other models'
-parameters are reported as estimates (``not_profiled``, :func:`model_parameters`), under the
-config's scale choice like the Maxwell fit's, with the same scale-free combinations.
+**Intervals.** The Maxwell rows keep the profile intervals of :mod:`rhofit.fit.cell`. The
+other models' parameters (:func:`model_parameters`, under the config's scale choice like the
+Maxwell fit's, with the same scale-free combinations) get intervals at the same level and
+threshold by ``comparison.intervals`` (:func:`_intervals`): ``wald`` (default; from the
+Gauss–Newton Hessian of the coordinates, 2 evaluations per coordinate), ``profile`` (the
+Maxwell fit's profiles: exact where the log-likelihood is far from quadratic, several times
+the cost of the fit) or ``none`` (estimates only, ``not_profiled``).
 """
 
 from __future__ import annotations
@@ -49,7 +53,16 @@ import pandas as pd
 from scipy.stats import chi2
 
 from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
-from rhofit.fit.cell import _at_bounds, _bound_sides, _loglik, _refit_ar1, cell_history
+from rhofit.fit.cell import (
+    _at_bounds,
+    _bound_sides,
+    _loglik,
+    _open_at_bounds,
+    _profile_combination,
+    _refit_ar1,
+    cell_history,
+    coordinate_hessian,
+)
 from rhofit.fit.coords import (
     STRESSES,
     Coordinate,
@@ -63,6 +76,7 @@ from rhofit.fit.coords import (
 from rhofit.fit.energy import EnergyObjective
 from rhofit.fit.kymograph import KymographObjective
 from rhofit.fit.optimize import FitOptions, StartResult, cell_seed, multistart
+from rhofit.fit.profiles import Profile, classify, interval_threshold
 from rhofit.fit.record import CellRecord
 from rhofit.models.bar import lame_factor
 from rhofit.models.parameters import ParameterSpec, build_model, rescaled, unit_of
@@ -72,9 +86,11 @@ from rhofit.solvers import AtRestField, modal_field
 __all__ = [
     "RHEOLOGY_PARAMETERS",
     "NESTED",
+    "INTERVALS",
     "ModelFit",
     "fit_rheology",
     "model_parameters",
+    "parameter_rows",
     "comparison_table",
     "likelihood_ratios",
     "backflow_ratio",
@@ -90,6 +106,8 @@ NESTED = (
     ("maxwell", "sls"),
     ("maxwell", "burgers"),
 )
+#: how the other models' intervals are computed (config ``comparison.intervals``)
+INTERVALS = ("wald", "profile", "none")
 #: the parameter table's rows the new moduli and viscosities take their bounds from
 _BOUNDS_FROM = {"E_inf_Pa": "E_Pa", "E2_Pa": "E_Pa", "eta2_Pa_s": "eta_Pa_s"}
 
@@ -113,6 +131,11 @@ class ModelFit:
     unseen: frozenset = frozenset()
     #: coordinates within ``fit.bound_margin`` decades of a bound: ``lower`` or ``upper``
     bounds: dict = field(default_factory=dict)
+    #: intervals of the fitted quantities of :func:`model_parameters`: name -> (log10 low,
+    #: log10 high, identifiability), by ``interval`` (:data:`INTERVALS`)
+    intervals: dict = field(default_factory=dict)
+    interval: str = "none"
+    nfev_intervals: int = 0
 
 
 class _Coords(LagCoordinate):
@@ -279,14 +302,19 @@ def fit_rheology(
     options: FitOptions | None = None,
     progress=None,
     nested: dict[str, dict] | None = None,
+    intervals: str = "wald",
 ) -> ModelFit:
     """Fit one rheology other than the seed's Maxwell to one cell (module docstring).
 
     ``nested``: optima (physical parameters) of models nested in this one, by model; each
     adds a start where this model reduces to that one (:data:`_NESTED_STARTS`), so that a
     larger model is never left worse than a smaller one by a local optimum.
+    ``intervals``: how the fitted quantities' intervals are computed (:func:`_intervals`,
+    :data:`INTERVALS`); a fit that ran out of time has none.
     """
     options = options or FitOptions()
+    if intervals not in INTERVALS:
+        raise ValueError(f"intervals must be one of {', '.join(INTERVALS)}, got {intervals!r}")
     if rheology not in RHEOLOGIES or rheology == "maxwell":
         msg = f"rheology must be one of {', '.join(RHEOLOGIES)} but maxwell, got {rheology!r}"
         raise ValueError(msg)
@@ -341,11 +369,23 @@ def fit_rheology(
     bounds = {k: v for k, v in sides.items() if k not in getattr(raw, "unseen", ())}
     if bounds and status == "converged":  # as the Maxwell fit (fit.bound_margin)
         status = "at_bound"
-    return ModelFit(
+    unseen = frozenset(getattr(raw, "unseen", ()))
+    fit = ModelFit(
         rheology, _loglik(ev, raw.n, raw.noise), _n_params(raw, options), raw.n, ev.f, rho,
-        status, raw.nevals, phys, raw.curves(ev), tuple(coords.names),
-        frozenset(getattr(raw, "unseen", ())), bounds,
+        status, raw.nevals, phys, raw.curves(ev), tuple(coords.names), unseen, bounds,
     )  # fmt: skip
+    if intervals == "none" or status.startswith("time_limit"):
+        return fit
+    if progress:
+        progress(f"{rheology}: {intervals} intervals")
+    try:
+        fit.intervals = _intervals(obj, record, rheology, coords, ev, lo, hi, options,
+                                   intervals, unseen)  # fmt: skip
+        fit.interval = intervals
+    except FitTimeLimit as exc:
+        fit.status = f"{status}; time_limit (intervals: {exc})"
+    fit.nfev_intervals = raw.nevals - fit.nfev
+    return fit
 
 
 def _rescaled(
@@ -375,26 +415,21 @@ def _stress_combinations(stress: str) -> tuple[str, ...]:
     return friction_name(stress), rate_name(stress), energy_name(stress)
 
 
-def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> pd.DataFrame:
-    """One row per physical parameter and combination of one rheology's fit of a cell.
-
-    Columns as the Maxwell fit's parameter table (``cell_id, condition, scene, model,
-    parameter, kind, value, ci_low, ci_high, identifiability, unit, bound``; ``bound``:
-    ``lower``/``upper`` where the parameter's coordinate ended within ``fit.bound_margin``
-    decades of its bound, the fit's status then ``at_bound``). Values under the
-    config's scale choice (:func:`_rescaled`); no profiles, so the intervals are NaN and a
-    fitted quantity is ``not_profiled``; a quantity held at its table value (or the scale
-    choice) is ``fixed``; a stress the data cannot see (the background stress of a solid at
-    rest after an infinite history) and its combinations are NaN, ``unseen``.
-    """
-    scene, model = record.scene, fit.model
-    fitted, unseen = set(fit.fitted), set()
+def parameter_rows(
+    record: CellRecord, model: str, phys: dict, fitted, unseen_coords, options: FitOptions
+) -> list[dict]:
+    """The rows of :func:`model_parameters` before intervals and bounds: ``parameter, kind,
+    value, identifiability`` (``not_profiled``: fitted; ``fixed``; ``unseen``), values under
+    the config's scale choice. A function of ``phys`` alone, so that the intervals can
+    differentiate it in the coordinates."""
+    scene = record.scene
+    fitted, unseen = set(fitted), set()
     moduli = list(RHEOLOGY_PARAMETERS[model])
     if scene == "kymograph":
         ids = [*moduli, "gamma_Pa_s_per_um2", *STRESSES, "tau_act_s", "tau_rel_s"]
         free = {pid for pid in moduli if f"{pid}/gamma" in fitted} | {"gamma_Pa_s_per_um2"}
         for s in STRESSES:
-            if friction_name(s) in fit.unseen:
+            if friction_name(s) in unseen_coords:
                 unseen.add(s)
             elif friction_name(s) in fitted:
                 free.add(s)
@@ -406,7 +441,7 @@ def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> 
         ids = [*moduli, "sigma_out_Pa", *per]
         free = set(fitted)
         stresses = ("sigma_out_Pa", *(f"sigma_act_Pa_{i}" for i in range(1, n + 1)))
-    phys = _rescaled(fit.phys, scene, options.scale[scene], unseen)
+    phys = _rescaled(phys, scene, options.scale[scene], unseen)
     # a stress fixed at 0 has no combination (as in the Maxwell tables)
     stresses = [s for s in stresses if s in free or s in unseen or phys[s] != 0.0]
     free |= {t for t in ("tau_act_s", "tau_rel_s") if t in fitted}
@@ -414,10 +449,6 @@ def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> 
     if "lag_s" in fitted or phys.get("lag_s", 0.0) != 0.0:
         ids.append("lag_s")
     combos = _combinations(phys, scene, stresses)
-    # the parameter of each coordinate ("E_Pa/gamma" -> E_Pa, "sigma_act_over_gamma..." -> ...)
-    by_coord = {f"{pid}/gamma": pid for pid in moduli} | {friction_name(s): s for s in STRESSES}
-    bound = {by_coord.get(name, name): side for name, side in fit.bounds.items()}
-    bound |= {name: side for name, side in fit.bounds.items() if name in combos}
     rows = []
     for kind, values in (("parameter", {i: phys[i] for i in ids}), ("combination", combos)):
         for name, value in values.items():
@@ -432,13 +463,132 @@ def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> 
                 ident = "fixed"  # a fixed stress over the fixed scale E
             else:
                 ident = "not_profiled"
-            rows.append({"cell_id": record.cell_id, "condition": record.condition,
-                         "scene": scene, "model": model, "parameter": name, "kind": kind,
-                         "value": float(value), "ci_low": math.nan, "ci_high": math.nan,
-                         "identifiability": ident, "unit": unit_of(name),
-                         "bound": bound.get(name, "") if ident == "not_profiled"
-                         else ""})  # fmt: skip
-    return pd.DataFrame(rows)
+            rows.append({"parameter": name, "kind": kind, "value": float(value),
+                         "identifiability": ident})  # fmt: skip
+    return rows
+
+
+def model_parameters(record: CellRecord, fit: ModelFit, options: FitOptions) -> pd.DataFrame:
+    """One row per physical parameter and combination of one rheology's fit of a cell.
+
+    Columns as the Maxwell fit's parameter table (``cell_id, condition, scene, model,
+    parameter, kind, value, ci_low, ci_high, identifiability, unit, bound, interval``;
+    ``bound``: ``lower``/``upper`` where the parameter's coordinate ended within
+    ``fit.bound_margin`` decades of its bound, the fit's status then ``at_bound``;
+    ``interval``: how the interval was computed, ``wald``, ``profile`` or empty). Values
+    under the config's scale choice (:func:`_rescaled`). A fitted quantity has the interval
+    and identifiability of ``fit.intervals`` (:func:`_intervals`), or, without them, NaN
+    intervals and ``not_profiled``; a quantity held at its table value (or the scale choice)
+    is ``fixed``; a stress the data cannot see (the background stress of a solid at rest
+    after an infinite history) and its combinations are NaN, ``unseen``.
+    """
+    model = fit.model
+    rows = parameter_rows(record, model, fit.phys, fit.fitted, fit.unseen, options)
+    # the parameter of each coordinate ("E_Pa/gamma" -> E_Pa, "sigma_act_over_gamma..." -> ...)
+    moduli = RHEOLOGY_PARAMETERS[model]
+    by_coord = {f"{pid}/gamma": pid for pid in moduli} | {friction_name(s): s for s in STRESSES}
+    combos = {r["parameter"] for r in rows if r["kind"] == "combination"}
+    bound = {by_coord.get(name, name): side for name, side in fit.bounds.items()}
+    bound |= {name: side for name, side in fit.bounds.items() if name in combos}
+    ident = {"cell_id": record.cell_id, "condition": record.condition, "scene": record.scene,
+             "model": model}  # fmt: skip
+    out = []
+    for r in rows:
+        name, value, low, high, method = r["parameter"], r["value"], math.nan, math.nan, ""
+        fitted = r["identifiability"] == "not_profiled"
+        if fitted and name in fit.intervals:
+            lo10, hi10, r["identifiability"] = fit.intervals[name]
+            low, high, method = 10.0**lo10, 10.0**hi10, fit.interval
+        elif r["identifiability"] == "fixed":
+            low = high = value
+        out.append(ident | r | {"ci_low": float(low), "ci_high": float(high),
+                                "unit": unit_of(name),
+                                "bound": bound.get(name, "") if fitted else "",
+                                "interval": method})  # fmt: skip
+    cols = ["cell_id", "condition", "scene", "model", "parameter", "kind", "value", "ci_low",
+            "ci_high", "identifiability", "unit", "bound", "interval"]  # fmt: skip
+    return pd.DataFrame(out, columns=cols)
+
+
+def _wald(name, a, c0, w, V, z, lo, hi, max_ratio) -> Profile:
+    r"""The Wald interval of c = a . theta (log10) from the Hessian's eigenpairs (w, V):
+    :math:`c_0 \pm z\sqrt{a^T C a}`, :math:`C = 2H^{-1}` (for a quadratic f the profile rises
+    by :math:`(c - c_0)^2 / a^TCa`, so ``z = sqrt(threshold)`` gives the profile's
+    threshold). Open along a direction H does not see (an exact null eigenvalue that ``a``
+    has a share of) and on a side that leaves the coordinates' bounds (where a profile
+    would stop, open); classified as a profile (:func:`~rhofit.fit.profiles.classify`)."""
+    b = V.T @ a
+    null = w <= 1e-10 * max(float(w.max()), 1e-300)
+    if np.any(null & (np.abs(b) > 1e-9)):
+        half = math.inf
+    else:
+        half = z * math.sqrt(float(np.sum(2.0 * b[~null] ** 2 / w[~null])))
+    c_lo = float(np.sum(np.minimum(a * lo, a * hi)))
+    c_hi = float(np.sum(np.maximum(a * lo, a * hi)))
+    low, high = c0 - half, c0 + half
+    closed = (bool(low > c_lo), bool(high < c_hi))
+    prof = Profile(name, [c0], [0.0])
+    prof.ci = (low if closed[0] else -math.inf, high if closed[1] else math.inf)
+    prof.closed = closed
+    prof.identifiability = classify(prof, max_ratio)
+    return prof
+
+
+def _intervals(obj, record, model, coords, ev, lo, hi, options, method, unseen) -> dict:
+    """Intervals of every fitted quantity of :func:`model_parameters` (log10, and its
+    identifiability), at the level and threshold of the Maxwell fit's profiles
+    (:func:`~rhofit.fit.profiles.interval_threshold`).
+
+    Every reported quantity is a power law of the parameters, so linear in the log
+    coordinates: log10 c = a . theta + const, a by differences of :func:`parameter_rows` (no
+    solve). ``wald``
+    (:func:`_wald`): from the Gauss–Newton Hessian of the coordinates (2 evaluations per
+    coordinate); ``profile``: profiled as the Maxwell fit's quantities
+    (:func:`~rhofit.fit.cell._profile_combination`; a coordinate on its bound opens that
+    side). Both open the side of a coordinate that ends on its bound.
+    """
+    theta = ev.theta
+    n_par = len(coords.names) + obj.n_nuisance
+    thr = interval_threshold(options.level, obj.n, n_par) if obj.n > n_par else math.inf
+    fitted = tuple(coords.names)
+
+    def values(th):
+        rows = parameter_rows(record, model, coords.to_physical(th), fitted, unseen, options)
+        return {r["parameter"]: r["value"] for r in rows if r["identifiability"] == "not_profiled"}
+
+    base = {k: v for k, v in values(theta).items() if math.isfinite(v) and v > 0}
+    names = list(base)
+    c0 = np.log10([base[k] for k in names])
+    h = 1e-6
+    G = np.empty((len(names), theta.size))
+    for j in range(theta.size):
+        th = theta.copy()
+        th[j] += h
+        v = values(th)
+        G[:, j] = (np.log10([v[k] for k in names]) - c0) / h
+    G[np.abs(G) < 1e-6] = 0.0  # exact power laws: what is left is rounding
+    H = coordinate_hessian(obj, theta, lo, hi)
+    w, V = np.linalg.eigh(H)
+    cov = 2.0 * np.linalg.pinv(H)
+    at_lo, at_hi = _at_bounds(theta, lo, hi, options.bound_margin)
+    out = {}
+    for i, name in enumerate(names):
+        a = G[i]
+        if not np.any(a):
+            continue  # moves with no coordinate (cannot happen for a fitted quantity)
+        if method == "profile":
+            prof = _profile_combination(obj, a, name, theta, ev.f, lo, hi, cov, options, thr)
+            if np.count_nonzero(a) == 1:  # as the Maxwell fit's (its combinations keep theirs)
+                _open_at_bounds(prof, a, at_lo, at_hi)
+        else:
+            prof = _wald(name, a, float(a @ theta), w, V, math.sqrt(thr), lo, hi,
+                         options.identifiable_max_ratio)  # fmt: skip
+            _open_at_bounds(prof, a, at_lo, at_hi)
+        # log10 of the quantity is a . theta up to a constant (the scale choice's units)
+        offset = float(c0[i] - a @ theta)
+        out[name] = (float(prof.ci[0]) + offset, float(prof.ci[1]) + offset,
+                     prof.identifiability)  # fmt: skip
+    return out
 
 
 def comparison_table(fits: list[dict]) -> pd.DataFrame:
@@ -527,6 +677,7 @@ def compare_cell(
     models: tuple[str, ...] = RHEOLOGIES,
     progress=None,
     maxwell_parameters: pd.DataFrame | None = None,
+    intervals: str = "wald",
 ) -> Comparison:
     """Fit each of ``models`` to one cell; the Maxwell row is the given Maxwell fit.
 
@@ -535,11 +686,12 @@ def compare_cell(
     fit's parameter table).
 
     Returns a :class:`Comparison`: the comparison table (:func:`comparison_table` columns,
-    plus ``rho, status, nfev``, and for kymographs ``backflow_ratio`` of the model and
-    ``backflow_ratio_data``), the likelihood ratios of the nested pairs, every model's fitted
-    curves with the data (a ``model`` column, ``data`` for the record's own table) and every
-    model's parameters (:func:`model_parameters`; the Maxwell rows are ``maxwell_parameters``
-    with their profile intervals).
+    plus ``rho, status, nfev, interval, nfev_intervals``, and for kymographs
+    ``backflow_ratio`` of the model and ``backflow_ratio_data``), the likelihood ratios of
+    the nested pairs, every model's fitted curves with the data (a ``model`` column,
+    ``data`` for the record's own table) and every model's parameters
+    (:func:`model_parameters`, with ``intervals`` intervals; the Maxwell rows are
+    ``maxwell_parameters`` with their profile intervals, ``interval`` ``profile``).
     """
     ident = {"cell_id": record.cell_id, "condition": record.condition, "scene": record.scene}
     rows, curves, optima, params = [], [], {}, []
@@ -549,15 +701,17 @@ def compare_cell(
     for model in sorted(models, key=RHEOLOGIES.index):
         if model == "maxwell":
             row, cur = maxwell_row(maxwell_meta, options) | {"nfev": 0}, maxwell_curves
+            row |= {"interval": "profile" if options.profiles else "none", "nfev_intervals": 0}
         else:
             if progress:
                 progress(f"rheology {model}")
-            fit = fit_rheology(record, specs, model, options, progress, optima)
+            fit = fit_rheology(record, specs, model, options, progress, optima, intervals)
             optima[model] = fit.phys
             params.append(model_parameters(record, fit, options))
             row = {"model": model, "loglik": fit.loglik, "n_params": fit.n_params,
                    "n_points": fit.n_points, "rho": fit.rho, "status": fit.status,
-                   "nfev": fit.nfev}  # fmt: skip
+                   "nfev": fit.nfev, "interval": fit.interval,
+                   "nfev_intervals": fit.nfev_intervals}  # fmt: skip
             cur = fit.curves
         if record.scene == "kymograph" and record.pulses:
             t_on, t_off = record.pulses[0]
@@ -570,7 +724,9 @@ def compare_cell(
     table = comparison_table(rows)
     lr = likelihood_ratios(table, cell_history(record, options)).assign(**ident)
     if maxwell_parameters is not None and "maxwell" in models:
-        params.insert(0, maxwell_parameters.assign(model="maxwell"))
+        m = maxwell_parameters.assign(model="maxwell")
+        none = m.identifiability.isin(["fixed", "not_profiled", "unseen"])
+        params.insert(0, m.assign(interval=np.where(~none & options.profiles, "profile", "")))
     order = {m: i for i, m in enumerate(RHEOLOGIES)}
     parameters = pd.concat(params, ignore_index=True) if params else pd.DataFrame()
     if len(parameters):

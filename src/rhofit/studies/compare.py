@@ -93,13 +93,22 @@ def comparison_markdown(pooled: pd.DataFrame, conf: pd.DataFrame, parameters: pd
         own = own.dropna(subset=["truth", "value"])
         if len(own):
             lines += ["Scale-free combinations of the cells drawn from another rheology than "
-                      "Maxwell, by their own model (estimates, no intervals; the Maxwell fits' "
-                      "recovery is results/recovery.md):", "",
-                      "| scene | model | quantity | cells | median rel. error |",
-                      "|---|---|---|---|---|"]  # fmt: skip
-            err = (own.value - own.truth).abs() / own.truth.abs()
-            for (scene, model, q), e in err.groupby([own.scene, own.model, own.parameter]):
-                lines.append(f"| {scene} | {model} | {q} | {e.size} | {e.median():.1%} |")
+                      "Maxwell, by their own model: the median relative error of the estimate, "
+                      "and how many of the cells' intervals (comparison.intervals) cover the "
+                      "truth (the Maxwell fits' recovery is results/recovery.md):", "",
+                      "| scene | model | quantity | cells | median rel. error | intervals "
+                      "covering the truth |",
+                      "|---|---|---|---|---|---|"]  # fmt: skip
+            own = own.assign(
+                err=(own.value - own.truth).abs() / own.truth.abs(),
+                has=own.ci_low.notna() & own.ci_high.notna(),
+                covers=(own.ci_low <= own.truth) & (own.truth <= own.ci_high),
+            )
+            for (scene, model, q), g in own.groupby(["scene", "model", "parameter"]):
+                has = g[g.has]
+                cover = f"{int(has.covers.sum())} of {len(has)}" if len(has) else "–"
+                lines.append(f"| {scene} | {model} | {q} | {len(g)} | {g.err.median():.1%} | "
+                             f"{cover} |")  # fmt: skip
             lines.append("")
     return "\n".join(lines) + "\n"
 
