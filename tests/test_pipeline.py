@@ -303,14 +303,31 @@ def test_a_bad_cell_fails_alone_and_names_its_file(tiny_run, tmp_path):
     assert not (work / "results/checked/bad_k01.txt").exists()
 
 
+def _copy_run(src: Path, dst: Path, refit: tuple[str, ...]) -> None:
+    """``dst``: a copy of the finished run ``src`` (config, results and Snakemake's metadata,
+    modification times kept) less the fits of the cells ``refit``, so that a run of ``dst``
+    redoes those fits and what pools them, and nothing else."""
+    shutil.copytree(src / "config", dst / "config")
+    shutil.copytree(src / "results", dst / "results")
+    shutil.copytree(src / ".snakemake" / "metadata", dst / ".snakemake" / "metadata")
+    for cell in refit:
+        gone = list((dst / "results" / "fits").glob(f"{cell}.*parquet"))
+        assert gone, cell
+        for path in gone:
+            path.unlink()
+
+
 def test_a_run_killed_in_a_fit_resumes_to_the_same_results(tiny_run, tmp_path):
-    """A second run of the fits, killed mid-fit and resumed, gives the first run's numbers
-    and provenance (a rerun is deterministic, and a killed job leaves nothing half-done)."""
+    """A second run of a fit and its pooling, killed mid-fit and resumed, gives the first
+    run's numbers and provenance (a rerun is deterministic, and a killed job leaves nothing
+    half-done). The copy of the first run keeps the other cells' fits (_copy_run)."""
     import os
     import signal
     import time
 
-    shutil.copytree(tiny_run / "config", tmp_path / "config")
+    _copy_run(tiny_run, tmp_path, ("3T3_k01",))
+    for table in ("parameters.parquet", "provenance.json"):
+        (tmp_path / "results" / table).unlink()
     cmd = SNAKEMAKE + ["-s", str(ROOT / "Snakefile"), "--directory", str(tmp_path)]
     target = ["--cores", "2", "results/parameters.parquet"]
     proc = subprocess.Popen(
@@ -329,6 +346,7 @@ def test_a_run_killed_in_a_fit_resumes_to_the_same_results(tiny_run, tmp_path):
     assert unlock.returncode == 0, unlock.stderr[-3000:]
     done = subprocess.run(cmd + ["--rerun-incomplete", *target], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-3000:]
+    assert "3T3_k01" in done.stdout + done.stderr  # the killed fit was run again
     a = pd.read_parquet(tiny_run / "results/parameters.parquet")
     b = pd.read_parquet(tmp_path / "results/parameters.parquet")
     pd.testing.assert_frame_equal(a, b)
@@ -360,11 +378,14 @@ def test_slurm_run_equals_the_local_run(tiny_run, tmp_path):
         if os.environ.get("RHOFIT_REQUIRE_SLURM") == "1":
             pytest.fail(f"RHOFIT_REQUIRE_SLURM=1 but {why}")
         pytest.skip(f"{why}: start one with profiles/slurm/cluster.sh start (root)")
-    shutil.copytree(tiny_run / "config", tmp_path / "config")
+    # a kymograph and a strain-energy fit through SLURM, and the pooling of the tables it
+    # compares; the other fits, figures, comparison, verification, 2D and network jobs are
+    # the local run's (_copy_run)
+    _copy_run(tiny_run, tmp_path, ("3T3_k02", "3T3_s01"))
     profile = ["--profile", str(ROOT / "profiles/slurm"), "--slurm-no-account"]
-    # the tables it compares, and the jobs they need (checks, fits, pooling), through SLURM;
-    # the figures, comparison, verification, 2D and network jobs were run by the local run
     tables = ("parameters.parquet", "fits.parquet", "flow.parquet", "recovery.parquet")
+    for name in tables:
+        (tmp_path / "results" / name).unlink()
     targets = [f"results/{name}" for name in tables]
     proc = _run(tmp_path, *profile, "--slurm-init-seconds-before-status-checks", "2", *targets)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]

@@ -140,13 +140,15 @@ def stiff_table(repeats: int = 3, rheologies: tuple[str, ...] = RHEOLOGIES) -> p
 def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool) -> pd.DataFrame:
     rows = []
     for case in cases:
-        try:
-            ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=1e-8), repeats=1)
-        except TruncationError:
-            if maxwell:
-                raise
-            # no elastic part summed in closed form (l_p << h): 1e-6 within 2^18 modes
-            ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=1e-6), repeats=1)
+        # the other rheologies have no elastic part summed in closed form: with l_p << h
+        # they reach only 5e-8 (Kelvin-Voigt) to 3e-7 (Burgers) within 2^18 modes, so they
+        # take the result of every mode (strict=False: one pass of the series, where a
+        # failed pass at 1e-8 and a second at 1e-6 cost 1.5-2x as much) and must reach 1e-6
+        ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=1e-8, strict=maxwell), repeats=1)
+        if ref is not None and ref.info["estimated_error"] > 1e-6:
+            msg = (f"exact solver ({case.name}): {ref.info['modes']} modes reach only "
+                   f"{ref.info['estimated_error']:.2e}, short of 1e-6")  # fmt: skip
+            raise TruncationError(msg)
         if ref is None:
             rows.append(
                 dict(
