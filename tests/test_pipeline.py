@@ -156,8 +156,10 @@ def test_the_rheology_comparison_and_its_control(tiny_run):
     # the control's own model has Wald intervals (comparison.intervals), the Maxwell rows the
     # profiles of its fit; every interval holds its estimate
     fitted = kv[kv.interval != ""]
-    assert set(fitted.interval) == {"wald", "profile"}
-    assert set(fitted[fitted.model == "maxwell"].interval) == {"profile"}
+    assert set(fitted[fitted.model != "maxwell"].interval) == {"wald"}
+    # the Maxwell fit's profiled quantities; its scale-fixed moduli from their covariance
+    mx = fitted[fitted.model == "maxwell"].set_index("parameter").interval
+    assert mx.tau_s == "profile" and mx.E_Pa == "wald"
     assert ((fitted.ci_low <= fitted.value) & (fitted.value <= fitted.ci_high)).all()
     assert own.interval == "wald" and own.ci_low < own.value < own.ci_high
     assert params[(params.cell_id == "3T3_k01") & (params.model == "maxwell")].truth.notna().any()
@@ -341,12 +343,14 @@ def test_a_run_killed_in_a_fit_resumes_to_the_same_results(tiny_run, tmp_path):
     time.sleep(1.0)
     os.killpg(proc.pid, signal.SIGKILL)  # snakemake and its jobs, mid-fit
     proc.wait()
+    assert not (tmp_path / "results/fits/3T3_k01.parquet").exists()  # killed before its end
     assert not (tmp_path / "results/parameters.parquet").exists()
     unlock = subprocess.run(cmd + ["--unlock"], capture_output=True, text=True)  # killed: locked
     assert unlock.returncode == 0, unlock.stderr[-3000:]
     done = subprocess.run(cmd + ["--rerun-incomplete", *target], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-3000:]
-    assert "3T3_k01" in done.stdout + done.stderr  # the killed fit was run again
+    log = done.stdout + done.stderr
+    assert "rule fit:" in log and "wildcards: cell=3T3_k01" in log  # the killed fit, again
     a = pd.read_parquet(tiny_run / "results/parameters.parquet")
     b = pd.read_parquet(tmp_path / "results/parameters.parquet")
     pd.testing.assert_frame_equal(a, b)

@@ -72,9 +72,9 @@ def test_backflow_ratio_counts_what_comes_back():
     assert math.isnan(backflow_ratio(still, 100.0, 200.0, 300.0))
 
 
-def _cell(rheology, rng, noise=0.05, **moduli):
+def _cell(rheology, rng, noise=0.05, history=np.inf, **moduli):
     bar = make_bar(rheology, "glass", gamma_Pa_s_per_um2=3e4, L_um=25.0, l0_um=2.5, **moduli)
-    prot = StressProtocol(500.0, (Pulse(600.0, 1500.0, 5000.0, 60.0, 120.0),), np.inf)
+    prot = StressProtocol(500.0, (Pulse(600.0, 1500.0, 5000.0, 60.0, 120.0),), history)
     X = np.array([-18.0, -9.0, -4.0, 4.5, 10.0, 17.0])
     t = np.linspace(0.0, 2700.0, 12)
     u = simulate(bar, prot, Request(t_s=t, x_um=X), "exact", SolverOptions(tol=1e-9))
@@ -112,9 +112,8 @@ def test_a_kelvin_voigt_cell_is_told_from_maxwell_and_elastic():
     assert list(params.model.unique()) == list(models)
     assert "tau_s" not in set(params[params.model == "elastic"].parameter)  # no viscosity
     maxwell = params[params.model == "maxwell"]
-    pd.testing.assert_frame_equal(
-        maxwell.drop(columns=["model", "interval"]).reset_index(drop=True), mx.parameters
-    )
+    pd.testing.assert_frame_equal(maxwell.drop(columns="model").reset_index(drop=True),
+                                  mx.parameters)  # fmt: skip
     assert set(maxwell.interval) == {""}  # not profiled here (profiles=False)
     kv = params[params.model == "kelvin_voigt"]
     assert set(kv.interval) == {"wald", ""} and set(t.interval) == {"none", "wald"}
@@ -282,3 +281,23 @@ def test_wald_and_profile_intervals_of_a_kelvin_voigt_cell_cover_its_truth():
         width = math.log10(prof.ci_high[name] / prof.ci_low[name])
         for side in ("ci_low", "ci_high"):
             assert abs(math.log10(wald[side][name] / prof[side][name])) < 0.3 * width, name
+
+
+@pytest.mark.slow
+def test_profiles_of_a_stress_over_another_hold_both():
+    """From rest (history 0) a solid shows its background stress; under the scale choice
+    sigma_act = 5 kPa the reported sigma_out_Pa is 5 kPa x (sigma_out/gamma)/(sigma_act/gamma),
+    two linear coordinates. Its profile holds both (the other one is not solved inside, which
+    would profile another quantity and close the interval within one step), so it agrees
+    with the Wald interval, and both cover the truth (500 Pa)."""
+    rec = _cell("kelvin_voigt", np.random.default_rng(8), noise=0.05, history=0.0,
+                E_Pa=2300.0, eta_Pa_s=2e6)  # fmt: skip
+    opts = FitOptions(n_starts=1, profiles=False)
+    out = {}
+    for method in ("wald", "profile"):
+        fit = fit_rheology(rec, TABLE, "kelvin_voigt", opts, intervals=method)
+        out[method] = model_parameters(rec, fit, opts).set_index("parameter").loc["sigma_out_Pa"]
+    for method, row in out.items():
+        assert row.ci_low < 500.0 < row.ci_high, (method, row)
+    widths = {m: math.log10(r.ci_high / r.ci_low) for m, r in out.items()}
+    assert 0.5 < widths["profile"] / widths["wald"] < 2.0, widths

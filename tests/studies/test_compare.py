@@ -54,7 +54,8 @@ def test_model_parameters_take_the_truth_of_their_own_model_only():
         dict(cell_id=["k", "k", "a", "a"], condition=["kv_control", "kv_control", "3T3", "3T3"],
              scene="kymograph", model=["kelvin_voigt", "maxwell", "kelvin_voigt", "maxwell"],
              parameter="tau_s", kind="combination", value=[610.0, 1e9, 500.0, 2900.0],
-             ci_low=[450.0, 1e8, 400.0, 2000.0], ci_high=[800.0, 1e10, 700.0, 4000.0])
+             ci_low=[450.0, 1e8, 400.0, 2000.0], ci_high=[800.0, 1e10, 700.0, 4000.0],
+             interval=["wald", "profile", "wald", "profile"])
     )  # fmt: skip
     out = pool_model_parameters([rows], TRUTH, {}).set_index(["cell_id", "model"])
     assert out.truth[("k", "kelvin_voigt")] == 600.0 and out.truth[("a", "maxwell")] == 3000.0
@@ -66,7 +67,7 @@ def test_model_parameters_take_the_truth_of_their_own_model_only():
     # |610 - 600| / 600, and its interval 450-800 s covers the truth
     assert "| kymograph | kelvin_voigt | tau_s | 1 | 1.7% | 1 of 1 |" in text
     # without intervals (comparison.intervals: none) the coverage is not claimed
-    bare = out.reset_index().assign(ci_low=np.nan, ci_high=np.nan)
+    bare = out.reset_index().assign(ci_low=np.nan, ci_high=np.nan, interval="")
     text = comparison_markdown(pooled_verdict(_table()), confusion(_table(), TRUTH), bare)
     assert "| kymograph | kelvin_voigt | tau_s | 1 | 1.7% | – |" in text
 

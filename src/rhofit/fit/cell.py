@@ -687,7 +687,10 @@ def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options, thre
     Every reported combination is linear in the log coordinates. One coordinate with a
     non-zero weight (a linear one if there is one, solved for inside the objective; else
     the non-linear one of largest weight) is eliminated, c is stepped, and the other
-    non-linear coordinates are re-optimised.
+    non-linear coordinates are re-optimised, with the other linear coordinates of non-zero
+    weight (a stress over another, as sigma_out_Pa under the scale choice sigma_act):
+    those are held at the solver's values rather than solved inside, so that c stays the
+    profiled value. The linear coordinates without weight are solved inside.
     """
     nl, lin = list(obj.nl_pos), list(obj.lin_pos)
     names = obj.coords.names
@@ -696,15 +699,17 @@ def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options, thre
     bounds = (float(np.sum(np.minimum(a * lo, a * hi))), float(np.sum(np.maximum(a * lo, a * hi))))
     used_lin = [j for j in lin if abs(a[j]) > 1e-9]
     if used_lin:  # pivot on the linear coordinate: hold it at the value that gives c
-        k = used_lin[0]
+        k, held = used_lin[0], used_lin[1:]
         pivot_name = names[k]
+        o_idx = nl + held
+        w = a[o_idx]
 
         def res_of(c, o):
-            rest = float(sum(a[j] * o[nl.index(j)] for j in nl if abs(a[j]) > 1e-9))
-            return obj.evaluate(o, fixed={pivot_name: 10.0 ** ((c - rest) / a[k])}).residuals
+            fixed = {names[j]: 10.0 ** o[len(nl) + i] for i, j in enumerate(held)}
+            fixed[pivot_name] = 10.0 ** ((c - float(w @ o)) / a[k])
+            return obj.evaluate(o[: len(nl)], fixed=fixed).residuals
 
-        o_idx = nl
-        start = theta[nl]
+        start = theta[o_idx]
     else:
         k = max(nl, key=lambda j: abs(a[j]))
         others = [j for j in nl if j != k]
@@ -758,7 +763,9 @@ def _rows(record, obj, theta, prof: _Profiles, scene_specs):
     coords = obj.coords
     rows = []
 
-    def add(name, kind, value, lo_, hi_, ident):
+    def add(name, kind, value, lo_, hi_, ident, interval="profile"):
+        if ident in ("fixed", "not_profiled"):
+            interval = ""  # no interval: the value itself, or open
         rows.append(
             dict(
                 cell_id=cell.cell_id,
@@ -771,6 +778,7 @@ def _rows(record, obj, theta, prof: _Profiles, scene_specs):
                 ci_high=float(hi_),
                 identifiability=ident,
                 unit=unit_of(name),
+                interval=interval,
             )
         )
 
@@ -799,9 +807,11 @@ def _rows(record, obj, theta, prof: _Profiles, scene_specs):
         elif pid in profiles:
             p = profiles[pid]
             add(pid, "parameter", value, 10.0 ** p.ci[0], 10.0 ** p.ci[1], p.identifiability)
+        elif not np.all(np.isfinite(cov)):  # no covariance: profiles off or out of time
+            add(pid, "parameter", value, 0.0, math.inf, "not_profiled")
         elif pid in structural:
             lo_, hi_ = wald(pid)
-            add(pid, "parameter", value, lo_, hi_, "structurally_non_identifiable")
+            add(pid, "parameter", value, lo_, hi_, "structurally_non_identifiable", "wald")
         else:  # identified through combinations that are not coordinates (e.g. BM mode)
             lo_, hi_ = wald(pid)
             add(
@@ -811,6 +821,7 @@ def _rows(record, obj, theta, prof: _Profiles, scene_specs):
                 lo_,
                 hi_,
                 "identifiable" if np.isfinite(hi_) else "practically_non_identifiable",
+                "wald",
             )
     for name in NUISANCE_IDS[cell.scene]:
         if name in nuisance:

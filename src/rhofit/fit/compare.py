@@ -33,13 +33,13 @@ viscosities scale by k and the stresses by √k (with the springs' stiffness kN 
 fixed at the config's scale value, kN is that of the Maxwell fit (:math:`cE/l_p^2`) for every
 model, and the rest are fitted in log10.
 
-**Intervals.** The Maxwell rows keep the profile intervals of :mod:`rhofit.fit.cell`. The
+**Intervals.** The Maxwell rows keep the intervals of :mod:`rhofit.fit.cell`. The
 other models' parameters (:func:`model_parameters`, under the config's scale choice like the
 Maxwell fit's, with the same scale-free combinations) get intervals at the same level and
 threshold by ``comparison.intervals`` (:func:`_intervals`): ``wald`` (default; from the
 Gauss–Newton Hessian of the coordinates, 2 evaluations per coordinate), ``profile`` (the
-Maxwell fit's profiles: exact where the log-likelihood is far from quadratic, several times
-the cost of the fit) or ``none`` (estimates only, ``not_profiled``).
+Maxwell fit's profiles: exact where the log-likelihood is far from quadratic, about the
+cost of the fit again) or ``none`` (estimates only, ``not_profiled``).
 """
 
 from __future__ import annotations
@@ -379,9 +379,11 @@ def fit_rheology(
     if progress:
         progress(f"{rheology}: {intervals} intervals")
     try:
-        fit.intervals = _intervals(obj, record, rheology, coords, ev, lo, hi, options,
-                                   intervals, unseen)  # fmt: skip
+        fit.intervals, better = _intervals(obj, record, rheology, coords, ev, lo, hi, options,
+                                           intervals, unseen)  # fmt: skip
         fit.interval = intervals
+        if better < -0.05:  # as the Maxwell fit: the optimum (and loglik) is not the best
+            fit.status = f"{status}; a profile found a better optimum (delta f = {better:.3g})"
     except FitTimeLimit as exc:
         fit.status = f"{status}; time_limit (intervals: {exc})"
     fit.nfev_intervals = raw.nevals - fit.nfev
@@ -534,18 +536,19 @@ def _wald(name, a, c0, w, V, z, lo, hi, max_ratio) -> Profile:
     return prof
 
 
-def _intervals(obj, record, model, coords, ev, lo, hi, options, method, unseen) -> dict:
-    """Intervals of every fitted quantity of :func:`model_parameters` (log10, and its
-    identifiability), at the level and threshold of the Maxwell fit's profiles
-    (:func:`~rhofit.fit.profiles.interval_threshold`).
+def _intervals(obj, record, model, coords, ev, lo, hi, options, method, unseen):
+    """Intervals of every fitted quantity of :func:`model_parameters` (name -> log10 low,
+    log10 high, identifiability), at the level and threshold of the Maxwell fit's profiles
+    (:func:`~rhofit.fit.profiles.interval_threshold`), and the lowest f - f_best a profile
+    met (< 0: a better optimum than the fit's; 0 for Wald).
 
     Every reported quantity is a power law of the parameters, so linear in the log
     coordinates: log10 c = a . theta + const, a by differences of :func:`parameter_rows` (no
     solve). ``wald``
     (:func:`_wald`): from the Gauss–Newton Hessian of the coordinates (2 evaluations per
     coordinate); ``profile``: profiled as the Maxwell fit's quantities
-    (:func:`~rhofit.fit.cell._profile_combination`; a coordinate on its bound opens that
-    side). Both open the side of a coordinate that ends on its bound.
+    (:func:`~rhofit.fit.cell._profile_combination`). Both open the side of a quantity that
+    a coordinate on its bound stops (:func:`~rhofit.fit.cell._open_at_bounds`).
     """
     theta = ev.theta
     n_par = len(coords.names) + obj.n_nuisance
@@ -571,24 +574,25 @@ def _intervals(obj, record, model, coords, ev, lo, hi, options, method, unseen) 
     w, V = np.linalg.eigh(H)
     cov = 2.0 * np.linalg.pinv(H)
     at_lo, at_hi = _at_bounds(theta, lo, hi, options.bound_margin)
-    out = {}
+    out, better = {}, 0.0
     for i, name in enumerate(names):
         a = G[i]
         if not np.any(a):
             continue  # moves with no coordinate (cannot happen for a fitted quantity)
         if method == "profile":
             prof = _profile_combination(obj, a, name, theta, ev.f, lo, hi, cov, options, thr)
-            if np.count_nonzero(a) == 1:  # as the Maxwell fit's (its combinations keep theirs)
-                _open_at_bounds(prof, a, at_lo, at_hi)
+            better = min(better, prof.better)
         else:
             prof = _wald(name, a, float(a @ theta), w, V, math.sqrt(thr), lo, hi,
                          options.identifiable_max_ratio)  # fmt: skip
-            _open_at_bounds(prof, a, at_lo, at_hi)
+        # a quantity of a coordinate on its bound (under the scale choice a modulus is its
+        # coordinate over sigma_act's) is no interior estimate: open on that side
+        _open_at_bounds(prof, a, at_lo, at_hi)
         # log10 of the quantity is a . theta up to a constant (the scale choice's units)
         offset = float(c0[i] - a @ theta)
         out[name] = (float(prof.ci[0]) + offset, float(prof.ci[1]) + offset,
                      prof.identifiability)  # fmt: skip
-    return out
+    return out, better
 
 
 def comparison_table(fits: list[dict]) -> pd.DataFrame:
@@ -691,7 +695,7 @@ def compare_cell(
     the nested pairs, every model's fitted curves with the data (a ``model`` column,
     ``data`` for the record's own table) and every model's parameters
     (:func:`model_parameters`, with ``intervals`` intervals; the Maxwell rows are
-    ``maxwell_parameters`` with their profile intervals, ``interval`` ``profile``).
+    ``maxwell_parameters`` with their intervals and ``interval`` column).
     """
     ident = {"cell_id": record.cell_id, "condition": record.condition, "scene": record.scene}
     rows, curves, optima, params = [], [], {}, []
@@ -724,9 +728,7 @@ def compare_cell(
     table = comparison_table(rows)
     lr = likelihood_ratios(table, cell_history(record, options)).assign(**ident)
     if maxwell_parameters is not None and "maxwell" in models:
-        m = maxwell_parameters.assign(model="maxwell")
-        none = m.identifiability.isin(["fixed", "not_profiled", "unseen"])
-        params.insert(0, m.assign(interval=np.where(~none & options.profiles, "profile", "")))
+        params.insert(0, maxwell_parameters.assign(model="maxwell"))
     order = {m: i for i, m in enumerate(RHEOLOGIES)}
     parameters = pd.concat(params, ignore_index=True) if params else pd.DataFrame()
     if len(parameters):

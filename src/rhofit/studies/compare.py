@@ -101,7 +101,7 @@ def comparison_markdown(pooled: pd.DataFrame, conf: pd.DataFrame, parameters: pd
                       "|---|---|---|---|---|---|"]  # fmt: skip
             own = own.assign(
                 err=(own.value - own.truth).abs() / own.truth.abs(),
-                has=own.ci_low.notna() & own.ci_high.notna(),
+                has=own.interval.fillna("").ne("") if "interval" in own else False,
                 covers=(own.ci_low <= own.truth) & (own.truth <= own.ci_high),
             )
             for (scene, model, q), g in own.groupby(["scene", "model", "parameter"]):

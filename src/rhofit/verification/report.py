@@ -145,7 +145,7 @@ def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool) -> pd.DataFra
         # take the result of every mode (strict=False: one pass of the series, where a
         # failed pass at 1e-8 and a second at 1e-6 cost 1.5-2x as much) and must reach 1e-6
         ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=1e-8, strict=maxwell), repeats=1)
-        if ref is not None and ref.info["estimated_error"] > 1e-6:
+        if ref is not None and not ref.info["estimated_error"] <= 1e-6:  # (NaN too)
             msg = (f"exact solver ({case.name}): {ref.info['modes']} modes reach only "
                    f"{ref.info['estimated_error']:.2e}, short of 1e-6")  # fmt: skip
             raise TruncationError(msg)
