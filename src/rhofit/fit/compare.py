@@ -544,9 +544,8 @@ def _intervals(obj, record, model, coords, ev, lo, hi, options, method, unseen):
 
     Every reported quantity is a power law of the parameters, so linear in the log
     coordinates: log10 c = a . theta + const, a by differences of :func:`parameter_rows` (no
-    solve). ``wald``
-    (:func:`_wald`): from the Gauss–Newton Hessian of the coordinates (2 evaluations per
-    coordinate); ``profile``: profiled as the Maxwell fit's quantities
+    solve). ``wald`` (:func:`_wald`): from the Gauss–Newton Hessian of the coordinates (2
+    evaluations per coordinate); ``profile``: profiled as the Maxwell fit's quantities
     (:func:`~rhofit.fit.cell._profile_combination`). Both open the side of a quantity that
     a coordinate on its bound stops (:func:`~rhofit.fit.cell._open_at_bounds`).
     """
