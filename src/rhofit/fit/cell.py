@@ -681,6 +681,11 @@ def _physical_bounds_hit(phys: dict, pspecs: dict, margin: float) -> dict[str, s
     return hit
 
 
+def combination_range(a: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[float, float]:
+    """The range of c = a . theta over the coordinates' box [lo, hi]."""
+    return float(np.sum(np.minimum(a * lo, a * hi))), float(np.sum(np.maximum(a * lo, a * hi)))
+
+
 def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options, threshold):
     """Profile of c = a . theta (log10 of a coordinate or of a combination of them).
 
@@ -696,7 +701,7 @@ def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options, thre
     names = obj.coords.names
     a = np.asarray(a, dtype=float)
     c0 = float(a @ theta)
-    bounds = (float(np.sum(np.minimum(a * lo, a * hi))), float(np.sum(np.maximum(a * lo, a * hi))))
+    bounds = combination_range(a, lo, hi)
     used_lin = [j for j in lin if abs(a[j]) > 1e-9]
     if used_lin:  # pivot on the linear coordinate: hold it at the value that gives c
         k, held = used_lin[0], used_lin[1:]

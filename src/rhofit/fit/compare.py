@@ -61,6 +61,7 @@ from rhofit.fit.cell import (
     _profile_combination,
     _refit_ar1,
     cell_history,
+    combination_range,
     coordinate_hessian,
 )
 from rhofit.fit.coords import (
@@ -525,8 +526,7 @@ def _wald(name, a, c0, w, V, z, lo, hi, max_ratio) -> Profile:
         half = math.inf
     else:
         half = z * math.sqrt(float(np.sum(2.0 * b[~null] ** 2 / w[~null])))
-    c_lo = float(np.sum(np.minimum(a * lo, a * hi)))
-    c_hi = float(np.sum(np.maximum(a * lo, a * hi)))
+    c_lo, c_hi = combination_range(a, lo, hi)
     low, high = c0 - half, c0 + half
     closed = (bool(low > c_lo), bool(high < c_hi))
     prof = Profile(name, [c0], [0.0])
@@ -570,8 +570,10 @@ def _intervals(obj, record, model, coords, ev, lo, hi, options, method, unseen):
         G[:, j] = (np.log10([v[k] for k in names]) - c0) / h
     G[np.abs(G) < 1e-6] = 0.0  # exact power laws: what is left is rounding
     H = coordinate_hessian(obj, theta, lo, hi)
-    w, V = np.linalg.eigh(H)
-    cov = 2.0 * np.linalg.pinv(H)
+    if method == "profile":  # the covariance sets the walks' first steps and warm starts
+        cov = 2.0 * np.linalg.pinv(H)
+    else:
+        w, V = np.linalg.eigh(H)
     at_lo, at_hi = _at_bounds(theta, lo, hi, options.bound_margin)
     out, better = {}, 0.0
     for i, name in enumerate(names):
