@@ -32,6 +32,7 @@ from rhofit.io.parameter_table import read_parameter_table
 from rhofit.models.protocol import Pulse, StressProtocol
 from rhofit.models.rheology import make_bar
 from rhofit.solvers import Request, SolverOptions, simulate
+from rhofit.studies.synth import ar1_errors
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ("elastic", "kelvin_voigt", "sls", "maxwell")
@@ -54,9 +55,10 @@ def draw_cell(
 
 def draw_cell_and_truth(
     rheology: str, i: int, seed: int, record_s: float = 2700.0, points: int = 13,
-    history_s: float = math.inf,
+    history_s: float = math.inf, rho: float = 0.0,
 ) -> tuple[CellRecord, dict]:  # fmt: skip
-    """:func:`draw_cell` and the physical parameters it was drawn with."""
+    """:func:`draw_cell` and the physical parameters it was drawn with; ``rho``: the AR(1)
+    correlation of the marking errors along each path (0: independent, the same draws)."""
     rng = np.random.default_rng([seed, MODELS.index(rheology), i])
     moduli = {k: v * 10 ** rng.normal(0, 0.15) for k, v in TRUTH[rheology].items()}
     L = float(np.round(rng.uniform(20.0, 30.0), 1))
@@ -70,7 +72,7 @@ def draw_cell_and_truth(
     u = simulate(bar, prot, Request(t_s=t, x_um=X), "exact", SolverOptions(tol=1e-9))
     rows = [
         pd.DataFrame({"path_id": f"p{j:02d}", "t_s": t,
-                      "x_um": X[j] + u.displacement_um[:, j] + rng.normal(0, 0.1, t.size)})
+                      "x_um": X[j] + u.displacement_um[:, j] + ar1_errors(rng, t.size, 0.1, rho)})
         for j in range(X.size)
     ]  # fmt: skip
     table = pd.concat(rows, ignore_index=True)

@@ -3,12 +3,13 @@
 Run by hand (not a test):  python bench/bench_model_intervals.py [--cells 12] [--jobs 2]
 Synthetic kymograph cells are drawn from a rheology with the seed's design
 (:func:`bench_model_confusion.draw_cell_and_truth`: 10 paths x 13 marks over 2700 s, marking
-errors 0.1 um, parameters scattered by 0.15 decades around the seed's 3T3 values) and fitted
-with that same rheology (rhofit.fit.compare.fit_rheology, the config's fit options), once
-with each interval method of ``comparison.intervals``. Prints, per method and reported
-quantity, the share of the cells whose interval covers the truth (the truth under the scale
-choice, computed by the same code as the table), the median width (decades) and the share
-classified identifiable; and the cost of the intervals (evaluations and seconds per cell).
+errors 0.1 um, AR(1) along a path with ``--rho``, parameters scattered by 0.15 decades
+around the seed's 3T3 values) and fitted with that same rheology
+(rhofit.fit.compare.fit_rheology, the config's fit options), once with each interval method
+of ``comparison.intervals``. Prints, per method and reported quantity, the share of the
+cells whose interval covers the truth (the truth under the scale choice, computed by the
+same code as the table), the median width (decades) and the share classified identifiable;
+and the cost of the intervals (evaluations and seconds per cell).
 """
 
 from __future__ import annotations
@@ -32,11 +33,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def one(args) -> pd.DataFrame:
-    rheology, i, seed, methods = args
+    rheology, i, seed, methods, rho = args
     specs = read_parameter_table(ROOT / "config" / "parameters.tsv")
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["fit"]
     opts = fit_options(cfg)
-    rec, truth = draw_cell_and_truth(rheology, i, seed)
+    rec, truth = draw_cell_and_truth(rheology, i, seed, rho=rho)
     out = []
     for method in methods:
         t0 = time.perf_counter()
@@ -59,10 +60,12 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--model", default="kelvin_voigt", help="the rheology drawn and fitted")
     ap.add_argument("--methods", default="wald,profile")
+    ap.add_argument("--rho", type=float, default=0.0,
+                    help="AR(1) correlation of the marking errors along a path")  # fmt: skip
     ap.add_argument("--out", type=Path, default=None, help="parquet of every row")
     args = ap.parse_args()
     methods = tuple(args.methods.split(","))
-    tasks = [(args.model, i, args.seed, methods) for i in range(args.cells)]
+    tasks = [(args.model, i, args.seed, methods, args.rho) for i in range(args.cells)]
     df = run_cells(one, tasks, args.jobs, args.out)
     rows = df[df.interval != ""].copy()
     rows["covers"] = (rows.ci_low <= rows.truth) & (rows.truth <= rows.ci_high)
@@ -73,7 +76,7 @@ def main() -> None:
         median_width=("width", "median"), identifiable=("identifiable", "mean"),
     )  # fmt: skip
     pd.set_option("display.width", 200)
-    print(f"{args.model}: {args.cells} cells, seed {args.seed}")
+    print(f"{args.model}: {args.cells} cells, seed {args.seed}, marking rho {args.rho}")
     print(summary.round(2).unstack("method").to_string())
     cost = df.drop_duplicates(["cell_id", "method"]).groupby("method")[
         ["seconds", "nfev", "nfev_intervals"]].median()  # fmt: skip
