@@ -121,7 +121,8 @@ def outside_rms(x_net: np.ndarray, x_cont: np.ndarray, X_um: np.ndarray, l0_um: 
 class DipoleFit:
     """The fitted dipole: ``scale`` times the mapping's F0 = σ_act A_f (``F0_pN``, per
     link at the plateau), the RMS it leaves outside the region (µm) and the network runs
-    the fit took."""
+    the fit took; ``best``: the (network, run) at ``scale`` with its vertices recorded, so
+    that its kymograph is not run again."""
 
     scale: float
     F0_pN: float
@@ -129,6 +130,7 @@ class DipoleFit:
     rms_um: float
     n_runs: int
     converged: bool
+    best: tuple | None = dataclasses.field(default=None, compare=False, repr=False)
 
 
 def _network_paths(bar, protocol, X_um, t_end_s, width_um, spacing_um, background_E,
@@ -190,15 +192,17 @@ def fit_dipole(
     the continuum's (Fig. 4h) with E_c, η_c, γ_c of the continuum fit and gives no F0.
     Each evaluation is one network run (~10 s for a 50 × 20 µm cell at 1 µm).
     """
-    runs = []
+    runs, best = [], {}
 
     def rms(s: float) -> float:
-        _, run = _network_paths(
+        net, run = _network_paths(
             bar, scaled(protocol, s), X_um, t_end_s, width_um, spacing_um, background_E,
-            background_eta, record_every_s, links, remeshing, record_vertices=False,
+            background_eta, record_every_s, links, remeshing,
         )  # fmt: skip
         x = run.tracers.pivot(index="t_s", columns="tracer", values="x_um").to_numpy()
         r = outside_rms(x, x_cont, X_um, bar.l0_um)
+        if not runs or r < min(rr for _, rr in runs):
+            best["run"] = (net, run)
         runs.append((s, r))
         return r
 
@@ -206,7 +210,7 @@ def fit_dipole(
     s_best, r_best = min(runs, key=lambda sr: sr[1])
     F0 = mapping_dipole(bar, protocol, width_um, spacing_um, links)
     return DipoleFit(float(s_best), float(s_best * F0), float(F0), float(r_best), len(runs),
-                     bool(res.success))  # fmt: skip
+                     bool(res.success), best["run"])  # fmt: skip
 
 
 def fibre_kymograph(
@@ -260,10 +264,13 @@ def fibre_kymograph(
         if kind in remeshing_off:
             cases.append((f"network ({kind}, remeshing off)", False))
         for source, remeshing in cases:
-            net, run = _network_paths(
-                bar, scaled(active, scale), X_um, t_end_s, *geometry, kind, remeshing,
-                record_vertices=remeshing,
-            )  # fmt: skip
+            if remeshing and fit is not None:  # the fit's best run is this one
+                net, run = fit.best
+            else:
+                net, run = _network_paths(
+                    bar, scaled(active, scale), X_um, t_end_s, *geometry, kind, remeshing,
+                    record_vertices=remeshing,
+                )  # fmt: skip
             tr = run.tracers
             frames.append(pd.DataFrame({"source": source, "path": tr.tracer, "X_um": tr.X_um,
                                         "t_s": tr.t_s, "x_um": tr.x_um}))  # fmt: skip

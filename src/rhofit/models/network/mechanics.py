@@ -345,7 +345,7 @@ class CableNetwork:
         s = self.live_slots() if s is None else s
         p = self.mesh.pos
         if d is None:
-            d = p[self.b[s]] - p[self.a[s]]
+            d = p.take(self.b[s], axis=0) - p.take(self.a[s], axis=0)
         length = np.hypot(d[:, 0], d[:, 1])
         act = self.activation
         fib = self.fibre[s] >= 0
@@ -353,9 +353,8 @@ class CableNetwork:
         if act.material:  # the dipoles the links carry (of the material of the region)
             who = self.wa[s]
         else:  # the share of every link's current segment in the region (eq. 1.17, Eulerian)
-            inside = rectangle_share(
-                p[self.a[s]], p[self.b[s]], act.halfwidth_x_um, act.halfwidth_y_um
-            )
+            a, b = p.take(self.a[s], axis=0), p.take(self.b[s], axis=0)
+            inside = rectangle_share(a, b, act.halfwidth_x_um, act.halfwidth_y_um)
             who = np.where(fib, w, 1.0) * inside
         if not act.background:
             who = who * fib
@@ -375,7 +374,7 @@ class CableNetwork:
         """(slots, unit vectors a->b, lengths, elastic forces, total forces)."""
         s = self.live_slots()
         p = self.mesh.pos
-        d = p[self.b[s]] - p[self.a[s]]
+        d = p.take(self.b[s], axis=0) - p.take(self.a[s], axis=0)
         length = np.hypot(d[:, 0], d[:, 1])
         e = d / length[:, None]
         Fe = self.elastic(self.k[s], length, self.l0[s])

@@ -25,6 +25,7 @@ __all__ = [
     "area2",
     "doubled_areas",
     "triangle_heights",
+    "row_norms",
 ]
 
 
@@ -41,19 +42,33 @@ def area2(o, p, q) -> float:
     return (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0])
 
 
+def _gather(pos: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The corners of every triangle, as three (n, 2) arrays (``take``: fancy indexing of the
+    rows is several times slower, and this runs after every step)."""
+    return tuple(pos.take(T[:, i], axis=0) for i in range(3))
+
+
+def _doubled(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+
+
 def doubled_areas(pos: np.ndarray, T: np.ndarray) -> np.ndarray:
     """:func:`area2` of every triangle (rows of vertex ids) of T, vectorised."""
-    a, b, c = pos[T[:, 0]], pos[T[:, 1]], pos[T[:, 2]]
-    return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    return _doubled(*_gather(pos, T))
+
+
+def row_norms(d: np.ndarray) -> np.ndarray:
+    """Row lengths of an (n, 2) array: ``np.linalg.norm(d, axis=1)``, bit for bit."""
+    return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
 
 
 def triangle_heights(pos: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Smallest height of every triangle of T and the index (0..2) of its longest edge
     (edge i joins corners i and i + 1)."""
-    a, b, c = pos[T[:, 0]], pos[T[:, 1]], pos[T[:, 2]]
-    L = np.linalg.norm(np.stack([b - a, c - b, a - c], axis=1), axis=2)
+    a, b, c = _gather(pos, T)
+    L = np.stack([row_norms(b - a), row_norms(c - b), row_norms(a - c)], axis=1)
     longest = np.argmax(L, axis=1)
-    return np.abs(doubled_areas(pos, T)) / L[np.arange(len(T)), longest], longest
+    return np.abs(_doubled(a, b, c)) / L.max(axis=1), longest
 
 
 class TriMesh:

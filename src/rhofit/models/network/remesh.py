@@ -67,11 +67,12 @@ stays on the line. ``net.refusals`` counts the refusals by reason.
 from __future__ import annotations
 
 import math
+from collections import Counter
 
 import numpy as np
 
 from rhofit.models.network.mechanics import CableNetwork
-from rhofit.models.network.mesh import area2, edge_key, triangle_heights
+from rhofit.models.network.mesh import area2, edge_key, row_norms, triangle_heights
 
 __all__ = ["split_edge", "collapse_edge", "height_collapse", "flip_edge", "remesh"]
 
@@ -439,38 +440,53 @@ def flip_edge(net: CableNetwork, e, threshold_deg: float = FLIP_ANGLE_DEG) -> bo
 
 # --- one pass ---------------------------------------------------------------------------------
 def remesh(net: CableNetwork) -> int:
-    """One pass of splits, collapses, height collapses and flips; the number done."""
+    """One pass of splits, collapses, height collapses and flips; the number done.
+
+    Most passes change nothing, so each stage first finds its candidates with vectorised
+    geometry and calls the (scalar) operation only on them. A flip needs both angles
+    opposite the edge above the threshold, so an edge is tried only if it is a candidate
+    from both of its triangles (up to a margin of 1e-9 in the cosine, so that rounding never
+    drops an edge the operation would flip); after a flip, the geometry has changed and
+    every remaining candidate is tried, as listed.
+    """
     before = sum(v for k, v in net.stats.items() if k != "refused")
     net.passes += 1
     m = net.mesh
     s = net.live_slots()
-    length = np.linalg.norm(m.pos[net.b[s]] - m.pos[net.a[s]], axis=1)
+    length = row_norms(m.pos.take(net.b[s], axis=0) - m.pos.take(net.a[s], axis=0))
     high, low = net.l0_mean * net.S, net.l0_mean / net.S
-    for j in np.argsort(-length)[: int(np.sum(length > high))]:
+    long_ = np.flatnonzero(length > high)
+    for j in long_[np.argsort(-length[long_])]:
         e = (int(net.a[s[j]]), int(net.b[s[j]]))
         if e in net.slot and m.length(e) > high:
             split_edge(net, e)
-    for j in np.argsort(length)[: int(np.sum(length < low))]:
+    short = np.flatnonzero(length < low)
+    for j in short[np.argsort(length[short])]:
         e = (int(net.a[s[j]]), int(net.b[s[j]]))
         if e in net.slot and m.length(e) < low:
             collapse_edge(net, e)
-    ids = np.array(list(m.tris.keys()))
-    if ids.size:
-        h, _ = triangle_heights(m.pos, m.tri_array())
-        for j in np.flatnonzero(h < net.l0_mean / (2 * net.S)):
-            height_collapse(net, int(ids[j]))
+    T = m.tri_array()
+    if T.size:
+        h, _ = triangle_heights(m.pos, T)
+        thin = np.flatnonzero(h < net.l0_mean / (2 * net.S))
+        if thin.size:
+            ids = np.fromiter(m.tris.keys(), dtype=int, count=len(m.tris))
+            for j in thin:
+                height_collapse(net, int(ids[j]))
     T = m.tri_array()
     if T.size:
         P = m.pos
         big = []
+        cmax = math.cos(math.radians(FLIP_ANGLE_DEG)) + 1e-9
         for i in range(3):
-            at, u, v = P[T[:, i]], P[T[:, (i + 1) % 3]], P[T[:, (i + 2) % 3]]
+            at, u, v = (P.take(T[:, (i + k) % 3], axis=0) for k in range(3))
             du, dv = u - at, v - at
-            cosang = np.einsum("ij,ij->i", du, dv) / (
-                np.linalg.norm(du, axis=1) * np.linalg.norm(dv, axis=1)
-            )
-            for j in np.flatnonzero(cosang < math.cos(math.radians(FLIP_ANGLE_DEG))):
+            cosang = (du[:, 0] * dv[:, 0] + du[:, 1] * dv[:, 1]) / (row_norms(du) * row_norms(dv))
+            for j in np.flatnonzero(cosang < cmax):
                 big.append((int(T[j, (i + 1) % 3]), int(T[j, (i + 2) % 3])))
+        seen = Counter(edge_key(*e) for e in big)
+        flipped = False
         for e in big:
-            flip_edge(net, e)
+            if flipped or seen[edge_key(*e)] == 2:
+                flipped = flip_edge(net, e) or flipped
     return sum(v for k, v in net.stats.items() if k != "refused") - before
