@@ -109,7 +109,8 @@ comparison:
 verification:
   # true: a coarse sweep of resolutions (seconds); false: the full sweep of the report (~1 min)
   quick: false
-  # timing repeats per resolution; the report keeps the minimum (the machine is shared)
+  # timing repeats per resolution, within 1 s per resolution; the report keeps the minimum
+  # (the machine is shared)
   repeats: 5
 
 # The seed's 2D half cell (Suppl. Note Fig. 5-6; rule twod_flow): a rectangle 0 < x < Lx,

@@ -26,3 +26,24 @@ def test_quick_report(tmp_path):
     assert implicit.stable.all() and np.all(implicit.error < 0.1)
     text = (out / "summary.md").read_text()
     assert "Stiff cases" in text and "diverged" in text
+
+
+def test_timed_stops_repeating_at_its_budget(monkeypatch):
+    """A solve is repeated ``repeats`` times, but once the solves have taken ``budget_s`` no
+    more (a zero budget still solves once); the solution and the fastest time come back."""
+    from rhofit.verification import bar
+
+    calls = []
+    inner = bar.simulate
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return inner(*args, **kwargs)
+
+    monkeypatch.setattr(bar, "simulate", counted)
+    problem = bar.kymograph_problem()
+    sol, t, msg = bar.timed(problem, "exact", repeats=4)
+    assert len(calls) == 4 and sol is not None and t > 0 and msg == ""
+    calls.clear()
+    sol, t, msg = bar.timed(problem, "exact", repeats=4, budget_s=0.0)
+    assert len(calls) == 1 and sol is not None and t > 0

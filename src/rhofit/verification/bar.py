@@ -15,6 +15,7 @@ energy (substrate); errors are relative to the largest magnitude of the exact ob
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass
 
@@ -249,16 +250,23 @@ def timed(
     solver: str,
     options: SolverOptions | None = None,
     repeats: int = 3,
+    budget_s: float = math.inf,
 ) -> tuple[Solution | None, float, str]:
-    """Solve ``repeats`` times; (solution, minimum wall time in s, failure message or "")."""
+    """Solve up to ``repeats`` times, and no more once the solves have taken ``budget_s``
+    together (at least once; a slow solve is timed fewer times, the machine's noise being a
+    smaller share of it); (solution, minimum wall time in s, failure message or "")."""
     best = np.inf
     sol = None
-    for _ in range(repeats):
+    spent = 0.0
+    for i in range(repeats):
+        if i and spent >= budget_s:
+            break
         t0 = time.perf_counter()
         try:
             with np.errstate(all="ignore"):
                 sol = simulate(problem.bar, problem.protocol, problem.request, solver, options)
         except (NonFiniteSolutionError, FloatingPointError, np.linalg.LinAlgError) as exc:
             return None, time.perf_counter() - t0, str(exc)
-        best = min(best, time.perf_counter() - t0)
+        took = time.perf_counter() - t0
+        best, spent = min(best, took), spent + took
     return sol, best, ""

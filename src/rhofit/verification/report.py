@@ -43,6 +43,9 @@ __all__ = ["build_report", "work_precision", "stiff_table", "stability_table"]
 
 FE_SOLVERS = ("fe-bdf1", "fe-bdf2", "seed")
 FIXED = SolverOptions(n_elements=100, dt_s=10.0)
+#: a solution is timed ``repeats`` times (the minimum is kept), but no more once its
+#: solves have taken this long (s): the slow ones are timed once or twice
+TIMING_BUDGET_S = 1.0
 #: quoted from the foundation issue (legacy dolfin 2019.2, BDF1, glass), not measured here
 FENICS = [
     ("kymograph", "FEniCS, re-assembled each step", 1e-3, 4.9),
@@ -72,7 +75,7 @@ def work_precision(quick: bool = False, repeats: int = 5) -> pd.DataFrame:
     for problem in (kymograph_problem(), strain_energy_problem()):
         ref = _reference(problem)
         for tol in tols:
-            sol, t, _ = timed(problem, "exact", SolverOptions(tol=tol), repeats)
+            sol, t, _ = timed(problem, "exact", SolverOptions(tol=tol), repeats, TIMING_BUDGET_S)
             rows.append(
                 dict(
                     problem=problem.name,
@@ -87,9 +90,7 @@ def work_precision(quick: bool = False, repeats: int = 5) -> pd.DataFrame:
             )
         for solver, n, dt in itertools.product(FE_SOLVERS, ns, dts):
             opts = SolverOptions(n_elements=n, dt_s=dt, grade=False)
-            sol, t, msg = timed(problem, solver, opts, repeats=1)
-            if sol is not None and t < 0.5 and repeats > 1:
-                sol, t, msg = timed(problem, solver, opts, repeats)
+            sol, t, msg = timed(problem, solver, opts, repeats, budget_s=TIMING_BUDGET_S)
             err = relative_error(problem, sol, ref) if sol is not None else np.nan
             rows.append(
                 dict(
@@ -141,10 +142,12 @@ def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool) -> pd.DataFra
     rows = []
     for case in cases:
         # the other rheologies have no elastic part summed in closed form: with l_p << h
-        # they reach only 5e-8 (Kelvin-Voigt) to 3e-7 (Burgers) within 2^18 modes, so they
-        # take the result of every mode (strict=False: one pass of the series, where a
-        # failed pass at 1e-8 and a second at 1e-6 cost 1.5-2x as much) and must reach 1e-6
-        ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=1e-8, strict=maxwell), repeats=1)
+        # they reach only 5e-8 (Kelvin-Voigt) to 3e-7 (Burgers) within 2^18 modes. Their row
+        # is the exact solver's alone (no other solver is compared with it), so they ask for
+        # what is checked, 1e-6, in one pass (strict=False; a failed pass at 1e-8 and a
+        # second at 1e-6 cost 1.5-2x as much, and 1e-8 without strict every one of 2^18)
+        tol = 1e-8 if maxwell else 1e-6
+        ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=tol, strict=maxwell), repeats=1)
         if ref is not None and not ref.info["estimated_error"] <= 1e-6:  # (NaN too)
             msg = (f"exact solver ({case.name}): {ref.info['modes']} modes reach only "
                    f"{ref.info['estimated_error']:.2e}, short of 1e-6")  # fmt: skip
@@ -155,7 +158,7 @@ def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool) -> pd.DataFra
                     case=case.name,
                     note=case.note,
                     solver="exact",
-                    resolution="tol 1e-8",
+                    resolution=f"tol {tol:.0e}",
                     bounded=False,
                     oscillates=False,
                     error=np.nan,
@@ -180,7 +183,7 @@ def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool) -> pd.DataFra
         scale = np.max(np.abs(observable(case, ref)))
         for solver in FE_SOLVERS if maxwell else ():
             for label, opts in (("default", None), ("fixed", FIXED)):
-                sol, t, msg = timed(case, solver, opts, repeats)
+                sol, t, msg = timed(case, solver, opts, repeats, TIMING_BUDGET_S)
                 if sol is None:
                     rows.append(
                         dict(
