@@ -17,7 +17,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
@@ -36,9 +38,16 @@ __all__ = [
     "observable",
     "relative_error",
     "timed",
+    "fastest",
+    "TIMING_BUDGET_S",
 ]
 
 #: 3T3 glass fit of the seed (E_c, eta_c, gamma_c with gamma in Pa s/um^2, see docs/model.md)
+T = TypeVar("T")
+#: a solution is timed ``repeats`` times (the minimum is kept), but no more once its
+#: solves have taken this long (s): the slow ones are timed once or twice
+TIMING_BUDGET_S = 1.0
+
 SEED_GLASS = dict(E_Pa=2300.0, eta_Pa_s=6.8e6, gamma_Pa_s_per_um2=3e4)
 #: strain-energy fit: Maxwell time of 5454 s (seed, Suppl. Note Table 2), l_p = 13.6 um
 SEED_SUBSTRATE = dict(E_Pa=2300.0, eta_Pa_s=2300.0 * 5454.0, lp_um=13.6)
@@ -245,6 +254,21 @@ def relative_error(problem: Problem, sol: Solution, ref: Solution) -> float:
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
+def fastest(run: Callable[[], T], repeats: int, budget_s: float = math.inf) -> tuple[T, float]:
+    """Call ``run`` up to ``repeats`` times, and no more once the calls have taken
+    ``budget_s`` together (at least once; a slow call is timed fewer times, the machine's
+    noise being a smaller share of it); (the last result, the fastest wall time in s)."""
+    best, spent, out = math.inf, 0.0, None
+    for i in range(repeats):
+        if i and spent >= budget_s:
+            break
+        t0 = time.perf_counter()
+        out = run()
+        took = time.perf_counter() - t0
+        best, spent = min(best, took), spent + took
+    return out, best
+
+
 def timed(
     problem: Problem,
     solver: str,
@@ -252,21 +276,16 @@ def timed(
     repeats: int = 3,
     budget_s: float = math.inf,
 ) -> tuple[Solution | None, float, str]:
-    """Solve up to ``repeats`` times, and no more once the solves have taken ``budget_s``
-    together (at least once; a slow solve is timed fewer times, the machine's noise being a
-    smaller share of it); (solution, minimum wall time in s, failure message or "")."""
-    best = np.inf
-    sol = None
-    spent = 0.0
-    for i in range(repeats):
-        if i and spent >= budget_s:
-            break
-        t0 = time.perf_counter()
-        try:
-            with np.errstate(all="ignore"):
-                sol = simulate(problem.bar, problem.protocol, problem.request, solver, options)
-        except (NonFiniteSolutionError, FloatingPointError, np.linalg.LinAlgError) as exc:
-            return None, time.perf_counter() - t0, str(exc)
-        took = time.perf_counter() - t0
-        best, spent = min(best, took), spent + took
+    """Solve as :func:`fastest` calls; (solution, minimum wall time in s, failure message or
+    "", with the time to the failure)."""
+    t0 = time.perf_counter()
+    try:
+        with np.errstate(all="ignore"):
+            sol, best = fastest(
+                lambda: simulate(problem.bar, problem.protocol, problem.request, solver, options),
+                repeats,
+                budget_s,
+            )
+    except (NonFiniteSolutionError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        return None, time.perf_counter() - t0, str(exc)
     return sol, best, ""

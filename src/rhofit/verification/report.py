@@ -30,6 +30,7 @@ from rhofit.models.protocol import StressProtocol
 from rhofit.models.rheology import RHEOLOGIES
 from rhofit.solvers import Request, SolverOptions, TruncationError
 from rhofit.verification.bar import (
+    TIMING_BUDGET_S,
     Problem,
     kymograph_problem,
     observable,
@@ -43,9 +44,6 @@ __all__ = ["build_report", "work_precision", "stiff_table", "stability_table"]
 
 FE_SOLVERS = ("fe-bdf1", "fe-bdf2", "seed")
 FIXED = SolverOptions(n_elements=100, dt_s=10.0)
-#: a solution is timed ``repeats`` times (the minimum is kept), but no more once its
-#: solves have taken this long (s): the slow ones are timed once or twice
-TIMING_BUDGET_S = 1.0
 #: quoted from the foundation issue (legacy dolfin 2019.2, BDF1, glass), not measured here
 FENICS = [
     ("kymograph", "FEniCS, re-assembled each step", 1e-3, 4.9),

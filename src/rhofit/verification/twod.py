@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pandas as pd
 
@@ -11,6 +9,7 @@ from rhofit.models.halfcell import HalfCell2D
 from rhofit.models.protocol import Pulse, StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
 from rhofit.solvers.twod import Options2D, simulate_2d
+from rhofit.verification.bar import TIMING_BUDGET_S, fastest
 
 __all__ = ["work_precision_2d"]
 
@@ -37,12 +36,13 @@ def work_precision_2d(quick: bool = False, repeats: int = 2) -> pd.DataFrame:
     for order in (1, 2):
         for h in hs[order]:
             for dt in dts:
-                elapsed = np.inf
-                for _ in range(repeats):  # the machine is shared: keep the fastest
-                    t0 = time.perf_counter()
-                    opts = Options2D(h_um=h, dt_s=dt, order=order)
-                    res = simulate_2d(cell, prot, t_end, opts, pts)
-                    elapsed = min(elapsed, time.perf_counter() - t0)
+                opts = Options2D(h_um=h, dt_s=dt, order=order)
+                # the machine is shared: keep the fastest (slow runs are timed once)
+                res, elapsed = fastest(
+                    lambda opts=opts: simulate_2d(cell, prot, t_end, opts, pts),
+                    repeats,
+                    TIMING_BUDGET_S,
+                )
                 if dt not in exact_cache:
                     exact_cache[dt] = simulate(
                         cell.bar_1d(), prot, Request(t_s=res.t_s[1:], x_um=pts[:, 0]), "exact",
