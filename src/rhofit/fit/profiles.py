@@ -11,7 +11,8 @@ interval is where :math:`\Delta f` stays below the threshold of :func:`interval_
 noise estimated from the residuals: 4.44 for 130 marks and 17 fitted values). The walk starts
 with steps of
 half the Wald standard error (from a finite-difference Hessian), lengthens them where the
-profile is flat, and stops past the threshold or at the parameter's bound.
+profile is flat, and stops at the first point past the threshold (points beyond it would not
+move the interval) or at the parameter's bound.
 
 Classification (see :func:`classify`): ``identifiable`` (the profile crosses the threshold
 on both sides and the interval spans at most a factor ``identifiable_max_ratio``, default
@@ -196,7 +197,7 @@ def profile(
             prof.values.append(x)
             prof.delta.append(d)
             prof.better = min(prof.better, d)
-            if d > thr + 0.5:
+            if d >= thr:  # bracketed: the interval ends at the first crossing from x_best
                 break
             flat_steps = flat_steps + 1 if step >= max_step and d - last < 0.1 else 0
             if flat_steps >= 3:
