@@ -190,7 +190,8 @@ def fit_dipole(
     ``record_every_s``, ..., ``t_end_s``; columns: ``X_um``) over the whole record, the
     activation and the flow back after it. Ours: the seed fits its network's kymograph to
     the continuum's (Fig. 4h) with E_c, η_c, γ_c of the continuum fit and gives no F0.
-    Each evaluation is one network run (~10 s for a 50 × 20 µm cell at 1 µm).
+    Each evaluation is one network run (``bench/bench_network.py`` times one); the best
+    run is kept (``best``), so the kymograph need not run it again.
     """
     runs, best = [], {}
 
