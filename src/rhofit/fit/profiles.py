@@ -11,8 +11,9 @@ interval is where :math:`\Delta f` stays below the threshold of :func:`interval_
 noise estimated from the residuals: 4.44 for 130 marks and 17 fitted values). The walk starts
 with steps of
 half the Wald standard error (from a finite-difference Hessian), lengthens them where the
-profile is flat, and stops at the first point past the threshold (points beyond it would not
-move the interval) or at the parameter's bound.
+profile is flat, and stops at the first point past the threshold (points beyond it do not
+move the interval, up to the objective's warm start of its inner solve) or at the parameter's
+bound.
 
 Classification (see :func:`classify`): ``identifiable`` (the profile crosses the threshold
 on both sides and the interval spans at most a factor ``identifiable_max_ratio``, default

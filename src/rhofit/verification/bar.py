@@ -43,14 +43,14 @@ __all__ = [
 ]
 
 #: 3T3 glass fit of the seed (E_c, eta_c, gamma_c with gamma in Pa s/um^2, see docs/model.md)
+SEED_GLASS = dict(E_Pa=2300.0, eta_Pa_s=6.8e6, gamma_Pa_s_per_um2=3e4)
+#: strain-energy fit: Maxwell time of 5454 s (seed, Suppl. Note Table 2), l_p = 13.6 um
+SEED_SUBSTRATE = dict(E_Pa=2300.0, eta_Pa_s=2300.0 * 5454.0, lp_um=13.6)
+
 T = TypeVar("T")
 #: a solution is timed ``repeats`` times (the minimum is kept), but no more once its
 #: solves have taken this long (s): the slow ones are timed once or twice
 TIMING_BUDGET_S = 1.0
-
-SEED_GLASS = dict(E_Pa=2300.0, eta_Pa_s=6.8e6, gamma_Pa_s_per_um2=3e4)
-#: strain-energy fit: Maxwell time of 5454 s (seed, Suppl. Note Table 2), l_p = 13.6 um
-SEED_SUBSTRATE = dict(E_Pa=2300.0, eta_Pa_s=2300.0 * 5454.0, lp_um=13.6)
 
 
 @dataclass(frozen=True)

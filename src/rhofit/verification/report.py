@@ -156,7 +156,7 @@ def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool) -> pd.DataFra
                     case=case.name,
                     note=case.note,
                     solver="exact",
-                    resolution=f"tol {tol:.0e}",
+                    resolution="tol 1e-8" if maxwell else "tol 1e-6",
                     bounded=False,
                     oscillates=False,
                     error=np.nan,

@@ -443,11 +443,12 @@ def remesh(net: CableNetwork) -> int:
     """One pass of splits, collapses, height collapses and flips; the number done.
 
     Most passes change nothing, so each stage first finds its candidates with vectorised
-    geometry and calls the (scalar) operation only on them. A flip needs both angles
-    opposite the edge above the threshold, so an edge is tried only if it is a candidate
-    from both of its triangles (up to a margin of 1e-9 in the cosine, so that rounding never
-    drops an edge the operation would flip); after a flip, the geometry has changed and
-    every remaining candidate is tried, as listed.
+    geometry and calls the (scalar) operation only on them, in the same order as before
+    (splits longest first, collapses shortest first; ties in the order of the links). A
+    flip needs both angles opposite the edge above the threshold, so a candidate (an angle
+    above it) is tried only if its edge is flagged from both of its triangles, within a
+    margin of 1e-9 in the cosine so that rounding never skips an edge the operation would
+    flip; after a flip the geometry has changed, and every remaining candidate is tried.
     """
     before = sum(v for k, v in net.stats.items() if k != "refused")
     net.passes += 1
@@ -456,12 +457,12 @@ def remesh(net: CableNetwork) -> int:
     length = row_norms(m.pos.take(net.b[s], axis=0) - m.pos.take(net.a[s], axis=0))
     high, low = net.l0_mean * net.S, net.l0_mean / net.S
     long_ = np.flatnonzero(length > high)
-    for j in long_[np.argsort(-length[long_])]:
+    for j in long_[np.argsort(-length[long_], kind="stable")]:
         e = (int(net.a[s[j]]), int(net.b[s[j]]))
         if e in net.slot and m.length(e) > high:
             split_edge(net, e)
     short = np.flatnonzero(length < low)
-    for j in short[np.argsort(length[short])]:
+    for j in short[np.argsort(length[short], kind="stable")]:
         e = (int(net.a[s[j]]), int(net.b[s[j]]))
         if e in net.slot and m.length(e) < low:
             collapse_edge(net, e)
@@ -476,15 +477,17 @@ def remesh(net: CableNetwork) -> int:
     T = m.tri_array()
     if T.size:
         P = m.pos
-        big = []
-        cmax = math.cos(math.radians(FLIP_ANGLE_DEG)) + 1e-9
+        big, near = [], []
+        cmax = math.cos(math.radians(FLIP_ANGLE_DEG))
         for i in range(3):
             at, u, v = (P.take(T[:, (i + k) % 3], axis=0) for k in range(3))
             du, dv = u - at, v - at
             cosang = (du[:, 0] * dv[:, 0] + du[:, 1] * dv[:, 1]) / (row_norms(du) * row_norms(dv))
             for j in np.flatnonzero(cosang < cmax):
                 big.append((int(T[j, (i + 1) % 3]), int(T[j, (i + 2) % 3])))
-        seen = Counter(edge_key(*e) for e in big)
+            for j in np.flatnonzero(cosang < cmax + 1e-9):
+                near.append(edge_key(int(T[j, (i + 1) % 3]), int(T[j, (i + 2) % 3])))
+        seen = Counter(near)
         flipped = False
         for e in big:
             if flipped or seen[edge_key(*e)] == 2:
