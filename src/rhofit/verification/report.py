@@ -123,32 +123,37 @@ def _oscillates(problem: Problem, sol, ref) -> bool:
     return bool(np.any(turns(a) > turns(b)))
 
 
-def stiff_table(repeats: int = 3, rheologies: tuple[str, ...] = RHEOLOGIES) -> pd.DataFrame:
+def stiff_table(
+    repeats: int = 3, rheologies: tuple[str, ...] = RHEOLOGIES, tol_other: float = 1e-6
+) -> pd.DataFrame:
     """Every stiff case with every solver, at the default and at a fixed resolution.
 
-    The Maxwell bar with every solver; the other ``rheologies`` with ``exact`` only.
+    The Maxwell bar with every solver (against the exact solver at 1e-8); the other
+    ``rheologies`` with ``exact`` only, which must reach ``tol_other`` (the quick report asks
+    for 1e-5: with l_p << h each tenfold costs a doubling of the modes).
     """
     tables = []
     for rheology in rheologies:
-        table = _stiff_rows(stiff_cases(rheology), repeats, maxwell=rheology == "maxwell")
+        maxwell = rheology == "maxwell"
+        table = _stiff_rows(stiff_cases(rheology), repeats, maxwell, 1e-8 if maxwell else tol_other)
         table["rheology"] = rheology
         tables.append(table)
     return pd.concat(tables, ignore_index=True)
 
 
-def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool) -> pd.DataFrame:
+def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool, tol: float) -> pd.DataFrame:
     rows = []
     for case in cases:
         # the other rheologies have no elastic part summed in closed form: with l_p << h
         # they reach only 5e-8 (Kelvin-Voigt) to 3e-7 (Burgers) within 2^18 modes. Their row
         # is the exact solver's alone (no other solver is compared with it), so they ask for
-        # what is checked, 1e-6, in one pass (strict=False; a failed pass at 1e-8 and a
-        # second at 1e-6 cost 1.5-2x as much, and 1e-8 without strict every one of 2^18)
-        tol = 1e-8 if maxwell else 1e-6
+        # what is checked (tol, 1e-6 by default) in one pass (strict=False; a failed pass at
+        # 1e-8 and a second at 1e-6 cost 1.5-2x as much, and 1e-8 without strict all 2^18)
         ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=tol, strict=maxwell), repeats=1)
-        if ref is not None and not ref.info["estimated_error"] <= 1e-6:  # (NaN too)
+        need = max(tol, 1e-6)
+        if ref is not None and not ref.info["estimated_error"] <= need:  # (NaN too)
             msg = (f"exact solver ({case.name}): {ref.info['modes']} modes reach only "
-                   f"{ref.info['estimated_error']:.2e}, short of 1e-6")  # fmt: skip
+                   f"{ref.info['estimated_error']:.2e}, short of {need:g}")  # fmt: skip
             raise TruncationError(msg)
         if ref is None:
             rows.append(
@@ -156,7 +161,7 @@ def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool) -> pd.DataFra
                     case=case.name,
                     note=case.note,
                     solver="exact",
-                    resolution="tol 1e-8" if maxwell else "tol 1e-6",
+                    resolution=f"tol {tol:g}".replace("e-0", "e-"),
                     bounded=False,
                     oscillates=False,
                     error=np.nan,
@@ -398,7 +403,7 @@ def build_report(out: str | Path, quick: bool = False, repeats: int = 5) -> Path
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     wp = work_precision(quick=quick, repeats=repeats)
-    st = stiff_table(repeats=1 if quick else 3)
+    st = stiff_table(repeats=1 if quick else 3, tol_other=1e-5 if quick else 1e-6)
     stab = stability_table()
     write_parquet(wp, out / "work_precision.parquet", {"quick": quick, "repeats": repeats})
     write_parquet(st, out / "stiff_cases.parquet", {"fixed": "100 elements, dt = 10 s"})
