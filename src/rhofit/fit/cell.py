@@ -43,8 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from scipy.stats import chi2
-from scipy.stats import f as f_dist
+from scipy.special import chdtrc, fdtrc  # chi2.sf, f.sf of scipy.stats, without its import
 
 from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
 from rhofit.fit.coords import EnergyCoords, KymographCoords
@@ -510,7 +509,7 @@ def _signal_p(obj, ev, n_par: int) -> float:
     if rss <= 1e-300:
         return 0.0
     F = ((rss0 - rss) / (n_par - p0)) / (rss / (n - n_par))
-    return float(f_dist.sf(F, n_par - p0, n - n_par))
+    return float(fdtrc(n_par - p0, n - n_par, F))
 
 
 def _loglik(ev, n: int, noise: AR1) -> float:
@@ -647,7 +646,7 @@ def _nuisance_test(raw, obj, best, ev, lo, hi, options, term="drift_pJ_per_h") -
 
     return {
         "lr": lr,
-        "p": float(chi2.sf(lr, 1)),
+        "p": float(chdtrc(1, lr)),
         "delta_aicc": aicc(ev.f, k) - aicc(f0, k - 1),  # < 0: the term improves the fit
     }
 

@@ -50,7 +50,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
-from scipy.stats import chi2
+from scipy.special import chdtrc  # chi2.sf of scipy.stats, without its import
 
 from rhofit.fit.budget import Budget, Budgeted, FitTimeLimit
 from rhofit.fit.cell import (
@@ -631,7 +631,7 @@ def likelihood_ratios(table: pd.DataFrame, history_s: float = 0.0) -> pd.DataFra
             lr = max(2.0 * (by.loglik[large] - by.loglik[small]), 0.0)
             dof = int(by.n_params[large] - by.n_params[small])
             rows.append({"smaller": small, "larger": large, "lr": lr, "dof": dof,
-                         "p": float(chi2.sf(lr, dof)) if dof > 0 else math.nan})  # fmt: skip
+                         "p": float(chdtrc(dof, lr)) if dof > 0 else math.nan})  # fmt: skip
     return pd.DataFrame(rows, columns=["smaller", "larger", "lr", "dof", "p"])
 
 

@@ -46,7 +46,7 @@ import math
 
 import numpy as np
 from scipy.optimize import brentq
-from scipy.stats import norm
+from scipy.special import ndtr  # the normal cdf (scipy.stats.norm's), without its import
 
 __all__ = ["AR1", "RHO_MAX", "diagnostics", "runs_test"]
 
@@ -257,7 +257,7 @@ def runs_test(signs_by_series: list[np.ndarray]) -> tuple[int, float, float]:
     if var <= 0:
         return runs, 0.0, 1.0
     z = (runs - mean) / math.sqrt(var)
-    return runs, float(z), float(norm.cdf(z))
+    return runs, float(z), float(ndtr(z))
 
 
 def diagnostics(model: AR1, residuals: np.ndarray) -> dict[str, float]:
@@ -270,7 +270,7 @@ def diagnostics(model: AR1, residuals: np.ndarray) -> dict[str, float]:
     lag1 = model.lag1(w)
     n_s = model.n / max(model.n_series, 1)
     z1 = (lag1 + 1.0 / n_s) * math.sqrt(model.n)
-    p_lag = float(2.0 * norm.sf(abs(z1)))
+    p_lag = float(2.0 * ndtr(-abs(z1)))
     return {
         "lag1": lag1,
         "lag1_p": p_lag,

@@ -33,8 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.stats import chi2
-from scipy.stats import f as f_dist
+from scipy.special import fdtri, gammaincinv  # f.ppf, chi2.ppf of scipy.stats, bit for bit
 
 from rhofit.fit.optimize import FitOptions
 
@@ -78,7 +77,7 @@ def interval_threshold(level: float, n: int, p: int) -> float:
     dof = n - p
     if dof < 1:
         raise ValueError(f"{n} data points cannot bound {p} fitted values")
-    return float(n * np.log1p(f_dist.ppf(level, 1, dof) / dof))
+    return float(n * np.log1p(fdtri(1, dof, level) / dof))
 
 
 def gauss_newton_hessian(
@@ -178,7 +177,7 @@ def profile(
     ``threshold``: the rise of f that bounds the interval (:func:`interval_threshold`;
     default the asymptotic chi-square quantile of ``options.level``).
     """
-    thr = chi2.ppf(options.level, 1) if threshold is None else threshold
+    thr = 2.0 * gammaincinv(0.5, options.level) if threshold is None else threshold
     prof = Profile(name, [x_best], [0.0])
     lo_b, hi_b = bounds
     slope = np.zeros(others_best.size) if slope is None else np.nan_to_num(slope)
