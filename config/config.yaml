@@ -107,7 +107,8 @@ comparison:
   intervals: wald
 
 verification:
-  # true: a coarse sweep of resolutions (seconds); false: the full sweep of the report (~1 min)
+  # true: a coarse sweep of resolutions; false: the full sweep of the report (its time is in
+  # benchmarks/verification.tsv of a run)
   quick: false
   # timing repeats per resolution, within 1 s per resolution; the report keeps the minimum
   # (the machine is shared)
