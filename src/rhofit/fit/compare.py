@@ -367,10 +367,10 @@ def fit_rheology(
         rho = raw.noise.rho
     phys = coords.to_physical(ev.theta)
     sides = _bound_sides(coords.names, *_at_bounds(ev.theta, lo, hi, options.bound_margin))
-    bounds = {k: v for k, v in sides.items() if k not in getattr(raw, "unseen", ())}
+    unseen = frozenset(getattr(raw, "unseen", ()))
+    bounds = {k: v for k, v in sides.items() if k not in unseen}
     if bounds and status == "converged":  # as the Maxwell fit (fit.bound_margin)
         status = "at_bound"
-    unseen = frozenset(getattr(raw, "unseen", ()))
     fit = ModelFit(
         rheology, _loglik(ev, raw.n, raw.noise), _n_params(raw, options), raw.n, ev.f, rho,
         status, raw.nevals, phys, raw.curves(ev), tuple(coords.names), unseen, bounds,

@@ -148,12 +148,12 @@ def _stiff_rows(cases: list[Problem], repeats: int, maxwell: bool, tol: float) -
         # they reach only 5e-8 (Kelvin-Voigt) to 3e-7 (Burgers) within 2^18 modes. Their row
         # is the exact solver's alone (no other solver is compared with it), so they ask for
         # what is checked (tol, 1e-6 by default) in one pass (strict=False; a failed pass at
-        # 1e-8 and a second at 1e-6 cost 1.5-2x as much, and 1e-8 without strict all 2^18)
+        # 1e-8 and a second at 1e-6 cost 1.5-2x as much, and 1e-8 without strict all 2^18);
+        # the Maxwell bar's strict solve raises itself short of its tol
         ref, t_ref, msg = timed(case, "exact", SolverOptions(tol=tol, strict=maxwell), repeats=1)
-        need = max(tol, 1e-6)
-        if ref is not None and not ref.info["estimated_error"] <= need:  # (NaN too)
+        if ref is not None and not ref.info["estimated_error"] <= tol:  # (NaN too)
             msg = (f"exact solver ({case.name}): {ref.info['modes']} modes reach only "
-                   f"{ref.info['estimated_error']:.2e}, short of {need:g}")  # fmt: skip
+                   f"{ref.info['estimated_error']:.2e}, short of {tol:g}")  # fmt: skip
             raise TruncationError(msg)
         if ref is None:
             rows.append(
