@@ -421,3 +421,17 @@ def test_rois_declared_calibrated_are_refused(tmp_path, xs):
     path.write_bytes(_roi_bytes("p", pts))
     with pytest.raises(InputError, match="ImageJ ROI files store pixel coordinates"):
         read_paths(path, units="calibrated", center_x=30.0, time_axis="y")
+
+
+def test_a_zip_entry_without_a_name_is_refused_naming_the_file(tmp_path):
+    """A damaged central directory can give an entry an empty name (found by the mutation
+    test above, a NUL over the name's first byte): refused naming the file and the entry,
+    not an IndexError from zipfile."""
+    data = bytearray(_roi_zip())
+    central = data.rindex(b"PK\x01\x02")  # the last entry's central directory record
+    data[central + 46] = 0  # its name starts with NUL: zipfile cuts the name there, to ""
+    path = tmp_path / "marks.zip"
+    path.write_bytes(bytes(data))
+    with pytest.raises(InputError, match="entry 2 of the zip has no name") as exc:
+        _reader("zip")(path)
+    _check(exc.value, path)

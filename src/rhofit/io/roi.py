@@ -57,8 +57,10 @@ def roi_entries(path: Path, notes: list[str] | None = None) -> list[tuple[str, b
         raise InputError(path, f"not an ImageJ ROI zip (not a zip file: {exc})") from None
     entries, macos, other = [], [], []
     with zf:
-        for info in zf.infolist():
+        for k, info in enumerate(zf.infolist(), start=1):
             name = info.filename
+            if not name:  # a damaged central directory (ZipInfo.is_dir would fail on it)
+                raise InputError(path, f"entry {k} of the zip has no name: a damaged zip")
             if info.is_dir():
                 continue
             if _is_macos_metadata(name):
