@@ -395,3 +395,28 @@ def test_the_kymograph_fit_delays_its_unit_fields_by_the_lag():
     row = fit.parameters.set_index("parameter").loc["lag_s"]
     assert row.ci_low <= 60.0 <= row.ci_high
     assert fit.meta["nuisance_tests"]["lag_s"]["p"] < 0.01
+
+
+def test_after_an_infinite_history_the_background_field_is_the_closed_form_steady_flow(
+    monkeypatch,
+):
+    """The kymographs' default history (inf): the unit s_out field is the closed-form steady
+    flow (no modes), and the objective is the one the modal series gives."""
+    import rhofit.fit.kymograph as kym
+    from rhofit.fit.cell import _objective
+    from rhofit.solvers.exact import ModalField, SteadyFlowField
+
+    cell = _kymograph_cell(np.random.default_rng(5), n_paths=4, n_points=8)
+    opts = FitOptions(history_s={"kymograph": np.inf, "strain_energy": 100.0}, solver_tol=1e-10)
+    obj = _objective(cell, TABLE, opts)
+    theta = np.array([c.nominal for c in obj.coords.coords])[obj.nl_pos] + 0.1
+    fields = obj.unit_fields(theta)
+    out, act = (kym.friction_name(s) for s in ("sigma_out_Pa", "sigma_act_Pa"))
+    assert isinstance(fields[out], SteadyFlowField) and isinstance(fields[act], ModalField)
+    closed = obj.evaluate(theta)
+    monkeypatch.setattr(SteadyFlowField, "applies", staticmethod(lambda bar, protocol: False))
+    assert isinstance(obj.unit_fields(theta)[out], ModalField)
+    obj._warm = {}
+    modal = obj.evaluate(theta)
+    assert closed.rss == pytest.approx(modal.rss, rel=1e-8)
+    assert np.allclose(closed.theta, modal.theta, rtol=0, atol=1e-8)

@@ -120,3 +120,72 @@ def test_modal_field_counts_displacements_from_the_record_start():
     um = simulate(b, prot, Request(t_s=t, x_um=[6.0 - h]), "exact", SolverOptions(tol=1e-10))
     fd = (up.displacement_um - um.displacement_um)[:, 0] / (2 * h)
     assert np.allclose(e[:, 1], fd, rtol=1e-4, atol=1e-8)
+
+
+def _unit_glass_bar(ell: float, tau: float = 300.0, L: float = 25.0):
+    from rhofit.models.bar import MaxwellBar, lame_factor
+
+    eta = ell**2 / lame_factor()
+    return MaxwellBar("glass", E_Pa=eta / tau, eta_Pa_s=eta, gamma_Pa_s_per_um2=1.0, L_um=L,
+                      l0_um=5.0)  # fmt: skip
+
+
+@pytest.mark.parametrize("ell", [0.8, 5.0, 30.0, 200.0])
+def test_steady_flow_field_is_the_modal_field_summed_in_closed_form(ell):
+    """SteadyFlowField (closed form) against ModalField's series to 1e-10, at signed points,
+    the ends and the centre; its strain against a central difference of its displacement."""
+    from rhofit.solvers.exact import ModalField, SteadyFlowField
+
+    b = _unit_glass_bar(ell)
+    prot = StressProtocol(1.0, history_s=np.inf)
+    t = np.array([10.0, 200.0, 900.0])
+    x = np.array([-25.0, -13.0, -2.0, 0.0, 0.5, 5.0, 12.0, 19.99, 25.0])
+    opts = SolverOptions(tol=1e-10, max_modes=1 << 16, strict=False)
+    um, em = ModalField(b, prot, t, np.abs(x), opts).displacement_and_strain(x)
+    field = SteadyFlowField(b, prot, t)
+    us, es = field.displacement_and_strain(x)
+    assert field.modes == 0 and field.estimated_error == 0.0
+    assert np.max(np.abs(us - um)) / np.max(np.abs(us)) < 1e-9
+    assert np.max(np.abs(es - em)) / np.max(np.abs(es)) < 1e-7  # the strain series is slower
+    h = 1e-5
+    xi = np.array([-13.0, 0.5, 12.0])
+    fd = (field.displacement(xi + h) - field.displacement(xi - h)) / (2 * h)
+    assert np.allclose(field.strain(xi), fd, rtol=1e-6, atol=1e-12)
+    # odd in X, u(X, 0) = 0, and linear in time (a steady velocity)
+    assert np.allclose(field.displacement(-x), -us)
+    assert np.allclose(us / t[:, None], us[:1] / t[0])
+
+
+def test_steady_flow_field_stays_finite_far_beyond_cosh_overflow():
+    """L/ell = 2500: cosh(L/ell) overflows, sinh(x/ell)/cosh(L/ell) is exp((|x| - L)/ell)."""
+    from rhofit.solvers.exact import SteadyFlowField
+
+    ell = 0.01
+    field = SteadyFlowField(_unit_glass_bar(ell), StressProtocol(1.0, history_s=np.inf),
+                            np.array([100.0]))  # fmt: skip
+    x = np.array([24.95, 24.99, 25.0, 10.0])
+    u, e = field.displacement_and_strain(x)
+    assert np.all(np.isfinite(u)) and np.all(np.isfinite(e))
+    expected = -100.0 * np.exp((x - 25.0) / ell) / ell
+    assert np.allclose(u[0], expected, rtol=1e-12, atol=1e-300)
+    assert np.allclose(e[0], expected / ell, rtol=1e-12, atol=1e-300)
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"history_s": 5000.0},
+        {"pulses": (Pulse(300.0, 1200.0, 1.0, 60.0, 120.0),)},
+    ],
+)
+def test_steady_flow_field_refuses_what_is_no_steady_flow(change):
+    from rhofit.solvers.exact import SteadyFlowField
+
+    prot = dataclasses.replace(StressProtocol(1.0, history_s=np.inf), **change)
+    b = _unit_glass_bar(5.0)
+    assert not SteadyFlowField.applies(b, prot)
+    with pytest.raises(ValueError, match="infinite history"):
+        SteadyFlowField(b, prot, np.array([1.0]))
+    fixed = dataclasses.replace(b, end="fixed")
+    assert not SteadyFlowField.applies(fixed, StressProtocol(1.0, history_s=np.inf))
+    assert not SteadyFlowField.applies(bar("full"), StressProtocol(1.0, history_s=np.inf))

@@ -12,7 +12,9 @@ with W the Prais–Winsten transform of the AR(1) error model along each path
 
 On glass u is linear in the stresses divided by the friction,
 :math:`s_j = \sigma_j/\gamma` (µm²/s), :math:`u = \sum_j s_j U_j(X, t; \tau, \ell,
-\tau_{act}, \tau_{rel})`, where :math:`U_j` is the response to a unit :math:`s_j`. The
+\tau_{act}, \tau_{rel})`, where :math:`U_j` is the response to a unit :math:`s_j` (after
+an infinite history, that of :math:`s_{out}` is the steady flow in closed form,
+:class:`~rhofit.solvers.exact.SteadyFlowField`). The
 objective takes the non-linear coordinates (log10 of τ, ℓ, τ_act, τ_rel: Nelder–Mead's
 dimensions) and solves, for them, the reference positions :math:`X_p` and the
 :math:`s_j` by Gauss–Newton on the joint least-squares problem (variable projection;
@@ -37,7 +39,7 @@ from rhofit.models.bar import MaxwellBar
 from rhofit.models.parameters import build_model
 from rhofit.models.protocol import Pulse, StressProtocol, delayed
 from rhofit.solvers import Request, SolverOptions, simulate
-from rhofit.solvers.exact import ModalField
+from rhofit.solvers.exact import ModalField, SteadyFlowField
 
 __all__ = ["KymographObjective", "LINEAR"]
 
@@ -117,6 +119,10 @@ class KymographObjective:
         )
 
     def _field(self, bar, protocol: StressProtocol, probe: np.ndarray, opts: SolverOptions):
+        # the background alone after an infinite history (the kymographs' default) is the
+        # steady flow, known in closed form: no modes to sum
+        if SteadyFlowField.applies(bar, protocol):
+            return SteadyFlowField(bar, protocol, self.t)
         return ModalField(bar, protocol, self.t, probe, opts)
 
     def _unit_protocols(self, v: dict[str, float]) -> dict[str, StressProtocol]:

@@ -60,7 +60,7 @@ from rhofit.solvers.base import (
 from rhofit.solvers.elastic import ElasticShapes
 from rhofit.solvers.modal import Modes, Timeline, coefficients
 
-__all__ = ["solve_exact", "ModalField", "TruncationError"]
+__all__ = ["solve_exact", "ModalField", "SteadyFlowField", "TruncationError"]
 
 _N0 = 64
 _CHUNK = 1 << 20  # at most this many (time, mode) pairs in memory at once
@@ -464,3 +464,84 @@ class ModalField:
         e = (bar.tau_s * (C - sm - _reference(prot, self._t_all, C - sm)) + (IC - ism)) / ceta
         e[at0] = 0.0
         return u, e[keep]
+
+
+class SteadyFlowField:
+    r"""The steady flow of a Maxwell bar on glass under its background stress alone.
+
+    After an infinite history of :math:`\sigma_{out}` (``history_s = inf``, no pulses) the
+    glass bar (seed eq. 1.3, 1.5, 1.6 and 1.7 with :math:`\sigma_m = \sigma_{out}` on the
+    whole bar) is in its steady state: the stress no longer changes, so eq. 1.6 leaves
+    :math:`(\lambda + 2\mu)\eta\,\partial_{xx}v = \partial_x(\Sigma - \sigma_{out})` and
+    eq. 1.3 :math:`\partial_x\Sigma = \gamma v`. With a free end (:math:`\Sigma(L) = 0`) and
+    the symmetry :math:`\partial_x\Sigma(0) = 0` the solution is
+
+    .. math::
+
+        \Sigma = \sigma_{out}\Bigl(1 - \frac{\cosh(x/\ell)}{\cosh(L/\ell)}\Bigr), \qquad
+        v = \frac{\partial_x\Sigma}{\gamma}
+          = -\frac{\sigma_{out}}{\gamma\ell}\,\frac{\sinh(x/\ell)}{\cosh(L/\ell)},
+
+    and since the record's start :math:`u(X, t) = t\,v(X)`, :math:`\partial_X u = t\,v'(X)`:
+    the limit that the modal series of :class:`ModalField` reaches, summed in closed form
+    (exact: no modes, no truncation). The interface of :class:`ModalField`.
+    """
+
+    modes = 0
+    estimated_error = 0.0
+
+    def __init__(self, bar: MaxwellBar, protocol: StressProtocol, t_s: np.ndarray) -> None:
+        if not self.applies(bar, protocol):
+            msg = (
+                "SteadyFlowField: needs a Maxwell bar on glass with a free end under its "
+                "background stress alone, after an infinite history"
+            )
+            raise ValueError(msg)
+        self.bar, self.protocol = bar, protocol
+        self.t = np.asarray(t_s, dtype=float)
+        if np.any(np.diff(self.t) <= 0):
+            raise ValueError("SteadyFlowField needs strictly increasing times")
+        self._ell = bar.ell_um
+        self._v = -protocol.sigma_out_Pa / (bar.gamma_Pa_s_per_um2 * self._ell)
+
+    @staticmethod
+    def applies(bar, protocol: StressProtocol) -> bool:
+        """Is the field of ``bar`` under ``protocol`` this steady flow?"""
+        return (
+            getattr(bar, "rheology", None) == "maxwell"
+            and bar.scene == "glass"
+            and bar.end == "free"
+            and not protocol.pulses
+            and np.isinf(protocol.history_s)
+        )
+
+    _check_x = ModalField._check_x  # points within the bar
+
+    def trig(self, x_um: np.ndarray, n_modes: int | None = None) -> tuple:
+        """No modes: the points alone (the interface of :meth:`ModalField.trig`)."""
+        x_um = self._check_x(x_um)
+        empty = np.zeros((0, x_um.size))
+        return x_um, empty, empty
+
+    # u(X, t) and its derivative in X alone, as ModalField's
+    displacement, strain = ModalField.displacement, ModalField.strain
+
+    def displacement_and_strain(
+        self, x_um: np.ndarray, strain: bool = True, trig: tuple | None = None
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """u(X, t) and (with ``strain``) its derivative in X, each (n_t, n_x).
+
+        sinh(X/ell)/cosh(L/ell) and cosh(X/ell)/cosh(L/ell) are written with exponentials
+        of arguments <= 0, so that no ratio of two large numbers is formed when L >> ell.
+        """
+        x_um = trig[0] if trig is not None else self._check_x(x_um)
+        ell, L = self._ell, self.bar.L_um
+        xs = np.abs(x_um)
+        near = np.exp((xs - L) / ell) / (1.0 + np.exp(-2.0 * L / ell))
+        far = np.exp(-2.0 * xs / ell)
+        t = self.t[:, None]
+        sinh = np.where(x_um < 0, -1.0, 1.0) * near * -np.expm1(-2.0 * xs / ell)
+        u = t * (self._v * sinh)[None, :]
+        if not strain:
+            return u, None
+        return u, t * (self._v / ell * near * (1.0 + far))[None, :]

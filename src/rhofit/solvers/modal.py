@@ -236,7 +236,7 @@ def coefficients_fast(
         MU[k, : len(sg.rates)] = sg.rates
         AM[k, : len(sg.rates)] = sg.amplitudes
     C0 = np.array([sg.constant for sg in segs])
-    seg_of = np.clip(np.searchsorted(starts, t, side="left") - 1, 0, nseg - 1)
+    seg_of = np.minimum(np.maximum(np.searchsorted(starts, t, side="left") - 1, 0), nseg - 1)
     rows = np.concatenate([seg_of, np.arange(nseg - 1)])
     T = np.concatenate([t - starts[seg_of], np.diff(starts)])[:, None]
     lam, beta, B = modes.lam[None, :], modes.beta[None, :], modes.B[None, :]
@@ -263,7 +263,8 @@ def coefficients_fast(
     em_mu = np.expm1(-MU[rows] * T)
     cols = rows[:, None] * r + np.arange(r)[None, :]
     blk = np.zeros((rows.size, nseg * r))
-    np.put_along_axis(blk, cols, em_mu, axis=1)
+    at = (np.arange(rows.size)[:, None], cols)  # the row's segment block
+    blk[at] = em_mu
     w = bconst * phi0 - em * Dsum + blk @ D
     if need_integral:
         x = lam * T
@@ -274,7 +275,7 @@ def coefficients_fast(
             Ts = np.broadcast_to(T, series.shape)[series]
             poly = 1 / 2 - xs * (1 / 6 - xs * (1 / 24 - xs * (1 / 120 - xs * (1 / 720))))
             psi0[series] = Ts**2 * poly
-        np.put_along_axis(blk, cols, -em_mu / MU[rows], axis=1)  # int_0^T e^{-mu r} dr
+        blk[at] = -em_mu / MU[rows]  # int_0^T e^{-mu r} dr
         y = bconst * psi0 - phi0 * Dsum + blk @ D
     # states at the segment starts
     m = t.size
