@@ -420,3 +420,58 @@ def test_after_an_infinite_history_the_background_field_is_the_closed_form_stead
     modal = obj.evaluate(theta)
     assert closed.rss == pytest.approx(modal.rss, rel=1e-8)
     assert np.allclose(closed.theta, modal.theta, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.6])
+@pytest.mark.parametrize("k", [0, 2])
+def test_the_inner_step_eliminating_each_path_is_the_joint_least_squares_step(rho, k):
+    """KymographObjective._step (each X_p eliminated in closed form) against the least-squares
+    solution of the whole whitened Gauss–Newton problem in (X, s)."""
+    from rhofit.fit.cell import _objective
+
+    cell = _kymograph_cell(np.random.default_rng(5), n_paths=5, n_points=9)
+    obj = _objective(cell, TABLE, FitOptions())
+    obj.noise.rho = rho
+    rng = np.random.default_rng(11)
+    n, m, p = obj.n, len(obj.path_ids), obj.p_idx
+    dudx, A, r = 1.0 + 0.2 * rng.normal(size=n), rng.normal(size=(n, k)), rng.normal(size=n)
+    J = np.zeros((n, m + k))
+    J[np.arange(n), p] = dudx
+    J[:, m:] = A
+    delta, *_ = np.linalg.lstsq(obj.noise.whiten(J), obj.noise.whiten(r), rcond=None)
+    dX, ds = obj._step(dudx, A, r)
+    assert np.allclose(dX, delta[:m], rtol=1e-10, atol=1e-12)
+    assert np.allclose(ds, delta[m:], rtol=1e-10, atol=1e-12)
+    # a path whose column vanishes gets no step (the least-norm joint solution)
+    dudx[p == 2] = 0.0
+    J[np.arange(n), p] = dudx
+    delta, *_ = np.linalg.lstsq(obj.noise.whiten(J), obj.noise.whiten(r), rcond=None)
+    dX, ds = obj._step(dudx, A, r)
+    assert dX[2] == 0.0
+    assert np.allclose(dX, delta[:m], rtol=1e-9, atol=1e-12)
+    assert np.allclose(ds, delta[m:], rtol=1e-9, atol=1e-12)
+
+
+def test_the_weights_of_every_reported_combination_are_exact_powers():
+    """c = a . theta: the weights of the profiled combinations have no rounding left in them.
+    Under the scale choice sigma_act, gamma cancels from sigma_out/(c eta) only up to
+    rounding, which left a weight of ~1e-9 on s_act; it made s_act the profile's pivot, at
+    10^(c/1e-9) (kv_control_k01 of the shipped cohort: a profile point 192 above the optimum,
+    a closed lower end where the estimate sits on s_out's bound)."""
+    from rhofit.fit.cell import _objective, _targets
+
+    cell = _kymograph_cell(np.random.default_rng(5), n_paths=3, n_points=6)
+    obj = _objective(cell, TABLE, FitOptions())
+    nom = np.array([c.nominal for c in obj.coords.coords])
+    rng = np.random.default_rng(3)
+    names = obj.coords.names
+    for _ in range(20):
+        theta = nom + rng.uniform(-1.5, 1.5, nom.size)
+        targets = _targets(obj.coords, theta)
+        for a in targets.values():
+            nonzero = a[a != 0.0]
+            assert np.all(np.abs(nonzero) > 0.1)
+            assert np.allclose(nonzero * 2, np.round(nonzero * 2), atol=1e-6)  # halves
+        r_out = targets["sigma_out_over_c_eta_per_s"]
+        expected = {"sigma_out_over_gamma_um2_per_s": 1.0, "ell_um": -2.0}
+        assert {n: w for n, w in zip(names, r_out, strict=True) if w} == pytest.approx(expected)

@@ -736,14 +736,22 @@ def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options, thre
 
 
 def _log_gradient(fun, theta: np.ndarray, h: float = 1e-6) -> np.ndarray | None:
-    """d log10 fun / d theta (theta in log10 units); None if fun does not depend on theta."""
+    """d log10 fun / d theta (theta in log10 units); None if fun does not depend on theta.
+
+    Every quantity the tables report is a power law of the coordinates, so its weights are
+    exact (0, 1/2, 1, 2, ...): entries below 1e-6 are the rounding of the differences
+    (about 1e-9 where a scale factor cancels) and are set to 0. Left in, such a weight made
+    a linear coordinate the profile's pivot (``_profile_combination``), whose value is then
+    10^(c/1e-9): an overflow, and a profile point that failed by ~200 in f.
+    """
     base = math.log10(fun(theta))
     grad = np.empty(theta.size)
     for j in range(theta.size):
         th = theta.copy()
         th[j] += h
         grad[j] = (math.log10(fun(th)) - base) / h
-    return grad if np.any(np.abs(grad) > 1e-6) else None
+    grad[np.abs(grad) < 1e-6] = 0.0  # exact power laws: what is left is rounding
+    return grad if np.any(grad) else None
 
 
 def _wald(value: float, grad: np.ndarray, cov: np.ndarray, z: float) -> tuple[float, float]:

@@ -71,6 +71,8 @@ class KymographObjective:
         self.n_nuisance = len(self.path_ids)
         # the error model: AR(1) along each path in the order of its marks (rho = 0: iid)
         self.noise = AR1(self.p_idx, paths["t_s"].to_numpy())
+        self._onehot = np.zeros((self.n, len(self.path_ids)))  # mark -> its path
+        self._onehot[np.arange(self.n), self.p_idx] = 1.0
         names = coords.names
         self.linear = [n for n in names if n in LINEAR]
         self.nonlinear = [n for n in names if n not in LINEAR]
@@ -230,13 +232,9 @@ class KymographObjective:
             dudx = 1.0 + eoff + Ae @ s
             if not (np.all(np.isfinite(r)) and np.all(np.isfinite(dudx))):
                 check_finite(math.nan, self.record.cell_id, self._nonlinear_values(theta_nl))
-            J = np.zeros((n, m + len(free)))
-            J[rows, p] = dudx
-            J[:, m:] = A
-            w = self.noise
-            delta, *_ = np.linalg.lstsq(w.whiten(J), w.whiten(r), rcond=None)
-            X_new = np.clip(X + delta[:m], -L, L)
-            s_new = np.clip(s + delta[m:], lo, hi) if free else s
+            dX, ds = self._step(dudx, A, r)
+            X_new = np.clip(X + dX, -L, L)
+            s_new = np.clip(s + ds, lo, hi) if free else s
             # Gauss-Newton converges quadratically here: after a step below 1e-5 um (and 1e-5
             # relative) the remaining error is ~1e-9, far below the optimiser's tolerance
             done = np.max(np.abs(X_new - X)) < 1e-5 and (
@@ -245,7 +243,38 @@ class KymographObjective:
             X, s = X_new, s_new
             if done:
                 break
+        J = np.zeros((n, m + len(free)))
+        J[rows, p] = dudx
+        J[:, m:] = A
         return X, s, iterations, -J
+
+    def _step(self, dudx: np.ndarray, A: np.ndarray, r: np.ndarray) -> tuple:
+        r"""The Gauss–Newton step (δX, δs) of the whitened least squares
+        :math:`\min \lVert W(r - c_X\,\delta X - A\,\delta s)\rVert`, with the column of
+        :math:`X_p` nonzero only on path p's marks (:math:`1 + \partial_X u` there).
+
+        W acts within each path, so each :math:`X_p` is eliminated in closed form: its whitened
+        column :math:`\hat c_p` is projected out of W A and W r on path p's rows, the small
+        problem in δs is solved by least squares, and
+        :math:`\delta X_p = \hat c_p\cdot(W r - W A\,\delta s)/\lVert \hat c_p\rVert^2`
+        (the solution of the joint problem, without forming its n × (paths + stresses)
+        matrix). A path whose column vanishes gets no step (the joint least-squares
+        solution of least norm).
+        """
+        w, onehot = self.noise, self._onehot
+        c, wr = w.whiten(dudx), w.whiten(r)
+        cc = onehot.T @ (c * c)
+        inv = np.divide(1.0, cc, out=np.zeros_like(cc), where=cc > 0)
+        cr = onehot.T @ (c * wr)
+        if not A.shape[1]:
+            return cr * inv, np.empty(0)
+        wa = w.whiten(A)
+        ca = onehot.T @ (c[:, None] * wa)  # (paths, stresses)
+        p = self.p_idx
+        ds, *_ = np.linalg.lstsq(
+            wa - c[:, None] * (ca * inv[:, None])[p], wr - c * (cr * inv)[p], rcond=None
+        )
+        return (cr - ca @ ds) * inv, ds
 
     @staticmethod
     def _all_stresses(solved: dict, fixed: dict, prop: dict, const: dict) -> dict[str, float]:
