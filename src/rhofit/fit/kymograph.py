@@ -361,13 +361,13 @@ class KymographObjective:
         )
         L = self.record.L_um
         X = np.clip(self.X0.copy(), -L, L)
-        p, ti, m = self.p_idx, self.t_idx, X.size
+        p, ti = self.p_idx, self.t_idx
         w = self.noise
         for _ in range(30):
             u, e = fld.displacement_and_strain(X)
-            r = w.whiten(self.x_obs - X[p] - u[ti, p])
-            d = w.whiten(1.0 + e[ti, p])  # W keeps each path's column within its path
-            step = np.bincount(p, r * d, minlength=m) / np.bincount(p, d * d, minlength=m)
+            step, _ = self._step(
+                1.0 + e[ti, p], np.zeros((self.n, 0)), self.x_obs - X[p] - u[ti, p]
+            )
             X = np.clip(X + step, -L, L)
             if np.max(np.abs(step)) < 1e-5:
                 break
