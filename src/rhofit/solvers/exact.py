@@ -538,10 +538,10 @@ class SteadyFlowField:
         ell, L = self._ell, self.bar.L_um
         xs = np.abs(x_um)
         near = np.exp((xs - L) / ell) / (1.0 + np.exp(-2.0 * L / ell))
-        far = np.exp(-2.0 * xs / ell)
+        back = -2.0 * xs / ell  # the exponent of the image term e^(-|x|/ell) / e^(|x|/ell)
         t = self.t[:, None]
-        sinh = np.where(x_um < 0, -1.0, 1.0) * near * -np.expm1(-2.0 * xs / ell)
+        sinh = np.where(x_um < 0, -1.0, 1.0) * near * -np.expm1(back)
         u = t * (self._v * sinh)[None, :]
         if not strain:
             return u, None
-        return u, t * (self._v / ell * near * (1.0 + far))[None, :]
+        return u, t * (self._v / ell * near * (1.0 + np.exp(back)))[None, :]
