@@ -93,3 +93,27 @@ def test_a_record_refuses_what_no_fit_can_use():
         CellRecord("s1", "3T3", "strain_energy", 25.0, 8.0, (), paths)
     with pytest.raises(ValueError, match="scene must be one of"):
         CellRecord("x", "3T3", "glass", 25.0, 2.5, (), paths)
+
+
+@pytest.mark.parametrize("left", [False, True])
+def test_protocol_samples_are_its_three_time_functions_bit_for_bit(left):
+    """StressProtocol.samples (one pass per pulse, used by every modal solve) gives what
+    sigma_0, sigma_0_integral and sigma_0_rate give, to the last bit, at break points too."""
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        starts = np.sort(rng.uniform(0.0, 500.0, 3))
+        pulses = []
+        for i, a in enumerate(starts):
+            end = a + rng.uniform(1.0, 60.0)
+            if i + 1 < len(starts):
+                end = min(end, starts[i + 1])
+            pulses.append(
+                Pulse(a, end, *rng.uniform(10.0, 500.0, 1), *rng.uniform(1.0, 90.0, 2),
+                      rng.uniform(0.0, 50.0))
+            )  # fmt: skip
+        prot = StressProtocol(rng.uniform(0.0, 300.0), tuple(pulses))
+        t = np.sort(np.concatenate([rng.uniform(0.0, 700.0, 40), [0.0], prot.breakpoints]))
+        value, integral, rate = prot.samples(t, left=left)
+        assert np.array_equal(value, prot.sigma_0(t))
+        assert np.array_equal(integral, prot.sigma_0_integral(t))
+        assert np.array_equal(rate, prot.sigma_0_rate(t, left=left))

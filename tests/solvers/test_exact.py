@@ -81,3 +81,19 @@ def test_negative_positions_are_mirror_images():
     n = X.size
     np.testing.assert_array_equal(sol.displacement_um[:, :n], -sol.displacement_um[:, n:])
     np.testing.assert_array_equal(sol.stress_Pa[:, 0], sol.stress_Pa[:, 1])
+
+
+def test_shared_geometry_is_read_only_and_built_once():
+    """The mode shapes and the closed-form elastic shapes depend on the geometry alone: they
+    are built once, shared between solves, and cannot be changed by one of them."""
+    from rhofit.solvers.elastic import ElasticShapes
+    from rhofit.solvers.modal import Modes
+
+    b = bar("glass")
+    m1, m2 = Modes(b, 0, 64), Modes(b, 0, 64)
+    assert m1.k is m2.k and m1.p is m2.p and m1.q is m2.q
+    with pytest.raises(ValueError, match="read-only"):
+        m1.k[0] = 1.0
+    assert ElasticShapes.of(30.0, 8.0, 5.0, "free") is ElasticShapes.of(30.0, 8.0, 5.0, "free")
+    fresh = ElasticShapes(30.0, 8.0, 5.0, "free")
+    np.testing.assert_array_equal(ElasticShapes.of(30.0, 8.0, 5.0, "free").coef, fresh.coef)

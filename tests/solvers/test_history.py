@@ -104,12 +104,14 @@ def test_history_must_be_nonnegative(bad):
         StressProtocol(100.0, (), history_s=bad)
 
 
-def test_modal_field_counts_displacements_from_the_record_start():
+@pytest.mark.parametrize("history", [2000.0, 0.0])
+@pytest.mark.parametrize("end", ["free", "fixed"])
+def test_modal_field_counts_displacements_from_the_record_start(end, history):
     from rhofit.solvers.exact import ModalField
 
-    b = bar("glass")
-    prot = dataclasses.replace(protocol(), history_s=2000.0)
-    t = np.array([30.0, 400.0, 1500.0])
+    b = dataclasses.replace(bar("glass"), end=end)
+    prot = dataclasses.replace(protocol(), history_s=history)
+    t = np.array([0.0, 30.0, 400.0, 1500.0])
     field = ModalField(b, prot, t, np.array([3.0, 20.0]))
     u, e = field.displacement_and_strain(np.array([-6.0, 6.0, 15.0]))
     req = Request(t_s=t, x_um=[-6.0, 6.0, 15.0])

@@ -296,3 +296,20 @@ def test_a_solid_after_an_infinite_history_of_a_constant_stress_does_not_move(rh
     maxwell = make_bar("maxwell", "glass", E_Pa=0.05, eta_Pa_s=30.0, gamma_Pa_s_per_um2=1.0,
                        L_um=25.0, l0_um=2.5)  # fmt: skip
     assert np.abs(modal_field(maxwell, steady, t, np.abs(X)).displacement(X)).max() > 1e-3
+
+
+@pytest.mark.parametrize("scene", ["glass", "substrate"])
+@pytest.mark.parametrize("rheology", ["kelvin_voigt", "burgers"])
+def test_the_first_pass_in_one_block_is_the_two_half_blocks(rheology, scene):
+    """The truncation rule's first pass forms its modes in one block and sums them in the
+    two halves it compares: the same coefficients as two separate blocks."""
+    from rhofit.solvers.rheology import _N0, _modes_of, _Problem
+
+    prob = _Problem(rbar(rheology, scene), protocol(), T)
+    req = Request(t_s=T, x_um=X, velocity=True)
+    whole = prob.block(0, _N0, req)
+    for n0, n1 in ((0, _N0 // 2), (_N0 // 2, _N0)):
+        part, alone = _modes_of(whole, slice(n0, n1)), prob.block(n0, n1, req)
+        assert part.keys() == alone.keys()
+        for key in part:
+            np.testing.assert_allclose(part[key], alone[key], rtol=1e-14, atol=0.0)

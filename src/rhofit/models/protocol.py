@@ -143,6 +143,26 @@ class Pulse:
         )
         return np.where(on, up, 0.0) - np.where(off, down, 0.0)
 
+    def samples(self, t: np.ndarray, left: bool = False) -> tuple[np.ndarray, ...]:
+        """:meth:`stress`, :meth:`integral` and :meth:`rate` at ``t`` at once (the same
+        expressions, so equal bit for bit, with the shared terms formed once)."""
+        t = np.asarray(t, dtype=float)
+        a, b = self._since(t)
+        ta, tr = self.tau_act_s, self.tau_rel_s
+        sa, sr, drop = self.sigma_act_Pa, self.sigma_rel_Pa, self.sigma_off_Pa - self.sigma_rel_Pa
+        ea, eb = -a / ta, -b / tr
+        rise_e, fall_e = np.expm1(ea), np.expm1(eb)
+        value = -sa * rise_e + drop * fall_e
+        integral = sa * (a + ta * rise_e) + (sr * b - drop * tr * fall_e)
+        if left:
+            on, off = (t > self.t_on_s) & (t <= self.t_off_s), t > self.t_off_s
+        else:
+            on, off = (t >= self.t_on_s) & (t < self.t_off_s), t >= self.t_off_s
+        up = (sa / ta) * np.exp(ea)
+        down = (drop / tr) * np.exp(eb)
+        rate = np.where(on, up, 0.0) - np.where(off, down, 0.0)
+        return value, integral, rate
+
     def integral(self, t: np.ndarray) -> np.ndarray:
         r""":math:`\int_0^t f\,dt'` in Pa·s."""
         a, b = self._since(t)
@@ -236,6 +256,19 @@ class StressProtocol:
         for p in self.pulses:
             out = out + p.integral(t)
         return out
+
+    def samples(self, t: np.ndarray, left: bool = False) -> tuple[np.ndarray, ...]:
+        """:meth:`sigma_0`, :meth:`sigma_0_integral` and :meth:`sigma_0_rate` at ``t`` at once.
+
+        The same expressions, pulse by pulse (the results are equal bit for bit), with each
+        pulse's times since its start and end, and its exponentials, formed once.
+        """
+        t = np.asarray(t, dtype=float)
+        sig, isig, dsig = np.zeros_like(t), np.zeros_like(t), np.zeros_like(t)
+        for p in self.pulses:
+            value, integral, rate = p.samples(t, left)
+            sig, isig, dsig = sig + value, isig + integral, dsig + rate
+        return sig, isig, dsig
 
     @property
     def breakpoints(self) -> tuple[float, ...]:

@@ -224,11 +224,7 @@ def motor_stress_integrals(
     xin = np.minimum(x, l0_um)[None, :]
     t = np.asarray(t, dtype=float)
     if samples is None:
-        samples = (
-            protocol.sigma_0(t),
-            protocol.sigma_0_integral(t),
-            protocol.sigma_0_rate(t, left=left),
-        )
+        samples = protocol.samples(t, left=left)
     sig0, isig0, dsig0 = (np.asarray(a)[:, None] for a in samples)
     s_out = protocol.sigma_out_Pa
     m = s_out * x[None, :] + sig0 * xin

@@ -40,6 +40,13 @@ class ElasticShapes:
         rhs = np.stack([c_out - c_in, 0.0 * c_in, -c_out if end == "free" else 0.0 * c_in])
         self.coef = np.linalg.solve(mat, rhs).T  # rows: all, in; columns: A, P, Q
 
+    @staticmethod
+    @functools.lru_cache(maxsize=64)
+    def of(L: float, l0: float, length: float, end: str) -> ElasticShapes:
+        """The shapes of (L, l0, length, end), built once and shared (they are only read):
+        a fit with a fixed l_p asks for the same ones at every evaluation."""
+        return ElasticShapes(L, l0, length, end)
+
     def value(self, x: np.ndarray) -> np.ndarray:
         """(2, n_x): w_all(x), w_in(x) for 0 <= x <= L."""
         x = np.asarray(x, dtype=float)[None, :]

@@ -96,7 +96,7 @@ class _ElasticPart:
         self.g = sig + k * phi  # (n_t, 2): g_out, g_in
         self.ig = None if psi is None else isig + k * psi
         self.dg = dsig + k * (sig - lam * phi)
-        self.shapes = ElasticShapes(bar.L_um, bar.l0_um, lp, bar.end)
+        self.shapes = ElasticShapes.of(bar.L_um, bar.l0_um, lp, bar.end)
         self.tau = tau
 
     @staticmethod
@@ -390,6 +390,15 @@ class ModalField:
             ia.append(iac)
             k.append(modes.k[cols])
         self._a, self._ia, self._k = np.hstack(a), np.hstack(ia), np.concatenate(k)
+        # what depends on the times only, formed once for every X asked later
+        tl = self._tl
+        self._positive_k = bool(self._k.size) and bool(self._k[0] > 0)  # a free end: k > 0
+        self._ceta = bar.c * bar.eta_Pa_s
+        self._sig0, self._isig0 = tl.sig0[:, None], tl.isig0[:, None]
+        self._out_t = tl.sigma_out * self._t_all[:, None]  # sigma_out t, (n_t, 1)
+        self._from_rest = protocol.starts_at_rest  # the reference of (S - M): 0 or row t = 0
+        at0 = _at_rest_start(bar, protocol, self._t_all)
+        self._at0 = at0 if np.any(at0) else None
 
     def _check_x(self, x_um) -> np.ndarray:
         x_um = np.asarray(x_um, dtype=float)
@@ -417,6 +426,8 @@ class ModalField:
         n = n_modes or self._k.size
         k = (self._k[:n] if n <= self._k.size else self._wavenumbers(n))[:, None]
         kx = k * xs[None, :]
+        if self._positive_k:  # a free end: every k_n > 0, sin(k x)/k without a k = 0 row
+            return x_um, np.sin(kx) / k, np.cos(kx)
         kk = np.where(k > 0, k, 1.0)
         return x_um, np.where(k > 0, np.sin(kx) / kk, xs[None, :]), np.cos(kx)
 
@@ -443,14 +454,12 @@ class ModalField:
             S, IS = S + el.g @ shape, IS + el.ig @ shape
         inside = (xs < bar.l0_um)[None, :]
         xin = np.minimum(xs, bar.l0_um)[None, :]
-        t = self._t_all[:, None]
-        m = tl.sigma_out * xs[None, :] + tl.sig0[:, None] * xin
-        im = tl.sigma_out * t * xs[None, :] + tl.isig0[:, None] * xin
-        ceta = bar.c * bar.eta_Pa_s
-        prot, keep = self.protocol, slice(self._shift, None)
-        u = (bar.tau_s * (S - m - _reference(prot, self._t_all, S - m)) + (IS - im)) / ceta
-        at0 = _at_rest_start(bar, prot, self._t_all)
-        u[at0] = 0.0
+        m = tl.sigma_out * xs[None, :] + self._sig0 * xin
+        im = self._out_t * xs[None, :] + self._isig0 * xin
+        ceta, keep = self._ceta, slice(self._shift, None)
+        u = (bar.tau_s * (S - m - self._reference(S - m)) + (IS - im)) / ceta
+        if self._at0 is not None:
+            u[self._at0] = 0.0
         u *= np.where(x_um < 0, -1.0, 1.0)[None, :]
         u = u[keep]
         if not strain:
@@ -459,11 +468,18 @@ class ModalField:
         if el is not None:
             shape = el.shapes.value(xs)
             C, IC = C + el.g @ shape, IC + el.ig @ shape
-        sm = tl.sigma_out + tl.sig0[:, None] * inside
-        ism = tl.sigma_out * t + tl.isig0[:, None] * inside
-        e = (bar.tau_s * (C - sm - _reference(prot, self._t_all, C - sm)) + (IC - ism)) / ceta
-        e[at0] = 0.0
+        sm = tl.sigma_out + self._sig0 * inside
+        ism = self._out_t + self._isig0 * inside
+        e = (bar.tau_s * (C - sm - self._reference(C - sm)) + (IC - ism)) / ceta
+        if self._at0 is not None:
+            e[self._at0] = 0.0
         return u, e[keep]
+
+    def _reference(self, s_minus_m: np.ndarray) -> np.ndarray:
+        """:func:`_reference` of this field's protocol and times."""
+        if self._from_rest:
+            return np.zeros((1, s_minus_m.shape[1]))
+        return s_minus_m[:1]
 
 
 class SteadyFlowField:

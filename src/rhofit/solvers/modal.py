@@ -23,6 +23,7 @@ import numpy as np
 
 from rhofit.models.bar import MaxwellBar
 from rhofit.models.protocol import StressProtocol
+from rhofit.solvers.transfer import wavenumbers
 
 __all__ = ["Timeline", "Modes", "coefficients", "initial_state"]
 
@@ -105,9 +106,7 @@ class Timeline:
         self.history = protocol.history_s
         self.segs = protocol.segments(t_end) if t_end > 0 else protocol.segments(1.0)[:1]
         self.rates = np.array(sorted({r for sg in self.segs for r in sg.rates}))
-        self.sig0 = protocol.sigma_0(t)
-        self.dsig0 = protocol.sigma_0_rate(t, left=True)
-        self.isig0 = protocol.sigma_0_integral(t)
+        self.sig0, self.isig0, self.dsig0 = protocol.samples(t, left=True)
 
 
 class Modes:
@@ -119,18 +118,7 @@ class Modes:
     """
 
     def __init__(self, bar: MaxwellBar, n0: int, n1: int, extra: float | None = None) -> None:
-        L, l0 = bar.L_um, bar.l0_um
-        idx = np.arange(n0, n1, dtype=float)
-        if bar.end == "free":
-            k = (idx + 0.5) * math.pi / L
-            norm = np.full(idx.size, L / 2)
-        else:
-            k = idx * math.pi / L
-            norm = np.where(idx == 0, L, L / 2)
-        kk = np.where(k > 0, k, 1.0)
-        # int_0^L cos(kx) = sin(kL)/k ; int_0^l0 cos(kx) = sin(k l0)/k  (k = 0: L, l0)
-        p = np.where(k > 0, np.sin(k * L) / kk, L) / norm
-        q = np.where(k > 0, np.sin(k * l0) / kk, l0) / norm
+        k, p, q = wavenumbers(bar.L_um, bar.l0_um, bar.end, n0, n1)
         tau = bar.tau_s
         A = 1.0 + (bar.ell_um * k) ** 2
         B = tau * (1.0 + (bar.penetration_length_um * k) ** 2)

@@ -183,6 +183,11 @@ def _series(prob: _Problem, request: Request, blk: dict) -> dict[str, np.ndarray
     return out
 
 
+def _modes_of(blk: dict, cols: slice) -> dict:
+    """The modes ``cols`` of a block of :meth:`_Problem.block` (its last axis)."""
+    return {key: val[..., cols] for key, val in blk.items()}
+
+
 def _mode_sums(prob: _Problem, request: Request, n0: int, n1: int, blocks=None) -> dict:
     out: dict[str, np.ndarray] = {}
     step = max(8, _CHUNK // (2 * max(prob.t.size, 1)))
@@ -237,8 +242,17 @@ def _exact_rows(prob: _Problem, key: str) -> np.ndarray:
 def _converge(prob: _Problem, request: Request, options: SolverOptions, blocks=None):
     """Double the number of modes until N and N/2 agree to ``options.tol``."""
     n = _N0
-    first = _mode_sums(prob, request, 0, n // 2, blocks)
-    added = _mode_sums(prob, request, n // 2, n, blocks)
+    # the first pass: the coefficients of its modes in one block (each mode's column is
+    # formed on its own), summed in the two halves that the rule compares
+    if n * max(prob.t.size, 1) <= _CHUNK:
+        whole = prob.block(0, n, request)
+        halves = [_modes_of(whole, slice(0, n // 2)), _modes_of(whole, slice(n // 2, n))]
+        if blocks is not None:
+            blocks.extend(halves)
+        first, added = (_series(prob, request, half) for half in halves)
+    else:
+        first = _mode_sums(prob, request, 0, n // 2, blocks)
+        added = _mode_sums(prob, request, n // 2, n, blocks)
     raw = first
     while True:
         part = _observables(prob, request, raw)

@@ -34,6 +34,7 @@ network of springs and dashpots).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -44,8 +45,13 @@ from rhofit.models.rheology import Compliance
 __all__ = ["ModeTransfer", "mode_transfer", "wavenumbers"]
 
 
+@functools.lru_cache(maxsize=256)
 def wavenumbers(L: float, l0: float, end: str, n0: int, n1: int):
-    r"""k_n, and the projections :math:`p_n, q_n` of 1 and :math:`H(l_0 - x)` on cos(k_n x)."""
+    r"""k_n, and the projections :math:`p_n, q_n` of 1 and :math:`H(l_0 - x)` on cos(k_n x).
+
+    They depend on the geometry alone, not on the parameters of a fit: built once and
+    shared, as read-only arrays.
+    """
     idx = np.arange(n0, n1, dtype=float)
     if end == "free":
         k = (idx + 0.5) * math.pi / L
@@ -56,6 +62,8 @@ def wavenumbers(L: float, l0: float, end: str, n0: int, n1: int):
     kk = np.where(k > 0, k, 1.0)
     p = np.where(k > 0, np.sin(k * L) / kk, L) / norm
     q = np.where(k > 0, np.sin(k * l0) / kk, l0) / norm
+    for a in (k, p, q):
+        a.flags.writeable = False
     return k, p, q
 
 
