@@ -313,3 +313,17 @@ def test_the_first_pass_in_one_block_is_the_two_half_blocks(rheology, scene):
         assert part.keys() == alone.keys()
         for key in part:
             np.testing.assert_allclose(part[key], alone[key], rtol=1e-14, atol=0.0)
+
+
+@pytest.mark.parametrize("rheology", ["kelvin_voigt", "sls", "burgers"])
+def test_the_creep_filters_solved_with_the_first_block_are_those_solved_alone(rheology):
+    """The retarded element's filters are solved in one call with the first block's modes:
+    the same creep as solved on their own."""
+    from rhofit.solvers.rheology import _N0, _Problem
+
+    joint = _Problem(rbar(rheology, "glass"), protocol(), T)
+    joint.block(0, _N0, Request(t_s=T, x_um=X))
+    alone = _Problem(rbar(rheology, "glass"), protocol(), T)
+    for a, b in ((joint.creep, alone.creep), (joint.creep_rate, alone.creep_rate)):
+        np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-300)
+    assert np.any(joint.creep != 0.0)

@@ -184,11 +184,10 @@ class KymographObjective:
         :math:`u = \text{offset} + A s`, :math:`\partial_X u = \text{eoff} + A_e s`."""
         cols, ecols = [], []
         for name in free:
-            col, ecol = U[name].copy(), E[name].copy()
+            col, ecol = U[name], E[name]
             for dep, (base, w) in prop.items():
                 if base == name:
-                    col += w * U[dep]
-                    ecol += w * E[dep]
+                    col, ecol = col + w * U[dep], ecol + w * E[dep]
             cols.append(col)
             ecols.append(ecol)
         offset = np.zeros(n)
@@ -230,7 +229,7 @@ class KymographObjective:
             A, Ae, offset, eoff = self._linear_columns(U, E, free, fixed, const, prop, n)
             r = self.x_obs - X[p] - offset - A @ s
             dudx = 1.0 + eoff + Ae @ s
-            if not (np.all(np.isfinite(r)) and np.all(np.isfinite(dudx))):
+            if not (np.isfinite(r).all() and np.isfinite(dudx).all()):
                 check_finite(math.nan, self.record.cell_id, self._nonlinear_values(theta_nl))
             dX, ds = self._step(dudx, A, r)
             X_new = np.clip(X + dX, -L, L)
@@ -264,7 +263,7 @@ class KymographObjective:
         w, onehot = self.noise, self._onehot
         c, wr = w.whiten(dudx), w.whiten(r)
         cc = onehot.T @ (c * c)
-        inv = np.divide(1.0, cc, out=np.zeros_like(cc), where=cc > 0)
+        inv = 1.0 / np.where(cc > 0, cc, np.inf)  # 0 where the column vanishes
         cr = onehot.T @ (c * wr)
         if not A.shape[1]:
             return cr * inv, np.empty(0)

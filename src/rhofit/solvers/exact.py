@@ -402,7 +402,7 @@ class ModalField:
 
     def _check_x(self, x_um) -> np.ndarray:
         x_um = np.asarray(x_um, dtype=float)
-        if x_um.size and np.max(np.abs(x_um)) > self.bar.L_um * (1 + 1e-12):
+        if x_um.size and np.abs(x_um).max() > self.bar.L_um * (1 + 1e-12):
             msg = f"material points must lie in [-L_um, L_um] = +-{self.bar.L_um:g} um"
             raise ValueError(msg)
         return x_um

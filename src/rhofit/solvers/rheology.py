@@ -96,30 +96,57 @@ class _Problem:
         gamma = bar.gamma_Pa_s_per_um2 if bar.has_friction else math.inf
         self.a_factor = self.c / kN  # alpha_n = c k^2 / kN
         self.b_factor = self.c / gamma  # beta_n = c k^2 / gamma
-        self._creep()
-
-    def _creep(self) -> None:
-        r"""(J/c) * sigma_out and (J/c) * sigma_0 since the record's start, and their rates."""
-        comp, tl, t = self.comp, self.tl, self.t
+        comp = self.comp
         f1, w, rho = comp.f1, 0.0, 0.0
         if comp.eta2 is not None:
             if comp.E2 > 0.0:
                 w, rho = 1.0 / comp.eta2, comp.E2 / comp.eta2
             else:
                 f1 = f1 + 1.0 / comp.eta2
+        self._f1, self._w, self._rho = f1, w, rho
+        self._creep_pair: tuple[np.ndarray, np.ndarray] | None = None
+        if w == 0.0:  # no retarded element: no filter to solve
+            self._set_creep(None)
+
+    def _creep_columns(self) -> Modes | None:
+        """The filters of the retarded element (rate rho) driven by sigma_out and sigma_0,
+        while the creep is not yet known (the first block solves them with its modes)."""
+        if self._creep_pair is not None:
+            return None
+        return _columns(np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.full(2, self._rho))
+
+    def _set_creep(self, z: np.ndarray | None) -> None:
+        r"""(J/c) * sigma_out and (J/c) * sigma_0 since the record's start, and their rates;
+        ``z``: the two filters of :meth:`_creep_columns` (None without a retarded element)."""
+        tl, t = self.tl, self.t
+        f1, w, rho, j1 = self._f1, self._w, self._rho, self.comp.j1
         sig = np.stack([np.full(t.size, tl.sigma_out), tl.sig0], axis=1)
         isig = np.stack([tl.sigma_out * t, tl.isig0], axis=1)
         dsig = np.stack([np.zeros(t.size), tl.dsig0], axis=1)
-        val = comp.j1 * sig + f1 * isig
-        rate = comp.j1 * dsig + f1 * sig
+        val = j1 * sig + f1 * isig
+        rate = j1 * dsig + f1 * sig
         if w > 0.0:
-            cols = _columns(np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.full(2, rho))
-            z = coefficients(cols, tl, need_integral=False, need_rate=False)["a"]
             val = val + w * z
             rate = rate + w * (sig - rho * z)
         if not self.rest:
             val = val - val[:1]
-        self.creep, self.creep_rate = val / self.c, rate / self.c  # (n_t, 2): out, in
+        self._creep_pair = (val / self.c, rate / self.c)  # (n_t, 2): out, in
+
+    def _known_creep(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._creep_pair is None:  # no block solved yet: the filters alone
+            z = coefficients(self._creep_columns(), self.tl, need_integral=False, need_rate=False)
+            self._set_creep(z["a"])
+        return self._creep_pair
+
+    @property
+    def creep(self) -> np.ndarray:
+        """(J/c) * sigma_out and (J/c) * sigma_0 since the record's start, (n_t, 2)."""
+        return self._known_creep()[0]
+
+    @property
+    def creep_rate(self) -> np.ndarray:
+        """The rates of :attr:`creep`, (n_t, 2)."""
+        return self._known_creep()[1]
 
     def block(self, n0: int, n1: int, request: Request) -> dict[str, np.ndarray]:
         """Mode coefficients of the modes n0 <= n < n1: k, p, q, a, eps, deps."""
@@ -129,9 +156,16 @@ class _Problem:
         tr = mode_transfer(self.comp, self.a_factor * k2, self.b_factor * k2, self.c)
         rows, which = np.nonzero(tr.pole)
         Z = np.zeros((t.size, k.size, 2))
-        if rows.size:
+        extra = self._creep_columns()  # solved with the first block's filters, in one call
+        if rows.size or extra is not None:
             cols = _columns(p[rows], q[rows], tr.lam[rows, which])
-            Z[:, rows, which] = coefficients(cols, tl, need_integral=False, need_rate=False)["a"]
+            if extra is not None:
+                cols = _columns(*(np.concatenate([getattr(cols, a), getattr(extra, a)])
+                                  for a in ("p", "q", "lam")))  # fmt: skip
+            z = coefficients(cols, tl, need_integral=False, need_rate=False)["a"]
+            Z[:, rows, which] = z[:, : rows.size]
+            if extra is not None:
+                self._set_creep(z[:, rows.size :])
         s = p[None, :] * tl.sigma_out + q[None, :] * tl.sig0[:, None]
         out = {"k": k, "p": p, "q": q}
         out["a"] = tr.h_inf[None, :] * s + np.einsum("tnj,nj->tn", Z, tr.h)
@@ -161,6 +195,8 @@ class _Problem:
 
 
 def _sin_over_k(k: np.ndarray, x: np.ndarray) -> np.ndarray:
+    if k.size and k.min() > 0.0:  # a free end: no k = 0 row to take apart
+        return np.sin(k[:, None] * x[None, :]) / k[:, None]
     kk = np.where(k > 0, k, 1.0)[:, None]
     return np.where(k[:, None] > 0, np.sin(k[:, None] * x[None, :]) / kk, x[None, :])
 
@@ -354,10 +390,12 @@ class RheologyField:
         self._k = np.concatenate([b["k"] for b in blocks])[: self.modes]
         self._p = np.concatenate([b["p"] for b in blocks])[: self.modes]
         self._q = np.concatenate([b["q"] for b in blocks])[: self.modes]
+        at0 = self._prob.exact_start  # rows set to 0 exactly (glass at 0+ from rest)
+        self._at0 = at0 if np.any(at0) else None
 
     def _check_x(self, x_um) -> np.ndarray:
         x_um = np.asarray(x_um, dtype=float)
-        if x_um.size and np.max(np.abs(x_um)) > self.bar.L_um * (1 + 1e-12):
+        if x_um.size and np.abs(x_um).max() > self.bar.L_um * (1 + 1e-12):
             msg = f"material points must lie in [-L_um, L_um] = +-{self.bar.L_um:g} um"
             raise ValueError(msg)
         return x_um
@@ -392,12 +430,13 @@ class RheologyField:
         xs = np.abs(x_um)
         prob, bar = self._prob, self.bar
         cr = prob.creep
-        at0 = prob.exact_start
+        at0 = self._at0
         keep = slice(self._shift, None)
         tail_out = (self._p @ sk - xs)[None, :]
         tail_in = (self._q @ sk - np.minimum(xs, bar.l0_um))[None, :]
         u = self._eps @ sk + cr[:, :1] * tail_out + cr[:, 1:] * tail_in
-        u[at0] = 0.0
+        if at0 is not None:
+            u[at0] = 0.0
         u *= np.where(x_um < 0, -1.0, 1.0)[None, :]
         u = u[keep]
         if not strain:
@@ -408,7 +447,8 @@ class RheologyField:
             + cr[:, :1] * (self._p @ ck - 1.0)[None, :]
             + cr[:, 1:] * ((self._q @ ck)[None, :] - inside)
         )
-        e[at0] = 0.0
+        if at0 is not None:
+            e[at0] = 0.0
         return u, e[keep]
 
 
