@@ -389,15 +389,26 @@ class ModalField:
             a.append(ac)
             ia.append(iac)
             k.append(modes.k[cols])
-        self._a, self._ia, self._k = np.hstack(a), np.hstack(ia), np.concatenate(k)
-        # what depends on the times only, formed once for every X asked later
-        tl = self._tl
+        a, ia, self._k = np.hstack(a), np.hstack(ia), np.concatenate(k)
         self._positive_k = bool(self._k.size) and bool(self._k[0] > 0)  # a free end: k > 0
-        self._ceta = bar.c * bar.eta_Pa_s
-        self._sig0, self._isig0 = tl.sig0[:, None], tl.isig0[:, None]
-        self._out_t = tl.sigma_out * self._t_all[:, None]  # sigma_out t, (n_t, 1)
-        self._from_rest = protocol.starts_at_rest  # the reference of (S - M): 0 or row t = 0
-        at0 = _at_rest_start(bar, protocol, self._t_all)
+        # c eta u = tau (S - M - ref) + (IS - IM) with S = a sk, IS = ia sk, M = sigma_out x
+        # + sigma_0 min(x, l0), IM = sigma_out t x + int sigma_0 min(x, l0), and ref the row
+        # at t = 0 after a history (r0 = 1) or 0 from rest (r0 = 0); so, formed once here,
+        #   c eta u = P sk - alpha x - beta min(x, l0)  (+ G w_int(x) with springs),
+        #   c eta e = P ck - alpha - beta H(l0 - x)     (+ G w(x)),
+        # P = tau (a - r0 a_0) + ia, alpha = sigma_out (t + tau (1 - r0)),
+        # beta = tau (sigma_0 - r0 sigma_0(0)) + int sigma_0, G likewise of the closed form
+        tl, tau = self._tl, bar.tau_s
+        r0 = 0.0 if protocol.starts_at_rest else 1.0
+        ceta, keep = bar.c * bar.eta_Pa_s, slice(self._shift, None)
+        t = t_all[:, None]
+        self._P = ((tau * (a - r0 * a[:1]) + ia) / ceta)[keep]
+        self._alpha = (tl.sigma_out * (t + tau * (1.0 - r0)) / ceta)[keep]
+        sig0, isig0 = tl.sig0[:, None], tl.isig0[:, None]
+        self._beta = ((tau * (sig0 - r0 * sig0[:1]) + isig0) / ceta)[keep]
+        el = self._el
+        self._G = None if el is None else ((tau * (el.g - r0 * el.g[:1]) + el.ig) / ceta)[keep]
+        at0 = _at_rest_start(bar, protocol, t_all)[keep]
         self._at0 = at0 if np.any(at0) else None
 
     def _check_x(self, x_um) -> np.ndarray:
@@ -446,40 +457,21 @@ class ModalField:
         x_um, sk, ck = trig if trig is not None else self.trig(x_um)
         xs = np.abs(x_um)
         nk = self._k.size
-        sk, ck = sk[:nk], ck[:nk]
-        S, IS = self._a @ sk, self._ia @ sk
-        el, tl, bar = self._el, self._tl, self.bar
-        if el is not None:
-            shape = el.shapes.integral(xs)
-            S, IS = S + el.g @ shape, IS + el.ig @ shape
-        inside = (xs < bar.l0_um)[None, :]
-        xin = np.minimum(xs, bar.l0_um)[None, :]
-        m = tl.sigma_out * xs[None, :] + self._sig0 * xin
-        im = self._out_t * xs[None, :] + self._isig0 * xin
-        ceta, keep = self._ceta, slice(self._shift, None)
-        u = (bar.tau_s * (S - m - self._reference(S - m)) + (IS - im)) / ceta
+        l0 = self.bar.l0_um
+        u = self._P @ sk[:nk] - self._alpha * xs[None, :] - self._beta * np.minimum(xs, l0)[None, :]
+        if self._G is not None:
+            u += self._G @ self._el.shapes.integral(xs)
         if self._at0 is not None:
             u[self._at0] = 0.0
         u *= np.where(x_um < 0, -1.0, 1.0)[None, :]
-        u = u[keep]
         if not strain:
             return u, None
-        C, IC = self._a @ ck, self._ia @ ck
-        if el is not None:
-            shape = el.shapes.value(xs)
-            C, IC = C + el.g @ shape, IC + el.ig @ shape
-        sm = tl.sigma_out + self._sig0 * inside
-        ism = self._out_t + self._isig0 * inside
-        e = (bar.tau_s * (C - sm - self._reference(C - sm)) + (IC - ism)) / ceta
+        e = self._P @ ck[:nk] - self._alpha - self._beta * (xs < l0)[None, :]
+        if self._G is not None:
+            e += self._G @ self._el.shapes.value(xs)
         if self._at0 is not None:
             e[self._at0] = 0.0
-        return u, e[keep]
-
-    def _reference(self, s_minus_m: np.ndarray) -> np.ndarray:
-        """:func:`_reference` of this field's protocol and times."""
-        if self._from_rest:
-            return np.zeros((1, s_minus_m.shape[1]))
-        return s_minus_m[:1]
+        return u, e
 
 
 class SteadyFlowField:

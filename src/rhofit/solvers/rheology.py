@@ -390,7 +390,14 @@ class RheologyField:
         self._k = np.concatenate([b["k"] for b in blocks])[: self.modes]
         self._p = np.concatenate([b["p"] for b in blocks])[: self.modes]
         self._q = np.concatenate([b["q"] for b in blocks])[: self.modes]
-        at0 = self._prob.exact_start  # rows set to 0 exactly (glass at 0+ from rest)
+        # u = eps sk + cr_out (p sk - x) + cr_in (q sk - min(x, l0)) (the creep's tails, seed
+        # eq. 1.5 with the compliance) = P sk - cr_out x - cr_in min(x, l0), P formed once;
+        # the strain likewise: P ck - cr_out - cr_in H(l0 - x)
+        keep = slice(self._shift, None)
+        cr = self._prob.creep
+        self._P = (self._eps + cr[:, :1] * self._p[None, :] + cr[:, 1:] * self._q[None, :])[keep]
+        self._cr_out, self._cr_in = cr[keep, :1], cr[keep, 1:]
+        at0 = self._prob.exact_start[keep]  # rows set to 0 exactly (glass at 0+ from rest)
         self._at0 = at0 if np.any(at0) else None
 
     def _check_x(self, x_um) -> np.ndarray:
@@ -426,30 +433,22 @@ class RheologyField:
         """u(X, t) and (with ``strain``) its derivative in X, each (n_t, n_x)."""
         x_um, sk, ck = trig if trig is not None else self.trig(x_um)
         nk = self._k.size
-        sk, ck = sk[:nk], ck[:nk]
         xs = np.abs(x_um)
-        prob, bar = self._prob, self.bar
-        cr = prob.creep
-        at0 = self._at0
-        keep = slice(self._shift, None)
-        tail_out = (self._p @ sk - xs)[None, :]
-        tail_in = (self._q @ sk - np.minimum(xs, bar.l0_um))[None, :]
-        u = self._eps @ sk + cr[:, :1] * tail_out + cr[:, 1:] * tail_in
-        if at0 is not None:
-            u[at0] = 0.0
+        l0 = self.bar.l0_um
+        u = (
+            self._P @ sk[:nk]
+            - self._cr_out * xs[None, :]
+            - self._cr_in * np.minimum(xs, l0)[None, :]
+        )
+        if self._at0 is not None:
+            u[self._at0] = 0.0
         u *= np.where(x_um < 0, -1.0, 1.0)[None, :]
-        u = u[keep]
         if not strain:
             return u, None
-        inside = (xs < bar.l0_um).astype(float)[None, :]
-        e = (
-            self._eps @ ck
-            + cr[:, :1] * (self._p @ ck - 1.0)[None, :]
-            + cr[:, 1:] * ((self._q @ ck)[None, :] - inside)
-        )
-        if at0 is not None:
-            e[at0] = 0.0
-        return u, e[keep]
+        e = self._P @ ck[:nk] - self._cr_out - self._cr_in * (xs < l0)[None, :]
+        if self._at0 is not None:
+            e[self._at0] = 0.0
+        return u, e
 
 
 def at_rest(bar, protocol: StressProtocol) -> bool:
