@@ -113,7 +113,10 @@ def test_protocol_samples_are_its_three_time_functions_bit_for_bit(left):
             )  # fmt: skip
         prot = StressProtocol(rng.uniform(0.0, 300.0), tuple(pulses))
         t = np.sort(np.concatenate([rng.uniform(0.0, 700.0, 40), [0.0], prot.breakpoints]))
-        value, integral, rate = prot.samples(t, left=left)
-        assert np.array_equal(value, prot.sigma_0(t))
-        assert np.array_equal(integral, prot.sigma_0_integral(t))
-        assert np.array_equal(rate, prot.sigma_0_rate(t, left=left))
+        for times in (t, t[:40].reshape(8, 5), t[:1], t[:0]):
+            value, integral, rate = prot.samples(times, left=left)
+            assert np.array_equal(value, prot.sigma_0(times))
+            assert np.array_equal(integral, prot.sigma_0_integral(times))
+            assert np.array_equal(rate, prot.sigma_0_rate(times, left=left))
+    t = np.linspace(0.0, 10.0, 5)
+    assert all(np.array_equal(v, np.zeros(5)) for v in StressProtocol(30.0).samples(t))

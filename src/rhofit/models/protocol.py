@@ -143,26 +143,6 @@ class Pulse:
         )
         return np.where(on, up, 0.0) - np.where(off, down, 0.0)
 
-    def samples(self, t: np.ndarray, left: bool = False) -> tuple[np.ndarray, ...]:
-        """:meth:`stress`, :meth:`integral` and :meth:`rate` at ``t`` at once (the same
-        expressions, so equal bit for bit, with the shared terms formed once)."""
-        t = np.asarray(t, dtype=float)
-        a, b = self._since(t)
-        ta, tr = self.tau_act_s, self.tau_rel_s
-        sa, sr, drop = self.sigma_act_Pa, self.sigma_rel_Pa, self.sigma_off_Pa - self.sigma_rel_Pa
-        ea, eb = -a / ta, -b / tr
-        rise_e, fall_e = np.expm1(ea), np.expm1(eb)
-        value = -sa * rise_e + drop * fall_e
-        integral = sa * (a + ta * rise_e) + (sr * b - drop * tr * fall_e)
-        if left:
-            on, off = (t > self.t_on_s) & (t <= self.t_off_s), t > self.t_off_s
-        else:
-            on, off = (t >= self.t_on_s) & (t < self.t_off_s), t >= self.t_off_s
-        up = (sa / ta) * np.exp(ea)
-        down = (drop / tr) * np.exp(eb)
-        rate = np.where(on, up, 0.0) - np.where(off, down, 0.0)
-        return value, integral, rate
-
     def integral(self, t: np.ndarray) -> np.ndarray:
         r""":math:`\int_0^t f\,dt'` in Pa·s."""
         a, b = self._since(t)
@@ -172,6 +152,33 @@ class Pulse:
             -b / tr
         )
         return rise + relax
+
+
+def _pulse_samples(pulses: tuple[Pulse, ...], t: np.ndarray, left: bool) -> tuple:
+    """:meth:`Pulse.stress`, :meth:`Pulse.integral` and :meth:`Pulse.rate` of every pulse
+    at the times t, arrays (pulses, *t.shape): their expressions, so equal bit for bit, with
+    each pulse's times since its start and end and their exponentials formed once."""
+    shape = (len(pulses),) + (1,) * t.ndim
+
+    def col(name: str) -> np.ndarray:
+        return np.array([getattr(p, name) for p in pulses]).reshape(shape)
+
+    t = t[None, ...]
+    t_on, t_off, ta, tr = col("t_on_s"), col("t_off_s"), col("tau_act_s"), col("tau_rel_s")
+    sa, sr = col("sigma_act_Pa"), col("sigma_rel_Pa")
+    drop = col("sigma_off_Pa") - sr
+    a = np.clip(t - t_on, 0.0, t_off - t_on)
+    b = np.maximum(t - t_off, 0.0)
+    ea, eb = -a / ta, -b / tr
+    rise_e, fall_e = np.expm1(ea), np.expm1(eb)
+    value = -sa * rise_e + drop * fall_e
+    integral = sa * (a + ta * rise_e) + (sr * b - drop * tr * fall_e)
+    if left:
+        on, off = (t > t_on) & (t <= t_off), t > t_off
+    else:
+        on, off = (t >= t_on) & (t < t_off), t >= t_off
+    rate = np.where(on, (sa / ta) * np.exp(ea), 0.0) - np.where(off, (drop / tr) * np.exp(eb), 0.0)
+    return value, integral, rate
 
 
 @dataclass(frozen=True)
@@ -265,9 +272,9 @@ class StressProtocol:
         """
         t = np.asarray(t, dtype=float)
         sig, isig, dsig = np.zeros_like(t), np.zeros_like(t), np.zeros_like(t)
-        for p in self.pulses:
-            value, integral, rate = p.samples(t, left)
-            sig, isig, dsig = sig + value, isig + integral, dsig + rate
+        if self.pulses:  # every pulse at once, one row each, summed in the pulses' order
+            for value, integral, rate in zip(*_pulse_samples(self.pulses, t, left), strict=True):
+                sig, isig, dsig = sig + value, isig + integral, dsig + rate
         return sig, isig, dsig
 
     @property
