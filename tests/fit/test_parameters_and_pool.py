@@ -173,3 +173,34 @@ def test_the_fit_summary_counts_every_status():
     assert c.loc["x", "median_rho"] == pytest.approx(0.1)
     text = fits_markdown(fits)
     assert "| b | at_bound; misfit |" in text and "| a |" not in text
+
+
+@pytest.mark.parametrize(
+    "scene, scale",
+    [
+        ("kymograph", ("sigma_act_Pa", 5000.0)),
+        ("kymograph", ("E_Pa", 2300.0)),
+        ("kymograph", ("eta_Pa_s", 6.8e6)),
+        ("kymograph", ("gamma_Pa_s_per_um2", 3.0e4)),
+        ("strain_energy", ("E_Pa", 2300.0)),
+        ("strain_energy", ("eta_Pa_s", 6.8e6)),
+        ("strain_energy", ("sigma_out_Pa", 150.0)),
+    ],
+)
+def test_the_scale_parameter_is_its_value_exactly(scene, scale):
+    """The scale choice fixes a parameter by convention: it is reported at that value to the
+    last bit, not as (value / f) f to rounding. A value 1 ulp off made a zero-width interval
+    miss the (scaled) truth and changed a coverage in the recovery table."""
+    from rhofit.fit.coords import EnergyCoords, KymographCoords
+
+    table = read_parameter_table(ROOT / "config" / "parameters.tsv")
+    coords = (
+        KymographCoords(table[scene], scale)
+        if scene == "kymograph"
+        else EnergyCoords(table[scene], scale, 2)
+    )
+    rng = np.random.default_rng(3)
+    lo = np.array([c.lower for c in coords.coords])
+    hi = np.array([c.upper for c in coords.coords])
+    for _ in range(200):
+        assert coords.to_physical(rng.uniform(lo, hi))[scale[0]] == scale[1]

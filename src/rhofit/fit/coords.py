@@ -207,6 +207,7 @@ class KymographCoords(LagCoordinate):
             f[s] = v[friction_name(s)]
         gamma = self.scale_value / f[self.scale_id]
         out = {p: gamma * fp for p, fp in f.items()}
+        out[self.scale_id] = self.scale_value  # by the convention, not (v / f) f to rounding
         for s in STRESSES:
             if s not in self.free_stresses:
                 out[s] = self.specs[s].nominal  # fixed, in the units of the scale choice
@@ -334,6 +335,8 @@ class EnergyCoords(LagCoordinate):
                 out[sid] = math.sqrt(q[sid] * E) if sid in q else self._fixed_stress(sid)
             out["lp_um"] = self.specs["lp_um"].nominal
         out["E_Pa"], out["eta_Pa_s"] = E, E * tau
+        if self.lp_mode != "banerjee_marchetti":  # the scale by its convention, not to rounding
+            out[self.scale_id] = self.scale_value
         for base in ("tau_act_s", "tau_rel_s"):
             for i in range(1, self.n + 1):
                 key = f"{base}_{i}"
