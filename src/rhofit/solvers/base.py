@@ -61,7 +61,7 @@ def _array(name: str, value: object, *, allow_empty: bool = True) -> np.ndarray:
     if arr.size == 0 and not allow_empty:
         msg = f"{name} must not be empty"
         raise ValueError(msg)
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         bad = arr[~np.isfinite(arr)][0]
         msg = f"{name} must be finite, got {bad!r}"
         raise ValueError(msg)
@@ -87,7 +87,7 @@ class Request:
 
     def __post_init__(self) -> None:
         t = _array("t_s", self.t_s, allow_empty=False)
-        if np.any(t < 0):
+        if (t < 0).any():
             msg = f"t_s must be >= 0 (the model starts at t = 0), got {t.min():g}"
             raise ValueError(msg)
         object.__setattr__(self, "t_s", t)
@@ -179,7 +179,7 @@ class Solution:
             arr = getattr(self, name)
             if arr is None:
                 continue
-            if not np.all(np.isfinite(arr)):
+            if not np.isfinite(arr).all():
                 idx = np.argwhere(~np.isfinite(arr))[0]
                 t = self.t_s[idx[0]]
                 msg = (

@@ -204,7 +204,7 @@ def _observables(
     at0 = _at_rest_start(bar, tl.protocol, t)
     if "stress" in raw:
         out["stress"] = raw["stress"]
-        if np.any(at0):
+        if at0.any():
             # glass at 0+: Sigma = sigma_m exactly (the series converges only in L2 there)
             xp = np.abs(request.profile_x_um)
             s = np.full(xp.shape, tl.sigma_out)  # sigma_0(0) = 0: pulses rise from 0
@@ -366,7 +366,7 @@ class ModalField:
     ) -> None:
         options = options or SolverOptions()
         self.t = np.asarray(t_s, dtype=float)
-        if np.any(np.diff(self.t) <= 0):
+        if (np.diff(self.t) <= 0).any():
             msg = "ModalField needs strictly increasing times"
             raise ValueError(msg)
         request = Request(t_s=self.t, x_um=probe_x_um)
@@ -409,7 +409,7 @@ class ModalField:
         el = self._el
         self._G = None if el is None else ((tau * (el.g - r0 * el.g[:1]) + el.ig) / ceta)[keep]
         at0 = _at_rest_start(bar, protocol, t_all)[keep]
-        self._at0 = at0 if np.any(at0) else None
+        self._at0 = at0 if at0.any() else None
 
     def _check_x(self, x_um) -> np.ndarray:
         x_um = np.asarray(x_um, dtype=float)
@@ -507,7 +507,7 @@ class SteadyFlowField:
             raise ValueError(msg)
         self.bar, self.protocol = bar, protocol
         self.t = np.asarray(t_s, dtype=float)
-        if np.any(np.diff(self.t) <= 0):
+        if (np.diff(self.t) <= 0).any():
             raise ValueError("SteadyFlowField needs strictly increasing times")
         self._ell = bar.ell_um
         self._v = -protocol.sigma_out_Pa / (bar.gamma_Pa_s_per_um2 * self._ell)

@@ -48,7 +48,7 @@ def _simplex(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out = np.empty(m.shape)
     small = big < 1e-2
     # series: sum_{j,k} (-a)^j (-b)^k / (j + k + 2)!, to total order 4
-    if np.any(small):
+    if small.any():
         # complete homogeneous polynomials h_m(x, y) = sum_j x^j y^(m-j), by recursion
         x, y = -a[small], -b[small]
         acc = np.full(x.shape, 0.5)
@@ -58,7 +58,7 @@ def _simplex(a: np.ndarray, b: np.ndarray) -> np.ndarray:
             hm_prev, hm = hm, (x + y) * hm - x * y * hm_prev
         out[small] = acc
     rest = ~small
-    if np.any(rest):
+    if rest.any():
         mr, Mr = m[rest], big[rest]
         out[rest] = (_h(mr) - np.exp(-mr) * _h(Mr - mr)) / Mr
     return out
@@ -71,7 +71,7 @@ def _conv(lam: np.ndarray, mu: float, T: np.ndarray, E: np.ndarray) -> np.ndarra
     direct = dT > _SMALL
     safe = np.where(direct, d, 1.0)
     out = np.where(direct, (np.exp(-mu * T) - E) / safe, 0.0)
-    if not np.all(direct):
+    if not direct.all():
         lamb = np.broadcast_to(lam, out.shape)
         Tb = np.broadcast_to(T, out.shape)
         close = ~direct
@@ -86,7 +86,7 @@ def _conv2(lam: np.ndarray, mu: float, T: np.ndarray, F: np.ndarray, Phi: np.nda
     direct = lT > _SMALL
     safe = np.where(direct, lam, 1.0)
     out = np.where(direct, (F - Phi) / safe, 0.0)
-    if not np.all(direct):
+    if not direct.all():
         lamb = np.broadcast_to(lam, out.shape)
         Tb = np.broadcast_to(T, out.shape)
         close = ~direct
@@ -159,7 +159,7 @@ def initial_state(modes: Modes, tl: Timeline) -> np.ndarray:
         return np.zeros(lam.size)
     pos = lam > 0
     if math.isinf(hist):
-        if not np.all(pos):
+        if not pos.all():
             msg = "history_s = inf needs a steady state: every mode must relax (lambda > 0)"
             raise ValueError(msg)
         phi = 1.0 / lam
@@ -182,10 +182,10 @@ def coefficients(
     ok = np.ones(lam.size, dtype=bool)
     if rates.size:
         gap = np.abs(lam[:, None] - rates[None, :]) / np.maximum(lam[:, None], rates[None, :])
-        ok &= np.all(gap > 1e-4, axis=1)
-    if np.all(ok):
+        ok &= (gap > 1e-4).all(axis=1)
+    if ok.all():
         return coefficients_fast(modes, tl, need_integral, need_rate)
-    if not np.any(ok):
+    if not ok.any():
         return coefficients_general(modes, tl, need_integral)
     fast = coefficients_fast(modes.subset(ok), tl, need_integral, need_rate)
     slow = coefficients_general(modes.subset(~ok), tl, need_integral)
@@ -233,7 +233,7 @@ def coefficients_fast(
     inv_lam = np.where(pos, 1.0 / np.where(pos, lam, 1.0), 0.0)
     em = np.expm1(-lam * T)
     phi0 = em * -inv_lam
-    if not np.all(pos):
+    if not pos.all():
         phi0[:, ~pos[0]] = T  # lam = 0: int_0^T dr
     bconst = (beta * p * tl.sigma_out) + C0[rows][:, None] * (beta * q)
     # d_m per segment (nseg, r, n); the sums over a row's exponentials become one product
@@ -258,11 +258,11 @@ def coefficients_fast(
         x = lam * T
         series = x < _SMALL
         psi0 = np.where(series, 0.0, (T - phi0) * inv_lam)  # series also covers lam = 0
-        if np.any(series):
-            xs = np.broadcast_to(x, series.shape)[series]
-            Ts = np.broadcast_to(T, series.shape)[series]
+        if series.any():
+            ri, ci = np.nonzero(series)  # x has the full shape, T one column
+            xs, Ts = x[ri, ci], T[ri, 0]
             poly = 1 / 2 - xs * (1 / 6 - xs * (1 / 24 - xs * (1 / 120 - xs * (1 / 720))))
-            psi0[series] = Ts**2 * poly
+            psi0[ri, ci] = Ts**2 * poly
         blk[at] = -em_mu / MU[rows]  # int_0^T e^{-mu r} dr
         y = bconst * psi0 - phi0 * Dsum + blk @ D
     # states at the segment starts
@@ -333,7 +333,7 @@ def coefficients_general(modes: Modes, tl: Timeline, need_integral: bool) -> dic
         if need_integral:
             direct = lT > _SMALL
             psi0 = np.where(direct, (T - phi0) / lam_safe, 0.0)
-            if not np.all(direct):
+            if not direct.all():
                 close = ~direct
                 Tb = np.broadcast_to(T, close.shape)[close]
                 psi0[close] = Tb**2 * _simplex(0.0 * Tb, np.broadcast_to(lT, close.shape)[close])

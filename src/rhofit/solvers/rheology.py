@@ -242,7 +242,7 @@ def _observables(prob: _Problem, request: Request, raw: dict) -> dict[str, np.nd
     at0 = prob.exact_start
     if "stress" in raw:
         out["stress"] = raw["stress"].copy()
-        if np.any(at0) and prob.instant_spring:
+        if at0.any() and prob.instant_spring:
             xp = np.abs(request.profile_x_um)
             s = np.full(xp.shape, tl.sigma_out)  # sigma_0(0) = 0: pulses rise from 0
             if bar.end == "free":
@@ -375,7 +375,7 @@ class RheologyField:
     ) -> None:
         options = options or SolverOptions()
         self.t = np.asarray(t_s, dtype=float)
-        if np.any(np.diff(self.t) <= 0):
+        if (np.diff(self.t) <= 0).any():
             msg = "RheologyField needs strictly increasing times"
             raise ValueError(msg)
         request = Request(t_s=self.t, x_um=probe_x_um)
@@ -398,7 +398,7 @@ class RheologyField:
         self._P = (self._eps + cr[:, :1] * self._p[None, :] + cr[:, 1:] * self._q[None, :])[keep]
         self._cr_out, self._cr_in = cr[keep, :1], cr[keep, 1:]
         at0 = self._prob.exact_start[keep]  # rows set to 0 exactly (glass at 0+ from rest)
-        self._at0 = at0 if np.any(at0) else None
+        self._at0 = at0 if at0.any() else None
 
     def _check_x(self, x_um) -> np.ndarray:
         x_um = np.asarray(x_um, dtype=float)
@@ -475,7 +475,7 @@ class AtRestField:
             raise ValueError("AtRestField: the bar is not at rest under this protocol")
         self.bar, self.protocol = bar, protocol
         self.t = np.asarray(t_s, dtype=float)
-        if np.any(np.diff(self.t) <= 0):
+        if (np.diff(self.t) <= 0).any():
             raise ValueError("AtRestField needs strictly increasing times")
 
     _check_x = RheologyField._check_x  # points within the bar
