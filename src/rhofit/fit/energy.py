@@ -63,6 +63,9 @@ class EnergyObjective:
         self.t = trace["t_s"].to_numpy()
         self.w = trace["strain_energy_pJ"].to_numpy()
         self._hours = self.t / 3600.0
+        # what every evaluation asks of the solver (the record's times are fixed)
+        self._request = Request(t_s=self.t, strain_energy=True)
+        self._solver_options = SolverOptions(tol=tol, max_modes=4096, strict=False)
         self.n = self.t.size
         self.noise = AR1(np.zeros(self.n, dtype=int), self.t)  # AR(1) in time; rho = 0: iid
         self.n_nuisance = int(self.drift)
@@ -80,14 +83,8 @@ class EnergyObjective:
 
     def predict(self, phys: dict[str, float], t: np.ndarray | None = None) -> np.ndarray:
         bar, prot = self.model(phys)
-        t = self.t if t is None else t
-        sol = simulate(
-            bar,
-            prot,
-            Request(t_s=t, strain_energy=True),
-            "exact",
-            SolverOptions(tol=self.tol, max_modes=4096, strict=False),
-        )
+        request = self._request if t is None else Request(t_s=t, strain_energy=True)
+        sol = simulate(bar, prot, request, "exact", self._solver_options)
         return self.share * sol.strain_energy_pJ
 
     def evaluate(self, theta: np.ndarray, fixed: dict | None = None) -> Evaluation:
