@@ -97,3 +97,8 @@ def test_shared_geometry_is_read_only_and_built_once():
     assert ElasticShapes.of(30.0, 8.0, 5.0, "free") is ElasticShapes.of(30.0, 8.0, 5.0, "free")
     fresh = ElasticShapes(30.0, 8.0, 5.0, "free")
     np.testing.assert_array_equal(ElasticShapes.of(30.0, 8.0, 5.0, "free").coef, fresh.coef)
+    shared = ElasticShapes.of(30.0, 8.0, 5.0, "free")
+    for a in (shared.coef, shared.c, shared.gradient_gram):
+        with pytest.raises(ValueError, match="read-only"):
+            a[0, 0] = 1.0
+    np.testing.assert_array_equal(shared.gradient_gram, fresh.gradient_gram)

@@ -104,14 +104,19 @@ def test_history_must_be_nonnegative(bad):
         StressProtocol(100.0, (), history_s=bad)
 
 
+@pytest.mark.parametrize("first", [0.0, 30.0])
 @pytest.mark.parametrize("history", [2000.0, 0.0])
 @pytest.mark.parametrize("end", ["free", "fixed"])
-def test_modal_field_counts_displacements_from_the_record_start(end, history):
+@pytest.mark.parametrize("scene", ["glass", "substrate"])
+def test_modal_field_counts_displacements_from_the_record_start(scene, end, history, first):
+    """ModalField (the kymograph fit's field) against simulate: on glass and on springs (its
+    closed-form elastic part), both ends, from rest or after a history (the t = 0 row added
+    as the reference when the record starts later), and its strain against a difference."""
     from rhofit.solvers.exact import ModalField
 
-    b = dataclasses.replace(bar("glass"), end=end)
+    b = dataclasses.replace(bar(scene), end=end)
     prot = dataclasses.replace(protocol(), history_s=history)
-    t = np.array([0.0, 30.0, 400.0, 1500.0])
+    t = np.array([first, 400.0, 1500.0])
     field = ModalField(b, prot, t, np.array([3.0, 20.0]))
     u, e = field.displacement_and_strain(np.array([-6.0, 6.0, 15.0]))
     req = Request(t_s=t, x_um=[-6.0, 6.0, 15.0])

@@ -220,8 +220,9 @@ def test_fe_solvers_refuse_other_rheologies(rheology, solver):
 
 @pytest.mark.parametrize("history", [0.0, 2000.0])
 @pytest.mark.parametrize("rheology", ["kelvin_voigt", "sls"])
-def test_field_matches_simulate_and_its_strain_is_the_derivative(rheology, history):
-    b = rbar(rheology, "glass")
+@pytest.mark.parametrize("end", ["free", "fixed"])
+def test_field_matches_simulate_and_its_strain_is_the_derivative(rheology, history, end):
+    b = rbar(rheology, "glass", end=end)
     prot = dataclasses.replace(protocol(), history_s=history)
     t = np.array([30.0, 400.0, 1500.0])
     field = modal_field(b, prot, t, np.array([3.0, 20.0]))

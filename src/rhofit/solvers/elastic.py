@@ -43,9 +43,13 @@ class ElasticShapes:
     @staticmethod
     @functools.lru_cache(maxsize=64)
     def of(L: float, l0: float, length: float, end: str) -> ElasticShapes:
-        """The shapes of (L, l0, length, end), built once and shared (they are only read):
-        a fit with a fixed l_p asks for the same ones at every evaluation."""
-        return ElasticShapes(L, l0, length, end)
+        """The shapes of (L, l0, length, end), built once and shared, read-only: a fit with
+        a fixed l_p asks for the same ones at every evaluation."""
+        shapes = ElasticShapes(L, l0, length, end)
+        shapes.gradient_gram.flags.writeable = False  # formed now, so shared from here on
+        for a in (shapes.c, shapes.coef):
+            a.flags.writeable = False
+        return shapes
 
     def value(self, x: np.ndarray) -> np.ndarray:
         """(2, n_x): w_all(x), w_in(x) for 0 <= x <= L."""

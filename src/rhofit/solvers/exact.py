@@ -374,11 +374,10 @@ class ModalField:
         check_history(bar, protocol)
         self.bar, self.protocol = bar, protocol
         t_all, self._shift = _with_start(protocol, self.t)
-        self._t_all = t_all
         res = _converge(bar, protocol, request, t_all, options, keep=True)
         self.modes = res.n
         self.estimated_error = res.worst
-        self._tl, self._el = res.tl, res.elastic
+        self._el = res.elastic
         # one matrix of coefficients over all modes (the elastic part taken out)
         a, ia, k = [], [], []
         for modes, coef, cols in res.chunks:
@@ -398,7 +397,7 @@ class ModalField:
         #   c eta e = P ck - alpha - beta H(l0 - x)     (+ G w(x)),
         # P = tau (a - r0 a_0) + ia, alpha = sigma_out (t + tau (1 - r0)),
         # beta = tau (sigma_0 - r0 sigma_0(0)) + int sigma_0, G likewise of the closed form
-        tl, tau = self._tl, bar.tau_s
+        tl, tau = res.tl, bar.tau_s
         r0 = 0.0 if protocol.starts_at_rest else 1.0
         ceta, keep = bar.c * bar.eta_Pa_s, slice(self._shift, None)
         t = t_all[:, None]

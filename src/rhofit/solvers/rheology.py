@@ -149,7 +149,11 @@ class _Problem:
         return self._known_creep()[1]
 
     def block(self, n0: int, n1: int, request: Request) -> dict[str, np.ndarray]:
-        """Mode coefficients of the modes n0 <= n < n1: k, p, q, a, eps, deps."""
+        """Mode coefficients of the modes n0 <= n < n1: k, p, q, a, eps, deps.
+
+        The first call also solves the retarded element's creep filters (:attr:`creep`), in
+        one call of :func:`coefficients` with this block's filters.
+        """
         bar, tl, t = self.bar, self.tl, self.t
         k, p, q = wavenumbers(bar.L_um, bar.l0_um, bar.end, n0, n1)
         k2 = k**2
@@ -386,16 +390,16 @@ class RheologyField:
         self._prob = _Problem(bar, protocol, t_all)
         blocks: list = []
         _, self.modes, self.estimated_error = _converge(self._prob, request, options, blocks)
-        self._eps = np.hstack([b["eps"] for b in blocks])[:, : self.modes]
+        eps = np.hstack([b["eps"] for b in blocks])[:, : self.modes]
         self._k = np.concatenate([b["k"] for b in blocks])[: self.modes]
-        self._p = np.concatenate([b["p"] for b in blocks])[: self.modes]
-        self._q = np.concatenate([b["q"] for b in blocks])[: self.modes]
+        p = np.concatenate([b["p"] for b in blocks])[: self.modes]
+        q = np.concatenate([b["q"] for b in blocks])[: self.modes]
         # u = eps sk + cr_out (p sk - x) + cr_in (q sk - min(x, l0)) (the creep's tails, seed
         # eq. 1.5 with the compliance) = P sk - cr_out x - cr_in min(x, l0), P formed once;
         # the strain likewise: P ck - cr_out - cr_in H(l0 - x)
         keep = slice(self._shift, None)
         cr = self._prob.creep
-        self._P = (self._eps + cr[:, :1] * self._p[None, :] + cr[:, 1:] * self._q[None, :])[keep]
+        self._P = (eps + cr[:, :1] * p[None, :] + cr[:, 1:] * q[None, :])[keep]
         self._cr_out, self._cr_in = cr[keep, :1], cr[keep, 1:]
         at0 = self._prob.exact_start[keep]  # rows set to 0 exactly (glass at 0+ from rest)
         self._at0 = at0 if at0.any() else None
