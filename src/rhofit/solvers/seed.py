@@ -39,6 +39,8 @@ stable for every Δt. A diverging run raises :class:`~rhofit.solvers.base.NonFin
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import lapack
 
@@ -114,7 +116,7 @@ class _SemiExplicitStep:
         self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     def grad(self, u_full: np.ndarray) -> np.ndarray:
-        return np.diff(u_full) / self.h_e
+        return (u_full[1:] - u_full[:-1]) / self.h_e  # np.diff, without its overhead
 
     def div(self, x_e: np.ndarray) -> np.ndarray:
         """:math:`G^T H x`: (G^T H x)_i = x_{i-1} - x_i over the free nodes."""
@@ -131,7 +133,7 @@ class _SemiExplicitStep:
     def alpha(self, h: float) -> float:
         r""":math:`\alpha = (1/kN + h/\gamma)^{-1}`: springs and friction in series."""
         kN, gamma = self.kN, self.gamma
-        inv = (1.0 / kN if np.isfinite(kN) else 0.0) + (h / gamma if np.isfinite(gamma) else 0.0)
+        inv = (1.0 / kN if math.isfinite(kN) else 0.0) + (h / gamma if math.isfinite(gamma) else 0.0)
         return np.inf if inv == 0.0 else 1.0 / inv
 
     def _system(self, h: float, a: float) -> tuple[np.ndarray, np.ndarray]:
@@ -149,7 +151,7 @@ class _SemiExplicitStep:
         lo, hi, cE = self.lo, self.hi, self.cE
         r = h / self.tau
         a = self.alpha(h)
-        if not np.isfinite(a):  # glass, h = 0: friction holds every node
+        if not math.isfinite(a):  # glass, h = 0: friction holds every node
             u_new = u_prev.copy()
         else:
             rhs = a * (self.Mr @ ug_prev[lo:hi]) + cE * (self.Kr @ u_prev[lo:hi])
@@ -208,7 +210,7 @@ def _march(
         u_new, ug, P, f = step(h, u, ug, P, sig_m)
         v = (u_new - u) / h
         u = u_new
-        if not (np.all(np.isfinite(P)) and np.max(np.abs(P)) < _BLOWUP * scale):
+        if not (np.isfinite(P).all() and np.abs(P).max() < _BLOWUP * scale):
             msg = (
                 f"seed scheme diverged at t = {grid[n]:g} s (step {n}, dt = {h:g} s, "
                 f"tau = {step.tau:g} s): its explicit stress relaxation is unstable for dt "
