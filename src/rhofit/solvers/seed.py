@@ -133,7 +133,8 @@ class _SemiExplicitStep:
     def alpha(self, h: float) -> float:
         r""":math:`\alpha = (1/kN + h/\gamma)^{-1}`: springs and friction in series."""
         kN, gamma = self.kN, self.gamma
-        inv = (1.0 / kN if math.isfinite(kN) else 0.0) + (h / gamma if math.isfinite(gamma) else 0.0)
+        springs = 1.0 / kN if math.isfinite(kN) else 0.0
+        inv = springs + (h / gamma if math.isfinite(gamma) else 0.0)
         return np.inf if inv == 0.0 else 1.0 / inv
 
     def _system(self, h: float, a: float) -> tuple[np.ndarray, np.ndarray]:
