@@ -475,3 +475,36 @@ def test_the_weights_of_every_reported_combination_are_exact_powers():
         r_out = targets["sigma_out_over_c_eta_per_s"]
         expected = {"sigma_out_over_gamma_um2_per_s": 1.0, "ell_um": -2.0}
         assert {n: w for n, w in zip(names, r_out, strict=True) if w} == pytest.approx(expected)
+
+
+def _shipped_record(cell_id: str) -> CellRecord:
+    from rhofit.io.cells import read_cell_data
+    from rhofit.io.sheet import read_cell_sheet
+
+    sheet = read_cell_sheet(ROOT / "data" / "synthetic" / "cells.tsv", root=ROOT)
+    return read_cell_data({c.cell_id: c for c in sheet}[cell_id]).record
+
+
+def test_a_stress_held_at_its_bound_leaves_the_reference_positions_optimal():
+    """The inner Gauss-Newton keeps each s_j within its bounds. When a step would take one
+    past its bound, the step is solved again with it held there (an active set), so that
+    the X_p are the best for the s that is kept. The Kelvin-Voigt control kv_control_k03
+    of the shipped cohort, at its fit: s_out sits on its lower bound. Clipping s alone
+    stopped at X_p that were not optimal (a per-path gradient of 0.1 um), f 0.51 too high."""
+    from rhofit.fit.cell import _objective
+    from rhofit.fit.optimize import fit_options
+
+    rec = _shipped_record("kv_control_k03")
+    obj = _objective(rec, TABLE, fit_options({}))
+    vals = {"tau_s": 1347.29, "ell_um": 38.968, "tau_act_s": 397.028, "tau_rel_s": 274.598}
+    theta = np.log10([vals[name] for name in obj.nonlinear])
+    ev = obj.evaluate(theta)
+    s = dict(zip(obj.linear, 10.0 ** ev.theta[obj.lin_pos], strict=True))
+    out = "sigma_out_over_gamma_um2_per_s"
+    assert s[out] == obj.lin_lo[obj.linear.index(out)]  # on its bound
+    X, p, ti = ev.extra["X_um"], obj.p_idx, obj.t_idx
+    fields = obj.unit_fields(theta)
+    strain = {k: f.displacement_and_strain(X)[1][ti, p] for k, f in fields.items()}
+    dudx = 1.0 + sum(s[k] * strain[k] for k in strain)
+    gradient = np.bincount(p, dudx * ev.extra["raw_residuals"])  # d(RSS/2)/dX_p, up to sign
+    assert np.abs(gradient).max() < 1e-8

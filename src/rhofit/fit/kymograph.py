@@ -19,9 +19,11 @@ objective takes the non-linear coordinates (log10 of τ, ℓ, τ_act, τ_rel: Ne
 dimensions) and solves, for them, the reference positions :math:`X_p` and the
 :math:`s_j` by Gauss–Newton on the joint least-squares problem (variable projection;
 Jacobian :math:`\partial r/\partial X_p = -(1 + \partial_X u)`,
-:math:`\partial r/\partial s_j = -U_j`), the :math:`s_j` kept within their bounds,
-warm-started from the previous evaluation. Any :math:`s_j` can be held fixed instead (for
-its profile). The Gauss–Newton steps solve the whitened problem (W J, W r).
+:math:`\partial r/\partial s_j = -U_j`), the :math:`s_j` kept within their bounds (a
+step that would take one past its bound holds it there and solves X and the others again:
+the X are then the best for the s that is kept), warm-started from the previous
+evaluation. Any :math:`s_j` can be held fixed instead (for its profile). The Gauss–Newton
+steps solve the whitened problem (W J, W r).
 """
 
 from __future__ import annotations
@@ -232,6 +234,8 @@ class KymographObjective:
             if not (np.isfinite(r).all() and np.isfinite(dudx).all()):
                 check_finite(math.nan, self.record.cell_id, self._nonlinear_values(theta_nl))
             dX, ds = self._step(dudx, A, r)
+            if free:
+                dX, ds = self._bounded(dudx, A, r, s, ds, lo, hi, dX)
             X_new = np.clip(X + dX, -L, L)
             s_new = np.clip(s + ds, lo, hi) if free else s
             # Gauss-Newton converges quadratically here: after a step below 1e-5 um (and 1e-5
@@ -246,6 +250,20 @@ class KymographObjective:
         J[rows, p] = dudx
         J[:, m:] = A
         return X, s, iterations, -J
+
+    def _bounded(self, dudx, A, r, s, ds, lo, hi, dX) -> tuple:
+        """The step with every s_j that it would take past a bound held there: the other
+        s_j and X solved again for that (an active set), so that X is the best for the s
+        that is kept, not for the one the bound refused."""
+        past = (s + ds < lo) | (s + ds > hi)
+        if not past.any():
+            return dX, ds
+        d_held = np.clip(s + ds, lo, hi) - s
+        rest = ~past
+        dX, d_rest = self._step(dudx, A[:, rest], r - A[:, past] @ d_held[past])
+        ds = d_held.copy()
+        ds[rest] = d_rest
+        return dX, ds
 
     def _step(self, dudx: np.ndarray, A: np.ndarray, r: np.ndarray) -> tuple:
         r"""The Gauss–Newton step (δX, δs) of the whitened least squares
@@ -292,14 +310,11 @@ class KymographObjective:
         prop, const = self._fixed_stress_weights(theta_nl)
         free = [n for n in self.linear if n not in fixed]
         X, s, iterations, J = self._gauss_newton(theta_nl, fields, fixed, prop, const, free)
-        p, ti, n = self.p_idx, self.t_idx, self.n
-        trig = max(fields.values(), key=lambda fld: fld.modes).trig(X)
-        U = {
-            name: fld.displacement_and_strain(X, strain=False, trig=trig)[0][ti, p]
-            for name, fld in fields.items()
-        }
+        p, n = self.p_idx, self.n
+        U = self._displacements(fields, X)
         self._warm = {"X": X.copy(), "s": dict(zip(free, s.tolist(), strict=True))}
-        svals = self._all_stresses(dict(zip(free, s.tolist(), strict=True)), fixed, prop, const)
+        solved = dict(zip(free, s.tolist(), strict=True))
+        svals = self._all_stresses(solved, fixed, prop, const)
         model = sum(svals[name] * U[name] for name in U)
         raw = self.x_obs - X[p] - model
         res = self.noise.whiten(raw)
@@ -325,6 +340,15 @@ class KymographObjective:
                 "inner_jacobian": J,  # of the raw residuals in X and the free s_j
             },
         )
+
+    def _displacements(self, fields: dict, X: np.ndarray) -> dict[str, np.ndarray]:
+        """Each unit field's displacement at the marks, for the reference positions X."""
+        p, ti = self.p_idx, self.t_idx
+        trig = max(fields.values(), key=lambda fld: fld.modes).trig(X)
+        return {
+            name: fld.displacement_and_strain(X, strain=False, trig=trig)[0][ti, p]
+            for name, fld in fields.items()
+        }
 
     def residual_table(self, ev: Evaluation) -> pd.DataFrame:
         """Per mark: the marked and the fitted position, the residual and its whitened value."""
