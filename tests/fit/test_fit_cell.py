@@ -508,3 +508,66 @@ def test_a_stress_held_at_its_bound_leaves_the_reference_positions_optimal():
     dudx = 1.0 + sum(s[k] * strain[k] for k in strain)
     gradient = np.bincount(p, dudx * ev.extra["raw_residuals"])  # d(RSS/2)/dX_p, up to sign
     assert np.abs(gradient).max() < 1e-8
+
+
+def _gradient_by_differences(obj, theta, fixed, h=1e-5):
+    """d(RSS/2)/d theta_nl with X and the free stresses solved again at every point."""
+    g = []
+    for e in np.eye(theta.size):
+        up, down = obj.evaluate(theta + h * e, fixed).rss, obj.evaluate(theta - h * e, fixed).rss
+        g.append((up - down) / (4 * h))
+    return np.array(g)
+
+
+@pytest.mark.parametrize("case", ["free", "held", "pinned"])
+def test_the_variable_projection_jacobian_gives_the_gradient(case):
+    """KymographObjective.jacobian (Kaufman's form, the unit fields differenced at fixed X
+    and s): J^T r is the gradient of RSS/2 with X and the free stresses solved inside, also
+    with a stress held (its own column too) and with one pinned on its bound."""
+    from rhofit.fit.cell import _objective
+    from rhofit.fit.optimize import fit_options
+
+    rec = _shipped_record("kv_control_k03" if case == "pinned" else "3T3_k01")
+    obj = _objective(rec, TABLE, fit_options({}))
+    if case == "pinned":
+        vals = {"tau_s": 1347.29, "ell_um": 38.968, "tau_act_s": 397.028, "tau_rel_s": 274.598}
+        theta = np.log10([vals[name] for name in obj.nonlinear])
+    else:
+        theta = np.array([c.nominal for c in obj.coords.coords])[obj.nl_pos] + 0.05
+    out = "sigma_out_over_gamma_um2_per_s"
+    fixed = None
+    if case == "held":
+        obj.evaluate(theta)
+        fixed = {out: 1.3 * obj._warm["s"][out]}
+    ev = obj.evaluate(theta, fixed)
+    J, J_held = obj.jacobian(theta, fixed)
+    g = _gradient_by_differences(obj, theta, fixed)
+    np.testing.assert_allclose(J.T @ ev.residuals, g, rtol=2e-3, atol=1e-3 * np.abs(g).max())
+    if case == "held":
+        level = np.log10(fixed[out])
+        h = 1e-5
+        d = [obj.evaluate(theta, {out: 10.0 ** (level + s * h)}).rss for s in (1, -1)]
+        obj.evaluate(theta, fixed)
+        assert J_held[out] @ ev.residuals == pytest.approx((d[0] - d[1]) / (4 * h), rel=1e-4)
+
+
+def test_profiles_with_the_jacobian_are_those_by_differences(monkeypatch):
+    """The kymograph profiles take the objective's Jacobian; their intervals are those of
+    profiles that difference the whole residual, to well under 1 % of their widths."""
+    import rhofit.fit.cell as cell_mod
+
+    rec = _kymograph_cell(np.random.default_rng(7), noise=0.05, n_paths=5, n_points=9)
+    opts = FitOptions(n_starts=1)
+    with_jac = cell_mod.fit_cell(rec, TABLE, opts).parameters.set_index("parameter")
+    monkeypatch.setattr(cell_mod, "_jacobian_allowed", lambda obj: False)
+    by_diff = cell_mod.fit_cell(rec, TABLE, opts).parameters.set_index("parameter")
+    closed = (
+        (by_diff.ci_low > 0) & np.isfinite(by_diff.ci_high) & (by_diff.ci_high > by_diff.ci_low)
+    )
+    rows = by_diff.index[closed]
+    assert len(rows) >= 5  # enough closed intervals to compare
+    width = np.log10(by_diff.loc[rows, "ci_high"]) - np.log10(by_diff.loc[rows, "ci_low"])
+    for end in ("ci_low", "ci_high"):
+        a, b = np.log10(with_jac.loc[rows, end]), np.log10(by_diff.loc[rows, end])
+        assert np.all(np.abs(a - b) <= 0.01 * width), end
+    assert (with_jac.identifiability == by_diff.identifiability).all()

@@ -42,9 +42,10 @@ class Budget:
     def elapsed(self) -> float:
         return time.perf_counter() - self.start
 
-    def record(self, seconds: float, f: float | None = None) -> None:
-        """Account for one evaluation of ``seconds``; raise once the budget is used up."""
-        self.evaluations += 1
+    def record(self, seconds: float, f: float | None = None, count: int = 1) -> None:
+        """Account for ``count`` evaluations (one call) of ``seconds`` together; raise once
+        the budget is used up."""
+        self.evaluations += count
         if f is not None and f < self.best_f:
             self.best_f = f
         now = time.perf_counter()
@@ -54,9 +55,9 @@ class Budget:
                 f"... {now - self.start:.0f} s, {self.evaluations} evaluations, "
                 f"best f = {self.best_f:.4f}"
             )
-        if self.exceeded is None and seconds > self.per_evaluation_s:
+        if self.exceeded is None and seconds / max(count, 1) > self.per_evaluation_s:
             self.exceeded = (
-                f"one evaluation took {seconds:.1f} s, over the budget of "
+                f"one evaluation took {seconds / max(count, 1):.1f} s, over the budget of "
                 f"{self.per_evaluation_s:g} s per evaluation (fit.evaluation_budget_s)"
             )
         elif self.exceeded is None and now - self.start > self.total_s:
@@ -90,6 +91,15 @@ class Budgeted:
         ev = self._objective.evaluate(*args, **kwargs)
         self.budget.record(time.perf_counter() - t0, ev.f)
         return ev
+
+    def jacobian(self, *args, **kwargs):
+        """The objective's Jacobian (:meth:`KymographObjective.jacobian`), counted as one
+        evaluation per non-linear column (each a solve of the unit fields, without the inner
+        problem)."""
+        t0 = time.perf_counter()
+        J, _ = out = self._objective.jacobian(*args, **kwargs)
+        self.budget.record(time.perf_counter() - t0, count=J.shape[1])
+        return out
 
     def evaluate_physical(self, *args, **kwargs):
         t0 = time.perf_counter()

@@ -694,7 +694,10 @@ def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options, thre
     non-linear coordinates are re-optimised, with the other linear coordinates of non-zero
     weight (a stress over another, as sigma_out_Pa under the scale choice sigma_act):
     those are held at the solver's values rather than solved inside, so that c stays the
-    profiled value. The linear coordinates without weight are solved inside.
+    profiled value. The linear coordinates without weight are solved inside. The
+    re-optimisation takes the objective's Jacobian where it has one (the kymograph's,
+    :meth:`~rhofit.fit.kymograph.KymographObjective.jacobian`, by the chain rule through
+    the pivot), and differences the residuals otherwise.
     """
     nl, lin = list(obj.nl_pos), list(obj.lin_pos)
     names = obj.coords.names
@@ -708,31 +711,72 @@ def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options, thre
         o_idx = nl + held
         w = a[o_idx]
 
-        def res_of(c, o):
+        def fixed_of(c, o):
             fixed = {names[j]: 10.0 ** o[len(nl) + i] for i, j in enumerate(held)}
             fixed[pivot_name] = 10.0 ** ((c - float(w @ o)) / a[k])
-            return obj.evaluate(o[: len(nl)], fixed=fixed).residuals
+            return fixed
+
+        def res_of(c, o):
+            return obj.evaluate(o[: len(nl)], fixed=fixed_of(c, o)).residuals
+
+        def jac_of(c, o):
+            # d log10 s_held / d o: 1 for its own o, -w / a_k for the pivot; 0 where its
+            # bounds clip the held value (the objective holds the clipped one)
+            fixed = fixed_of(c, o)
+            J_nl, J_held = obj.jacobian(o[: len(nl)], fixed)
+            J = np.zeros((J_nl.shape[0], o.size))
+            J[:, : len(nl)] = J_nl
+            clipped = getattr(obj, "unwrapped", obj)._held(fixed)
+            for name, col in J_held.items():
+                if clipped[name] != fixed[name]:
+                    continue
+                if name == pivot_name:
+                    J -= np.outer(col, w / a[k])
+                else:
+                    J[:, len(nl) + held.index(names.index(name))] += col
+            return J
 
         start = theta[o_idx]
     else:
         k = max(nl, key=lambda j: abs(a[j]))
         others = [j for j in nl if j != k]
 
-        def res_of(c, o):
+        def theta_of(c, o):
             th = theta.copy()
             th[others] = o
             th[k] = (c - float(a[others] @ o)) / a[k]
+            inside = lo[k] <= th[k] <= hi[k]
             th[k] = float(np.clip(th[k], lo[k], hi[k]))
-            return obj.evaluate(th[nl]).residuals
+            return th, inside
+
+        def res_of(c, o):
+            return obj.evaluate(theta_of(c, o)[0][nl]).residuals
+
+        def jac_of(c, o):
+            # theta_nl = (o on the others, the pivot (c - a_o . o) / a_k, clipped)
+            th, inside = theta_of(c, o)
+            J_nl, _ = obj.jacobian(th[nl])
+            col = {j: i for i, j in enumerate(nl)}
+            J = J_nl[:, [col[j] for j in others]]
+            if inside:
+                J = J - np.outer(J_nl[:, col[k]], a[others] / a[k])
+            return J
 
         o_idx = others
         start = theta[others]
     var = float(a @ cov @ a)
     se = math.sqrt(var) if np.isfinite(var) and var > 0 else np.inf
     slope = (cov[o_idx] @ a) / var if np.isfinite(se) else None
+    jac = jac_of if _jacobian_allowed(obj) else None
     return profile(
-        res_of, name, c0, start, f_best, bounds, lo[o_idx], hi[o_idx], se, options, slope, threshold
-    )
+        res_of, name, c0, start, f_best, bounds, lo[o_idx], hi[o_idx], se, options, slope,
+        threshold, jac,
+    )  # fmt: skip
+
+
+def _jacobian_allowed(obj) -> bool:
+    """The kymograph objectives give their residuals' Jacobian; the others are differenced."""
+    return hasattr(getattr(obj, "unwrapped", obj), "jacobian")
 
 
 def _log_gradient(fun, theta: np.ndarray, h: float = 1e-6) -> np.ndarray | None:

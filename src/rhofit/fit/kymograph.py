@@ -316,6 +316,8 @@ class KymographObjective:
         solved = dict(zip(free, s.tolist(), strict=True))
         svals = self._all_stresses(solved, fixed, prop, const)
         model = sum(svals[name] * U[name] for name in U)
+        # the inner optimum, for the Jacobian in the coordinates (:meth:`jacobian`)
+        self._inner = (self._key(theta_nl, fixed), X, solved, fixed, U, model, J)
         raw = self.x_obs - X[p] - model
         res = self.noise.whiten(raw)
         rss = float(res @ res)
@@ -349,6 +351,73 @@ class KymographObjective:
             name: fld.displacement_and_strain(X, strain=False, trig=trig)[0][ti, p]
             for name, fld in fields.items()
         }
+
+    @staticmethod
+    def _key(theta_nl: np.ndarray, fixed: dict[str, float]) -> tuple:
+        return (np.asarray(theta_nl, dtype=float).tobytes(), tuple(sorted(fixed.items())))
+
+    def jacobian(
+        self, theta_nl: np.ndarray, fixed: dict[str, float] | None = None
+    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        r"""Jacobian of the whitened residuals in the non-linear coordinates (log10) and in
+        log10 of each held s_j, with X and the free s_j solved inside (variable projection).
+
+        Kaufman's form (Kaufman 1975; Golub & Pereyra 2003, sec. 3): with the inner
+        columns :math:`B = W[\partial r/\partial X, \partial r/\partial s_{free}]` at the
+        inner optimum and :math:`P^\perp` the projection off them,
+        :math:`J = -P^\perp W\,\partial m/\partial\theta` at fixed X and s, m the model's
+        displacement at the marks. The term it leaves out is of the order of the residuals;
+        :math:`J^T r` is the exact gradient of f's residual sum, since :math:`P^\perp r = r`
+        at the inner optimum. :math:`\partial m/\partial\theta_k` is a forward difference
+        of the unit fields alone (step 1e-4 max(1, |θ_k|), as the profiles' differences of
+        the whole residual were): no inner solve per column. At the point of the last
+        :meth:`evaluate` (evaluated again otherwise). Returns (J in theta_nl, {held s_j:
+        column in its log10}); a held value that its bounds clip is the clipped one. Counted
+        in :attr:`nevals` as one evaluation per non-linear column (a solve of the unit
+        fields each, without the inner problem).
+        """
+        held = self._held(fixed)
+        theta_nl = np.asarray(theta_nl, dtype=float)
+        if getattr(self, "_inner", (None,))[0] != self._key(theta_nl, held):
+            self.evaluate(theta_nl, fixed)
+        _, X, solved, held, U0, model0, Jin = self._inner
+        free = list(solved)
+        # the inner columns: X (1 + du/dX on its path) and the free s_j off their bounds
+        dudx = -Jin[np.arange(self.n), self.p_idx]
+        lo = [self.lin_lo[self.linear.index(nm)] for nm in free]
+        hi = [self.lin_hi[self.linear.index(nm)] for nm in free]
+        active = [i for i, nm in enumerate(free) if lo[i] < solved[nm] < hi[i]]
+        A = -Jin[:, X.size + np.array(active, dtype=int)] if active else np.zeros((self.n, 0))
+        cols = []
+        self.nevals += theta_nl.size
+        for k in range(theta_nl.size):
+            step = 1e-4 * max(1.0, abs(theta_nl[k]))
+            th = theta_nl.copy()
+            th[k] += step
+            prop, const = self._fixed_stress_weights(th)
+            U = self._displacements(self.unit_fields(th), X)
+            svals = self._all_stresses(solved, held, prop, const)
+            cols.append((sum(svals[nm] * U[nm] for nm in U) - model0) / (th[k] - theta_nl[k]))
+        prop, const = self._fixed_stress_weights(theta_nl)
+        dfixed = {}
+        for name, val in held.items():  # d m / d log10 s_j: s_j ln10 (U_j + its dependents)
+            col = U0[name] + sum(w * U0[dep] for dep, (base, w) in prop.items() if base == name)
+            dfixed[name] = math.log(10.0) * val * col
+        names = list(dfixed)
+        M = np.column_stack(cols + [dfixed[nm] for nm in names]) if cols or names else None
+        out = np.zeros((self.n, 0)) if M is None else self._project(dudx, A, M)
+        J = -out[:, : theta_nl.size]
+        return J, {nm: -out[:, theta_nl.size + i] for i, nm in enumerate(names)}
+
+    def _project(self, dudx: np.ndarray, A: np.ndarray, M: np.ndarray) -> np.ndarray:
+        """W M with the inner columns (X on each path, A) projected out, column by column
+        (the residual of :meth:`_step`'s least squares)."""
+        p, w = self.p_idx, self.noise
+        out = np.empty_like(M)
+        for j in range(M.shape[1]):
+            dX, ds = self._step(dudx, A, M[:, j])
+            out[:, j] = w.whiten(M[:, j] - dudx * dX[p] - A @ ds)
+        return out
 
     def residual_table(self, ev: Evaluation) -> pd.DataFrame:
         """Per mark: the marked and the fitted position, the residual and its whitened value."""

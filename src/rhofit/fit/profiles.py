@@ -4,8 +4,9 @@ With :math:`f = n\log(\mathrm{RSS}/n)` (:math:`-2\log L` up to a constant), the 
 coordinate :math:`\theta_i` is :math:`\Delta f(v) = \min_{\theta_{-i}} f(v, \theta_{-i}) - \hat
 f`, the other coordinates re-optimised by a bounded trust-region least-squares solver on the
 residuals (``scipy.optimize.least_squares``, far fewer evaluations than Nelder–Mead near an
-optimum), warm-started from the previous point of the walk moved along the Hessian's
-prediction; linear coordinates and nuisances are solved inside the objective. The 95 %
+optimum; with the objective's Jacobian where it gives one, else forward differences),
+warm-started from the previous point of the walk moved along the Hessian's prediction;
+linear coordinates and nuisances are solved inside the objective. The 95 %
 interval is where :math:`\Delta f` stays below the threshold of :func:`interval_threshold`
 (3.84, the asymptotic :math:`\chi^2_1(0.95)`, made exact for linear least squares with the
 noise estimated from the residuals: 4.44 for 130 marks and 17 fitted values). The walk starts
@@ -123,14 +124,19 @@ X_TOL = 1e-3
 
 
 def refit(
-    res_of: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, lo: np.ndarray, hi: np.ndarray
+    res_of: Callable[[np.ndarray], np.ndarray],
+    x0: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    jac_of: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> tuple[np.ndarray, float]:
     """Minimise the residuals over x within bounds; returns (x, f = n log(RSS/n)).
 
     The solver stops when f would change by less than about :data:`F_TOL` (a profile
     crosses a threshold of about 4 in f, so its interval moves by well under 1 % of its
     width; on the shipped cells by at most 4e-4 of it, against tolerances 100 times
-    tighter, with 40 % fewer evaluations).
+    tighter, with 40 % fewer evaluations). ``jac_of``: the residuals' Jacobian at x (asked
+    right after ``res_of`` at the same x); else forward differences (step 1e-4, relative).
     """
     x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
     if x0.size == 0:
@@ -144,6 +150,7 @@ def refit(
         sol = least_squares(
             fun,
             x0,
+            jac="2-point" if jac_of is None else (lambda x, *_: jac_of(x)),
             bounds=(lo, hi),
             method="trf",
             diff_step=1e-4,
@@ -169,8 +176,10 @@ def profile(
     options: FitOptions,
     slope: np.ndarray | None = None,
     threshold: float | None = None,
+    jac_of: Callable[[float, np.ndarray], np.ndarray] | None = None,
 ) -> Profile:
-    """Walk both sides of ``x_best``; ``res_of(x, others)`` gives the residuals.
+    """Walk both sides of ``x_best``; ``res_of(x, others)`` gives the residuals and
+    ``jac_of(x, others)``, if given, their Jacobian in the others (:func:`refit`).
 
     ``slope``: d(others)/dx along the valley (from the Hessian), for the warm starts. A side
     whose profile stays flat over several of the longest steps is stopped early (open).
@@ -192,7 +201,8 @@ def profile(
                 break
             start = np.clip(others + slope * (x_new - x), others_lo, others_hi)
             x = x_new
-            others, fx = refit(lambda o, x=x: res_of(x, o), start, others_lo, others_hi)
+            jac = None if jac_of is None else (lambda o, x=x: jac_of(x, o))
+            others, fx = refit(lambda o, x=x: res_of(x, o), start, others_lo, others_hi, jac)
             d = fx - f_best
             prof.values.append(x)
             prof.delta.append(d)
