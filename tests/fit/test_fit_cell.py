@@ -519,16 +519,19 @@ def _gradient_by_differences(obj, theta, fixed, h=1e-5):
     return np.array(g)
 
 
+@pytest.mark.parametrize("rho", [0.0, 0.6])
 @pytest.mark.parametrize("case", ["free", "held", "pinned"])
-def test_the_variable_projection_jacobian_gives_the_gradient(case):
+def test_the_variable_projection_jacobian_gives_the_gradient(case, rho):
     """KymographObjective.jacobian (Kaufman's form, the unit fields differenced at fixed X
     and s): J^T r is the gradient of RSS/2 with X and the free stresses solved inside, also
-    with a stress held (its own column too) and with one pinned on its bound."""
+    with a stress held (its own column too), with one pinned on its bound, and under the
+    AR(1) error model's whitening."""
     from rhofit.fit.cell import _objective
     from rhofit.fit.optimize import fit_options
 
     rec = _shipped_record("kv_control_k03" if case == "pinned" else "3T3_k01")
     obj = _objective(rec, TABLE, fit_options({}))
+    obj.noise.rho = rho
     if case == "pinned":
         vals = {"tau_s": 1347.29, "ell_um": 38.968, "tau_act_s": 397.028, "tau_rel_s": 274.598}
         theta = np.log10([vals[name] for name in obj.nonlinear])
