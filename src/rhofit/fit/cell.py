@@ -720,16 +720,12 @@ def _profile_combination(obj, a, name, theta, f_best, lo, hi, cov, options, thre
             return obj.evaluate(o[: len(nl)], fixed=fixed_of(c, o)).residuals
 
         def jac_of(c, o):
-            # d log10 s_held / d o: 1 for its own o, -w / a_k for the pivot; 0 where its
-            # bounds clip the held value (the objective holds the clipped one)
-            fixed = fixed_of(c, o)
-            J_nl, J_held = obj.jacobian(o[: len(nl)], fixed)
+            # d log10 s_held / d o: 1 for its own o, -w / a_k for the pivot (the objective
+            # gives a 0 column where the bounds clip a held value)
+            J_nl, J_held = obj.jacobian(o[: len(nl)], fixed_of(c, o))
             J = np.zeros((J_nl.shape[0], o.size))
             J[:, : len(nl)] = J_nl
-            clipped = getattr(obj, "unwrapped", obj)._held(fixed)
             for name, col in J_held.items():
-                if clipped[name] != fixed[name]:
-                    continue
                 if name == pivot_name:
                     J -= np.outer(col, w / a[k])
                 else:

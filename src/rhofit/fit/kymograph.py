@@ -276,22 +276,23 @@ class KymographObjective:
         :math:`\delta X_p = \hat c_p\cdot(W r - W A\,\delta s)/\lVert \hat c_p\rVert^2`
         (the solution of the joint problem, without forming its n × (paths + stresses)
         matrix). A path whose column vanishes gets no step (the joint least-squares
-        solution of least norm).
+        solution of least norm). ``r`` may be a matrix (n, k): k right-hand sides at once.
         """
         w, onehot = self.noise, self._onehot
         c, wr = w.whiten(dudx), w.whiten(r)
         cc = onehot.T @ (c * c)
         inv = 1.0 / np.where(cc > 0, cc, np.inf)  # 0 where the column vanishes
-        cr = onehot.T @ (c * wr)
+        cw, iw = (c, inv) if r.ndim == 1 else (c[:, None], inv[:, None])  # per right side
+        cr = onehot.T @ (cw * wr)
         if not A.shape[1]:
-            return cr * inv, np.empty(0)
+            return cr * iw, np.empty((0,) + r.shape[1:])
         wa = w.whiten(A)
         ca = onehot.T @ (c[:, None] * wa)  # (paths, stresses)
         p = self.p_idx
         ds, *_ = np.linalg.lstsq(
-            wa - c[:, None] * (ca * inv[:, None])[p], wr - c * (cr * inv)[p], rcond=None
+            wa - c[:, None] * (ca * inv[:, None])[p], wr - cw * (cr * iw)[p], rcond=None
         )
-        return (cr - ca @ ds) * inv, ds
+        return (cr - ca @ ds) * iw, ds
 
     @staticmethod
     def _all_stresses(solved: dict, fixed: dict, prop: dict, const: dict) -> dict[str, float]:
@@ -372,11 +373,12 @@ class KymographObjective:
         of the unit fields alone (step 1e-4 max(1, |θ_k|), as the profiles' differences of
         the whole residual were): no inner solve per column. At the point of the last
         :meth:`evaluate` (evaluated again otherwise). Returns (J in theta_nl, {held s_j:
-        column in its log10}); a held value that its bounds clip is the clipped one. Counted
+        column in the log10 of the value asked}); the column of a held value that its
+        bounds clip is 0 (the residuals do not move with it). Counted
         in :attr:`nevals` as one evaluation per non-linear column (a solve of the unit
         fields each, without the inner problem).
         """
-        held = self._held(fixed)
+        asked, held = fixed or {}, self._held(fixed)
         theta_nl = np.asarray(theta_nl, dtype=float)
         if getattr(self, "_inner", (None,))[0] != self._key(theta_nl, held):
             self.evaluate(theta_nl, fixed)
@@ -407,17 +409,16 @@ class KymographObjective:
         M = np.column_stack(cols + [dfixed[nm] for nm in names]) if cols or names else None
         out = np.zeros((self.n, 0)) if M is None else self._project(dudx, A, M)
         J = -out[:, : theta_nl.size]
-        return J, {nm: -out[:, theta_nl.size + i] for i, nm in enumerate(names)}
+        return J, {
+            nm: -out[:, theta_nl.size + i] if held[nm] == asked[nm] else np.zeros(self.n)
+            for i, nm in enumerate(names)
+        }
 
     def _project(self, dudx: np.ndarray, A: np.ndarray, M: np.ndarray) -> np.ndarray:
-        """W M with the inner columns (X on each path, A) projected out, column by column
-        (the residual of :meth:`_step`'s least squares)."""
-        p, w = self.p_idx, self.noise
-        out = np.empty_like(M)
-        for j in range(M.shape[1]):
-            dX, ds = self._step(dudx, A, M[:, j])
-            out[:, j] = w.whiten(M[:, j] - dudx * dX[p] - A @ ds)
-        return out
+        """W M with the inner columns (X on each path, A) projected out: the residual of
+        :meth:`_step`'s least squares, every column of M at once."""
+        dX, ds = self._step(dudx, A, M)
+        return self.noise.whiten(M - dudx[:, None] * dX[self.p_idx] - A @ ds)
 
     def residual_table(self, ev: Evaluation) -> pd.DataFrame:
         """Per mark: the marked and the fitted position, the residual and its whitened value."""

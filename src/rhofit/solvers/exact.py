@@ -58,7 +58,7 @@ from rhofit.solvers.base import (
     motor_stress_integrals,
 )
 from rhofit.solvers.elastic import ElasticShapes
-from rhofit.solvers.modal import Modes, Timeline, coefficients
+from rhofit.solvers.modal import Modes, Timeline, coefficients, sin_over_k
 
 __all__ = ["solve_exact", "ModalField", "SteadyFlowField", "TruncationError"]
 
@@ -389,7 +389,6 @@ class ModalField:
             ia.append(iac)
             k.append(modes.k[cols])
         a, ia, self._k = np.hstack(a), np.hstack(ia), np.concatenate(k)
-        self._positive_k = bool(self._k.size) and bool(self._k[0] > 0)  # a free end: k > 0
         # c eta u = tau (S - M - ref) + (IS - IM) with S = a sk, IS = ia sk, M = sigma_out x
         # + sigma_0 min(x, l0), IM = sigma_out t x + int sigma_0 min(x, l0), and ref the row
         # at t = 0 after a history (r0 = 1) or 0 from rest (r0 = 0); so, formed once here,
@@ -434,12 +433,9 @@ class ModalField:
         x_um = self._check_x(x_um)
         xs = np.abs(x_um)
         n = n_modes or self._k.size
-        k = (self._k[:n] if n <= self._k.size else self._wavenumbers(n))[:, None]
-        kx = k * xs[None, :]
-        if self._positive_k:  # a free end: every k_n > 0, sin(k x)/k without a k = 0 row
-            return x_um, np.sin(kx) / k, np.cos(kx)
-        kk = np.where(k > 0, k, 1.0)
-        return x_um, np.where(k > 0, np.sin(kx) / kk, xs[None, :]), np.cos(kx)
+        k = self._k[:n] if n <= self._k.size else self._wavenumbers(n)
+        kx = k[:, None] * xs[None, :]
+        return x_um, sin_over_k(k, xs, kx), np.cos(kx)
 
     def _wavenumbers(self, n: int) -> np.ndarray:
         idx = np.arange(n, dtype=float)
@@ -510,6 +506,7 @@ class SteadyFlowField:
             raise ValueError("SteadyFlowField needs strictly increasing times")
         self._ell = bar.ell_um
         self._v = -protocol.sigma_out_Pa / (bar.gamma_Pa_s_per_um2 * self._ell)
+        self._cosh_L = 1.0 + np.exp(-2.0 * bar.L_um / self._ell)  # 2 cosh(L/ell) e^(-L/ell)
 
     @staticmethod
     def applies(bar, protocol: StressProtocol) -> bool:
@@ -544,7 +541,7 @@ class SteadyFlowField:
         x_um = trig[0] if trig is not None else self._check_x(x_um)
         ell, L = self._ell, self.bar.L_um
         xs = np.abs(x_um)
-        near = np.exp((xs - L) / ell) / (1.0 + np.exp(-2.0 * L / ell))
+        near = np.exp((xs - L) / ell) / self._cosh_L
         back = -2.0 * xs / ell  # the exponent of the image term e^(-|x|/ell) / e^(|x|/ell)
         t = self.t[:, None]
         sinh = np.where(x_um < 0, -1.0, 1.0) * near * -np.expm1(back)

@@ -147,9 +147,17 @@ class Modes:
 
     def sin_over_k(self, x: np.ndarray, cols: slice) -> np.ndarray:
         """Matrix (n_modes, n_x) of sin(k_n x)/k_n (x for k = 0)."""
-        k = self.k[cols, None]
-        kk = np.where(k > 0, k, 1.0)
-        return np.where(k > 0, np.sin(k * x[None, :]) / kk, x[None, :])
+        return sin_over_k(self.k[cols], x)
+
+
+def sin_over_k(k: np.ndarray, x: np.ndarray, kx: np.ndarray | None = None) -> np.ndarray:
+    """Matrix (n_modes, n_x) of sin(k_n x)/k_n (x where k = 0); ``kx``: the products k x,
+    if already formed. On a free end every k_n > 0, and no k = 0 row is taken apart."""
+    kx = k[:, None] * x[None, :] if kx is None else kx
+    if k.size and k.min() > 0.0:
+        return np.sin(kx) / k[:, None]
+    kk = np.where(k > 0, k, 1.0)[:, None]
+    return np.where(k[:, None] > 0, np.sin(kx) / kk, x[None, :])
 
 
 def initial_state(modes: Modes, tl: Timeline) -> np.ndarray:

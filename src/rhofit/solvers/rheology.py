@@ -46,7 +46,7 @@ from rhofit.models.protocol import StressProtocol
 from rhofit.models.rheology import compliance
 from rhofit.solvers.base import Request, Solution, SolverOptions
 from rhofit.solvers.exact import TruncationError, _with_start
-from rhofit.solvers.modal import Modes, Timeline, coefficients
+from rhofit.solvers.modal import Modes, Timeline, coefficients, sin_over_k
 from rhofit.solvers.transfer import mode_transfer, wavenumbers
 
 __all__ = ["solve_rheology", "RheologyField", "AtRestField", "at_rest", "check_rheology_history"]
@@ -198,13 +198,6 @@ class _Problem:
         return self.comp.j1 > 0.0
 
 
-def _sin_over_k(k: np.ndarray, x: np.ndarray) -> np.ndarray:
-    if k.size and k.min() > 0.0:  # a free end: no k = 0 row to take apart
-        return np.sin(k[:, None] * x[None, :]) / k[:, None]
-    kk = np.where(k > 0, k, 1.0)[:, None]
-    return np.where(k[:, None] > 0, np.sin(k[:, None] * x[None, :]) / kk, x[None, :])
-
-
 def _series(prob: _Problem, request: Request, blk: dict) -> dict[str, np.ndarray]:
     """Sums over one block of modes of every requested series."""
     k, a = blk["k"], blk["a"]
@@ -212,7 +205,7 @@ def _series(prob: _Problem, request: Request, blk: dict) -> dict[str, np.ndarray
     if request.profile_x_um.size:
         out["stress"] = a @ np.cos(k[:, None] * np.abs(request.profile_x_um)[None, :])
     if request.wants_u:
-        sk = _sin_over_k(k, np.abs(request.x_um))
+        sk = sin_over_k(k, np.abs(request.x_um))
         out["S"] = blk["eps"] @ sk
         out["P"], out["Q"] = blk["p"] @ sk, blk["q"] @ sk
         if request.velocity:
@@ -421,7 +414,7 @@ class RheologyField:
         else:
             k = wavenumbers(self.bar.L_um, self.bar.l0_um, self.bar.end, 0, n)[0]
         kx = k[:, None] * xs[None, :]
-        return x_um, _sin_over_k(k, xs), np.cos(kx)
+        return x_um, sin_over_k(k, xs, kx), np.cos(kx)
 
     def displacement(self, x_um: np.ndarray) -> np.ndarray:
         """u(X, t), shape (n_t, n_x), X signed."""
