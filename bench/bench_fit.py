@@ -11,17 +11,11 @@ from __future__ import annotations
 
 import argparse
 import statistics
-from pathlib import Path
 
-import yaml
-
+from _cohort import shipped  # bench/_cohort.py
 from rhofit.fit.cell import fit_cell
-from rhofit.fit.optimize import fit_options
 from rhofit.io.cells import read_cell_data
-from rhofit.io.parameter_table import read_parameter_table
-from rhofit.io.sheet import read_cell_sheet
 
-ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = "3T3_k01,zyxin_null_k02,rescue_k03,3T3_s01,3T3_s02"
 
 
@@ -30,11 +24,7 @@ def main() -> None:
     ap.add_argument("--cells", default=DEFAULT)
     ap.add_argument("--repeats", type=int, default=1)
     args = ap.parse_args()
-    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    table = read_parameter_table(ROOT / "config" / "parameters.tsv")
-    options = fit_options(cfg["fit"])
-    sheet = ROOT / "data" / "synthetic" / "cells.tsv"
-    cells = {c.cell_id: c for c in read_cell_sheet(sheet, root=ROOT)}
+    table, options, cells = shipped()
     rows = {}
     for cid in args.cells.split(","):
         record = read_cell_data(cells[cid]).record

@@ -16,19 +16,13 @@ import argparse
 import hashlib
 import statistics
 import time
-from pathlib import Path
 
 import numpy as np
-import yaml
 
+from _cohort import shipped  # bench/_cohort.py
 from rhofit.fit.cell import _objective, cell_history
 from rhofit.fit.compare import _Coords, _Kymograph
-from rhofit.fit.optimize import fit_options
 from rhofit.io.cells import read_cell_data
-from rhofit.io.parameter_table import read_parameter_table
-from rhofit.io.sheet import read_cell_sheet
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def walk(nominal: np.ndarray, n: int, step: float = 0.05, seed: int = 0) -> list[np.ndarray]:
@@ -56,11 +50,7 @@ def main() -> None:
     ap.add_argument("--points", type=int, default=300)
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
-    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    table = read_parameter_table(ROOT / "config" / "parameters.tsv")
-    options = fit_options(cfg["fit"])
-    sheet = ROOT / "data" / "synthetic" / "cells.tsv"
-    cells = {c.cell_id: c for c in read_cell_sheet(sheet, root=ROOT)}
+    table, options, cells = shipped()
     kym = read_cell_data(cells["3T3_k01"]).record
     energy = read_cell_data(cells["3T3_s01"]).record
     specs = table["kymograph"]
