@@ -45,7 +45,7 @@ def _stretch(net, rng, amount=0.08):
     inner = np.array([v for v in m.vertices() if v not in bnd])
     d = rng.uniform(-amount, amount, (inner.size, 2))
     d[net.fibre_vertex[inner] >= 0, 1] = 0.0  # fibres stay straight
-    m.pos[inner] += d
+    m.set_position(inner, m.pos[inner] + d)
     m.check()
 
 
@@ -67,7 +67,7 @@ def test_check_finds_an_inverted_triangle_and_a_hanging_node():
     m = TriMesh(pts, tris)
     inner = [v for v in m.vertices() if v not in m.boundary_vertices()][0]
     nb = sorted(m.neighbours(inner))
-    m.pos[inner] = 2 * m.pos[nb[0]] - m.pos[inner]  # through a neighbour
+    m.set_position(inner, 2 * m.pos[nb[0]] - m.pos[inner])  # through a neighbour
     with pytest.raises(MeshError, match="inverted|twice"):
         m.check()
     m2 = TriMesh(pts, tris)
@@ -185,7 +185,7 @@ def test_collapse_that_would_invert_a_triangle_is_refused():
     tris = dict(mesh.tris)
     assert not collapse_edge(net, (p, q))
     assert mesh.tris == tris and net.stats["refused"] == 1
-    net.mesh.pos[a] = (-0.5, 0.6)  # now the collapse is fine,
+    net.mesh.set_position(a, (-0.5, 0.6))  # now the collapse is fine,
     assert not collapse_edge(net, (p, q))  # but a refused one waits some passes
     assert net.stats["refused"] == 1
     net.passes += COOLDOWN_PASSES + 1
@@ -204,7 +204,7 @@ def test_height_collapse_keeps_the_number_of_triangles_and_the_mesh():
     t = next(iter(m.vt[v]))
     a, b = (x for x in m.tris[t] if x != v)
     mid = 0.5 * (m.pos[a] + m.pos[b])
-    m.pos[v] = mid + 0.15 * (m.pos[v] - mid)
+    m.set_position(v, mid + 0.15 * (m.pos[v] - mid))
     m.check()
     n = len(m.tris)
     assert height_collapse(net, t)
@@ -225,10 +225,10 @@ def test_flip_replaces_an_edge_with_two_obtuse_opposite_angles():
     r, s = (m.opposite(e, t) for t in m.et[e])
     mid = 0.5 * (m.pos[r] + m.pos[s])
     for v in (r, s):  # squeeze the two opposite vertices towards the edge
-        m.pos[v] = mid + 0.3 * (m.pos[v] - mid)
+        m.set_position(v, mid + 0.3 * (m.pos[v] - mid))
     mp = 0.5 * (m.pos[e[0]] + m.pos[e[1]])
-    m.pos[r] = mp + (m.pos[r] - mid)
-    m.pos[s] = mp + (m.pos[s] - mid)
+    m.set_position(r, mp + (m.pos[r] - mid))
+    m.set_position(s, mp + (m.pos[s] - mid))
     m.check()
     assert flip_edge(net, e)
     net.mesh.check()
@@ -246,9 +246,11 @@ def test_random_remeshing_keeps_mesh_boundary_fibres_and_fixed_vertices(rng):
         bnd = m.boundary_vertices()
         inner = np.array([v for v in m.vertices() if v not in bnd])
         a = 0.8 * (trial % 2 * 2 - 1)  # stretch (splits) or squeeze (collapses) the middle
-        m.pos[:, 0] += a * 8.0 / np.pi * np.sin(np.pi * m.pos[:, 0] / 8.0)
+        m.set_position(
+            (slice(None), 0), m.pos[:, 0] + a * 8.0 / np.pi * np.sin(np.pi * m.pos[:, 0] / 8.0)
+        )
         noise = rng.uniform(-0.1, 0.1, (inner.size, 2))
-        m.pos[inner] += noise * (net.fibre_vertex[inner, None] < 0)
+        m.set_position(inner, m.pos[inner] + noise * (net.fibre_vertex[inner, None] < 0))
         m.check()
         for _ in range(4):
             remesh(net)
@@ -473,7 +475,9 @@ def test_every_remeshing_operation_conserves_the_fibres_rest_length(rng):
     if m.pos[end, 0] > m.pos[nxt, 0]:
         end, nxt = nxt, end
     x = m.pos[:, 0]  # squeeze [-8, -4] into [-8, -6] (monotonic: no triangle inverts)
-    m.pos[:, 0] = np.where(x < -4.0, -8.0 + 0.5 * (x + 8.0), -6.0 + (x + 4.0) * 14.0 / 12.0)
+    m.set_position(
+        (slice(None), 0), np.where(x < -4.0, -8.0 + 0.5 * (x + 8.0), -6.0 + (x + 4.0) * 14.0 / 12.0)
+    )
     m.check()
     assert collapse_edge(net, (end, nxt)) and m.alive[end]
     same()
@@ -486,12 +490,15 @@ def test_every_remeshing_operation_conserves_the_fibres_rest_length(rng):
     t = next(iter(m.et[edge_key(a, b)]))  # a sliver on a fibre link: its apex to the link
     z = m.opposite(edge_key(a, b), t)
     foot = m.pos[a] + 0.4 * (m.pos[b] - m.pos[a])
-    m.pos[z] = foot + 0.08 * (m.pos[z] - foot) / np.linalg.norm(m.pos[z] - foot)
+    m.set_position(z, foot + 0.08 * (m.pos[z] - foot) / np.linalg.norm(m.pos[z] - foot))
     m.check()
     assert height_collapse(net, t)
     same()
     for _ in range(3):  # whole passes after squeezing the middle
-        m.pos[:, 0] -= 0.3 * np.sin(np.pi * m.pos[:, 0] / 8.0) * (np.abs(m.pos[:, 0]) < 8)
+        m.set_position(
+            (slice(None), 0),
+            m.pos[:, 0] - 0.3 * np.sin(np.pi * m.pos[:, 0] / 8.0) * (np.abs(m.pos[:, 0]) < 8),
+        )
         m.check()
         remesh(net)
         same()
@@ -540,3 +547,62 @@ def test_a_slack_collapsed_fibre_cable_gives_its_slack_to_the_slack_side(rng):
     np.testing.assert_allclose(fe[fe > 0], T, rtol=1e-10)  # every taut link keeps T
     assert np.sum(fe > 0) == len(links) - len(links) // 2 - 1  # none went slack
     assert _fibre_sums(net)[0] == pytest.approx(want, rel=1e-12)
+
+
+def test_positions_are_read_only_and_every_change_refreshes_the_cached_geometry(rng):
+    """The geometry a step, its check and the remeshing share is formed once per state of
+    the positions and links: every way of changing them must make it new."""
+    net = _cell()
+    m = net.mesh
+    with pytest.raises(ValueError, match="read-only"):
+        m.pos[0] = (0.0, 0.0)
+
+    def fresh():
+        from rhofit.models.network.mesh import doubled_areas
+
+        s = net.live_slots()
+        d = m.pos[net.b[s]] - m.pos[net.a[s]]
+        return doubled_areas(m.pos, m.tri_array()), np.hypot(d[:, 0], d[:, 1])
+
+    def cached():
+        return m.geometry().doubled, net.link_geometry().length
+
+    def same():
+        for a, b in zip(cached(), fresh(), strict=True):
+            np.testing.assert_array_equal(a, b)
+
+    same()
+    m.move(rng.uniform(-0.05, 0.05, m.pos.shape) * ~net.fixed[:, None])
+    same()
+    m.set_position(5, m.pos[5] + 0.03)
+    same()
+    snap = net.snapshot()
+    s = net.live_slots()
+    assert split_edge(net, (int(net.a[s[0]]), int(net.b[s[0]])))  # new vertex, links, triangles
+    same()
+    net.restore(snap)
+    same()
+    assert len(m.pos) == len(snap[0].pos)
+
+
+def test_the_cached_triangle_geometry_is_the_direct_one_bit_for_bit(rng):
+    """Heights from the largest squared edge and the corner cosines from the shared edges
+    equal the formulas from the corners (norms of every difference), to the last bit."""
+    from rhofit.models.network.mesh import row_norms, triangle_heights
+
+    net = _cell()
+    _stretch(net, rng, 0.2)
+    m = net.mesh
+    T = m.tri_array()
+    g = m.geometry()
+    a, b, c = (m.pos[T[:, i]] for i in range(3))
+    L = np.stack([row_norms(b - a), row_norms(c - b), row_norms(a - c)], axis=1)
+    area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    np.testing.assert_array_equal(g.heights, np.abs(area2) / L.max(axis=1))
+    np.testing.assert_array_equal(triangle_heights(m.pos, T)[1], np.argmax(L, axis=1))
+    P = (a, b, c)
+    for i in range(3):
+        at, u, v = (P[(i + k) % 3] for k in range(3))
+        du, dv = u - at, v - at
+        cos = (du[:, 0] * dv[:, 0] + du[:, 1] * dv[:, 1]) / (row_norms(du) * row_norms(dv))
+        np.testing.assert_array_equal(g.cosines[i], cos)

@@ -65,16 +65,18 @@ of the linearised system (:meth:`CableNetwork.stable_dt`).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from rhofit.models._checks import require_choice, require_positive
-from rhofit.models.network.mesh import TriMesh, doubled_areas, edge_key
+from rhofit.models.network.mesh import TriMesh, edge_key
 from rhofit.models.protocol import StressProtocol
 
-__all__ = ["NetworkParameters", "CableNetwork", "NetworkError", "SQRT3_2"]
+__all__ = ["NetworkParameters", "CableNetwork", "LinkGeometry", "NetworkError", "SQRT3_2"]
 
 SQRT3_2 = math.sqrt(3.0) / 2.0
 #: a cable shorter than (1 - SLACK_MARGIN) l0 counts as slack in the step bound
@@ -204,6 +206,20 @@ def rectangle_share(a: np.ndarray, b: np.ndarray, hx: float, hy: float) -> np.nd
     return np.clip(t1 - t0, 0.0, 1.0)
 
 
+#: every change of a network's links gets a number no other state of any network has
+_LINK_STATES = itertools.count(1)
+
+
+class LinkGeometry(NamedTuple):
+    """The live links' slots, end positions, vectors a -> b and lengths (µm)."""
+
+    s: np.ndarray
+    pa: np.ndarray
+    pb: np.ndarray
+    d: np.ndarray
+    length: np.ndarray
+
+
 class CableNetwork:
     """A triangulated network with stress fibres, fixed vertices and an activation region.
 
@@ -252,6 +268,7 @@ class CableNetwork:
         self.fibre = np.full(cap, -1, dtype=int)
         self.live = np.zeros(cap, dtype=bool)
         self._n = 0
+        self._links_changed()
         for e in sorted(mesh.edges()):
             fid = fibre_edges.get(e, -1)
             l0 = mesh.length(e)
@@ -295,12 +312,19 @@ class CableNetwork:
         self.wa[s] = wa
         self.live[s] = True
         self.slot[e] = s
+        self._links_changed()
         return s
 
     def remove_link(self, e) -> int:
         s = self.slot.pop(edge_key(*e))
         self.live[s] = False
+        self._links_changed()
         return s
+
+    def _links_changed(self) -> None:
+        self._links_state = next(_LINK_STATES)
+        self._geometry_key: tuple[int, int] | None = None
+        self._geometry: LinkGeometry | None = None
 
     def live_slots(self) -> np.ndarray:
         return np.flatnonzero(self.live[: self._n])
@@ -327,6 +351,7 @@ class CableNetwork:
         self.mesh.restore(mesh)
         for name, arr in arrays.items():
             setattr(self, name, arr)
+        self._links_changed()
 
     def elastic(self, k, length, l0):
         """F^e = k max(l - l0, 0) for cables, k (l - l0) for springs (pN)."""
@@ -335,30 +360,41 @@ class CableNetwork:
         return k * (length - l0)
 
     # --- mechanics ------------------------------------------------------------------------
-    def active_force(
-        self, t: float, s: np.ndarray | None = None, d: np.ndarray | None = None
-    ) -> np.ndarray:
-        """Dipole force (pN) on the links in slots s (default: all live) at time t.
-
-        ``d``: the links' vectors a -> b, if the caller has them (the force step does).
-        """
-        s = self.live_slots() if s is None else s
+    def _segments(self, s: np.ndarray) -> LinkGeometry:
         p = self.mesh.pos
-        if d is None:
-            d = p.take(self.b[s], axis=0) - p.take(self.a[s], axis=0)
-        length = np.hypot(d[:, 0], d[:, 1])
+        pa, pb = p.take(self.a[s], axis=0), p.take(self.b[s], axis=0)
+        d = pb - pa
+        return LinkGeometry(s, pa, pb, d, np.hypot(d[:, 0], d[:, 1]))
+
+    def link_geometry(self) -> LinkGeometry:
+        """The live links' segments at the present positions (:class:`LinkGeometry`), formed
+        once per state of the positions and links: a time step, the stability bound and
+        the remeshing after the step ask for the same ones."""
+        key = (self.mesh.state, self._links_state)
+        if self._geometry_key != key:
+            self._geometry = self._segments(self.live_slots())
+            self._geometry_key = key
+        return self._geometry
+
+    def active_force(self, t: float, s: np.ndarray | None = None) -> np.ndarray:
+        """Dipole force (pN) on the links in slots s (default: all live) at time t."""
+        g = self.link_geometry() if s is None else self._segments(s)
+        s, d, length = g.s, g.d, g.length
         act = self.activation
         fib = self.fibre[s] >= 0
         w = self.w[s]
         if act.material:  # the dipoles the links carry (of the material of the region)
             who = self.wa[s]
-        else:  # the share of every link's current segment in the region (eq. 1.17, Eulerian)
-            a, b = p.take(self.a[s], axis=0), p.take(self.b[s], axis=0)
-            inside = rectangle_share(a, b, act.halfwidth_x_um, act.halfwidth_y_um)
+            if not act.background:
+                who = who * fib
+        elif not act.background:  # the share of every fibre link's segment in the region
+            who = np.zeros(s.size)  # (eq. 1.17, Eulerian); the background links carry none
+            hx, hy = act.halfwidth_x_um, act.halfwidth_y_um
+            who[fib] = w[fib] * rectangle_share(g.pa[fib], g.pb[fib], hx, hy)
+        else:  # and of every link's
+            inside = rectangle_share(g.pa, g.pb, act.halfwidth_x_um, act.halfwidth_y_um)
             who = np.where(fib, w, 1.0) * inside
-        if not act.background:
-            who = who * fib
-        elif act.along_x:
+        if act.background and act.along_x:
             who = who * (fib | (np.abs(d[:, 0]) > SQRT3_2 * length))
         sigma0 = float(self.protocol.sigma_0(np.array([t]))[0])
         sigma_out = self.protocol.sigma_out_Pa if t >= 0 else 0.0
@@ -372,13 +408,11 @@ class CableNetwork:
 
     def link_forces(self, t: float):
         """(slots, unit vectors a->b, lengths, elastic forces, total forces)."""
-        s = self.live_slots()
-        p = self.mesh.pos
-        d = p.take(self.b[s], axis=0) - p.take(self.a[s], axis=0)
-        length = np.hypot(d[:, 0], d[:, 1])
-        e = d / length[:, None]
+        g = self.link_geometry()
+        s, length = g.s, g.length
+        e = g.d / length[:, None]
         Fe = self.elastic(self.k[s], length, self.l0[s])
-        F = Fe + self.active_force(t, s, d)
+        F = Fe + self.active_force(t)
         return s, e, length, Fe, F
 
     def vertex_forces(self, t: float) -> np.ndarray:
@@ -442,8 +476,8 @@ class CableNetwork:
         Fv = self._gather(s, F[:, None] * e)
         area = self.mesh.vertex_areas()
         mov = (~self.fixed[: len(area)]) & self.mesh.alive
-        v = np.zeros_like(Fv)
-        v[mov] = Fv[mov] / (self.params.drag_per_area * area[mov, None])
+        drag = self.params.drag_per_area * area[:, None]
+        v = np.divide(Fv, drag, out=np.zeros_like(Fv), where=mov[:, None])
         if max_travel is not None:
             speed = np.hypot(v[:, 0], v[:, 1])
             fast = speed > 0
@@ -463,8 +497,8 @@ class CableNetwork:
         if not np.all(np.isfinite(p)):
             msg = f"network: non-finite vertex position at t = {t:g} s (step {n})"
             raise NetworkError(msg)
-        tris = self.mesh.tri_array()
-        cross = doubled_areas(self.mesh.pos, tris)
+        g = self.mesh.geometry()  # of the new positions: the remeshing and next step reuse it
+        tris, cross = g.T, g.doubled
         if np.any(cross <= 0):
             i = int(np.argmin(cross))
             msg = (

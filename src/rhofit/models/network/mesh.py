@@ -13,7 +13,9 @@ that do not cross, and as many loops as the mesh was built with (no hole opened)
 
 from __future__ import annotations
 
+import itertools
 from collections import defaultdict
+from functools import cached_property
 
 import numpy as np
 
@@ -26,6 +28,7 @@ __all__ = [
     "doubled_areas",
     "triangle_heights",
     "row_norms",
+    "TriangleGeometry",
 ]
 
 
@@ -65,10 +68,59 @@ def row_norms(d: np.ndarray) -> np.ndarray:
 def triangle_heights(pos: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Smallest height of every triangle of T and the index (0..2) of its longest edge
     (edge i joins corners i and i + 1)."""
-    a, b, c = _gather(pos, T)
-    L = np.stack([row_norms(b - a), row_norms(c - b), row_norms(a - c)], axis=1)
-    longest = np.argmax(L, axis=1)
-    return np.abs(_doubled(a, b, c)) / L.max(axis=1), longest
+    g = TriangleGeometry(pos, T)
+    return g.heights, np.argmax(np.sqrt(np.stack(g.lengths2, axis=1)), axis=1)
+
+
+#: every change of a mesh's positions gets a number no other state of any mesh has
+_STATES = itertools.count(1)
+
+
+class TriangleGeometry:
+    """The triangles' corners, edges, doubled areas, heights and corner angles at one state
+    of a mesh's positions (:meth:`TriMesh.geometry`), each formed once, on first use: a time
+    step, its check and the remeshing after it ask for the same ones. Edge i runs from
+    corner i to corner i + 1; every quantity is the one formed from the corners directly,
+    bit for bit (a difference reversed is the negated one, exactly)."""
+
+    def __init__(self, pos: np.ndarray, T: np.ndarray) -> None:
+        self.T = T
+        self.corners = _gather(pos, T)
+
+    @cached_property
+    def doubled(self) -> np.ndarray:
+        """:func:`doubled_areas` of the triangles."""
+        return _doubled(*self.corners)
+
+    @cached_property
+    def edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a, b, c = self.corners
+        return b - a, c - b, a - c
+
+    @cached_property
+    def lengths2(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The squared lengths of the three edges."""
+        return tuple(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] for d in self.edges)
+
+    @cached_property
+    def heights(self) -> np.ndarray:
+        """|2 area| / longest edge of every triangle, its smallest height. The square root
+        of the largest squared length is the largest of the :func:`row_norms`, bit for bit
+        (a correctly rounded square root is monotone)."""
+        l2 = self.lengths2
+        return np.abs(self.doubled) / np.sqrt(np.maximum(np.maximum(l2[0], l2[1]), l2[2]))
+
+    @cached_property
+    def cosines(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The cosine of the angle at each corner i, between the edges to corners i + 1 and
+        i + 2 (the edges i and i - 1, the latter reversed)."""
+        E = self.edges
+        n = [np.sqrt(x) for x in self.lengths2]
+        out = []
+        for i in range(3):
+            u, v = E[i], E[i - 1]  # corner i -> i + 1, and corner i + 2 -> i
+            out.append(-(u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]) / (n[i] * n[i - 1]))
+        return tuple(out)
 
 
 class TriMesh:
@@ -77,6 +129,7 @@ class TriMesh:
     def __init__(self, points: np.ndarray, triangles: np.ndarray) -> None:
         points = np.asarray(points, dtype=float)
         self._pos = points.copy()
+        self._touch()
         self.alive = np.ones(len(points), dtype=bool)
         self.tris: dict[int, tuple[int, int, int]] = {}
         self.vt: dict[int, set[int]] = defaultdict(set)
@@ -102,28 +155,51 @@ class TriMesh:
         new._next = self._next
         new._tri_cache = self._tri_cache
         new.n_loops = self.n_loops
+        new._touch()
         return new
 
     def restore(self, copy: TriMesh) -> None:
         """Take back the state of ``copy`` (from :meth:`copy`) in place: whoever holds this
         mesh sees the restored one."""
         vars(self).update(vars(copy))
+        self._touch()
 
     # --- geometry -----------------------------------------------------------------------
+    def _touch(self) -> None:
+        """The positions changed: what was formed from them is stale."""
+        self.state = next(_STATES)
+        self._geometry: TriangleGeometry | None = None
+
     @property
     def pos(self) -> np.ndarray:
-        return self._pos
+        """The vertices' positions (µm), read-only: change them with :meth:`move` or
+        :meth:`set_position`, which tell the cached geometry."""
+        view = self._pos.view()
+        view.flags.writeable = False
+        return view
 
     def add_vertex(self, p) -> int:
         self._pos = np.vstack([self._pos, np.asarray(p, dtype=float)[None, :]])
         self.alive = np.append(self.alive, True)
+        self._touch()
         return len(self._pos) - 1
 
     def move(self, displacement: np.ndarray) -> None:
         self._pos += displacement
+        self._touch()
 
-    def set_position(self, v: int, p) -> None:
+    def set_position(self, v, p) -> None:
+        """Put vertex v (or the vertices of an index array) at p."""
         self._pos[v] = p
+        self._touch()
+
+    def geometry(self) -> TriangleGeometry:
+        """The triangles' :class:`TriangleGeometry` at the present positions."""
+        T = self.tri_array()
+        g = self._geometry
+        if g is None or g.T is not T:
+            g = self._geometry = TriangleGeometry(self._pos, T)
+        return g
 
     def tri_array(self) -> np.ndarray:
         """The triangles as an (n, 3) array (cached until the next edit)."""
@@ -139,16 +215,15 @@ class TriMesh:
     def vertex_areas(self) -> np.ndarray:
         """A_i of every vertex, one third of the area of its triangles (seed: A_i; 0 for
         removed vertices), vectorised over the triangles."""
-        T = self.tri_array()
-        third = doubled_areas(self._pos, T) / 6.0
-        return np.bincount(T.ravel(), np.repeat(third, 3), len(self._pos))
+        g = self.geometry()
+        third = g.doubled / 6.0
+        return np.bincount(g.T.ravel(), np.repeat(third, 3), len(self._pos))
 
     def vertex_min_heights(self) -> np.ndarray:
         """Smallest height of the triangles around every vertex (inf for removed ones)."""
-        T = self.tri_array()
-        h, _ = triangle_heights(self._pos, T)
+        g = self.geometry()
         out = np.full(len(self._pos), np.inf)
-        np.minimum.at(out, T.ravel(), np.repeat(h, 3))
+        np.minimum.at(out, g.T.ravel(), np.repeat(g.heights, 3))
         return out
 
     def length(self, e: tuple[int, int]) -> float:

@@ -453,8 +453,8 @@ def remesh(net: CableNetwork) -> int:
     before = sum(v for k, v in net.stats.items() if k != "refused")
     net.passes += 1
     m = net.mesh
-    s = net.live_slots()
-    length = row_norms(m.pos.take(net.b[s], axis=0) - m.pos.take(net.a[s], axis=0))
+    g = net.link_geometry()
+    s, length = g.s, row_norms(g.d)
     high, low = net.l0_mean * net.S, net.l0_mean / net.S
     long_ = np.flatnonzero(length > high)
     for j in long_[np.argsort(-length[long_], kind="stable")]:
@@ -468,28 +468,30 @@ def remesh(net: CableNetwork) -> int:
             collapse_edge(net, e)
     T = m.tri_array()
     if T.size:
-        h, _ = triangle_heights(m.pos, T)
-        thin = np.flatnonzero(h < net.l0_mean / (2 * net.S))
+        thin = np.flatnonzero(m.geometry().heights < net.l0_mean / (2 * net.S))
         if thin.size:
             ids = np.fromiter(m.tris.keys(), dtype=int, count=len(m.tris))
             for j in thin:
                 height_collapse(net, int(ids[j]))
     T = m.tri_array()
     if T.size:
-        P = m.pos
-        big, near = [], []
         cmax = math.cos(math.radians(FLIP_ANGLE_DEG))
-        for i in range(3):
-            at, u, v = (P.take(T[:, (i + k) % 3], axis=0) for k in range(3))
-            du, dv = u - at, v - at
-            cosang = (du[:, 0] * dv[:, 0] + du[:, 1] * dv[:, 1]) / (row_norms(du) * row_norms(dv))
-            for j in np.flatnonzero(cosang < cmax):
-                big.append((int(T[j, (i + 1) % 3]), int(T[j, (i + 2) % 3])))
-            for j in np.flatnonzero(cosang < cmax + 1e-9):
-                near.append(edge_key(int(T[j, (i + 1) % 3]), int(T[j, (i + 2) % 3])))
-        seen = Counter(near)
-        flipped = False
-        for e in big:
-            if flipped or seen[edge_key(*e)] == 2:
-                flipped = flip_edge(net, e) or flipped
+        cosines = m.geometry().cosines
+        n = len(m.pos)
+        big_p, big_q, near = [], [], []
+        for i, cos in enumerate(cosines):  # the edge opposite corner i: corners i + 1, i + 2
+            p, q = T[:, (i + 1) % 3], T[:, (i + 2) % 3]
+            obtuse = cos < cmax
+            big_p.append(p[obtuse])
+            big_q.append(q[obtuse])
+            close = cos < cmax + 1e-9
+            near.append(np.minimum(p[close], q[close]) * n + np.maximum(p[close], q[close]))
+        # a few candidates a pass: counted in Python, cheaper than numpy's set routines here
+        twice = {k for k, c in Counter(np.concatenate(near).tolist()).items() if c == 2}
+        big = list(zip(np.concatenate(big_p).tolist(), np.concatenate(big_q).tolist(), strict=True))
+        for k, (u, v) in enumerate(big):  # until the first flip, edges flagged from both sides
+            if min(u, v) * n + max(u, v) in twice and flip_edge(net, (u, v)):
+                for e in big[k + 1 :]:  # then every candidate left
+                    flip_edge(net, e)
+                break
     return sum(v for k, v in net.stats.items() if k != "refused") - before
