@@ -27,6 +27,7 @@ rule verification_report:
         code=CODE["verification"],
         quick=config["verification"]["quick"],
         repeats=config["verification"]["repeats"],
+    priority: PRIORITY["verification"]
     log:
         "logs/verification.log",
     benchmark:
