@@ -152,18 +152,6 @@ def _network_cell():
 
 NETWORK_CELL = _network_cell()
 
-# Job priorities (Snakemake runs the ready job of highest priority first): the longest jobs
-# start first, so that the run does not end on one core waiting for one of them. The network
-# kymograph (about a minute) needs the network cell's fit, which goes first; then the
-# solver verification; then the strain-energy fits (about four times a kymograph fit).
-PRIORITY = {"network": 3, "verification": 2, "long_fit": 1}
-
-
-def fit_priority(wildcards):
-    if wildcards.cell == NETWORK_CELL:
-        return PRIORITY["network"]
-    return PRIORITY["long_fit"] if CELLS[wildcards.cell].scene == "strain_energy" else 0
-
 
 def network_outputs():
     out = ["results/network/background_summary.parquet", "results/figures/network_background.png",

@@ -24,7 +24,6 @@ rule fit:
     benchmark:
         "benchmarks/fit/{cell}.tsv"
     threads: 1
-    priority: fit_priority
     resources:
         runtime=10,
     conda:

@@ -20,7 +20,6 @@ rule network_kymograph:
         network=config["network"],
         cell=CELLS[NETWORK_CELL].to_params(Path.cwd()) if NETWORK_CELL else {},
         code=CODE["network"],
-    priority: PRIORITY["network"]
     log:
         "logs/network_kymograph.log",
     benchmark:

@@ -27,7 +27,6 @@ rule verification_report:
         code=CODE["verification"],
         quick=config["verification"]["quick"],
         repeats=config["verification"]["repeats"],
-    priority: PRIORITY["verification"]
     log:
         "logs/verification.log",
     benchmark:
