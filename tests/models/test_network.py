@@ -570,11 +570,18 @@ def test_positions_are_read_only_and_every_change_refreshes_the_cached_geometry(
     def same():
         for a, b in zip(cached(), fresh(), strict=True):
             np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(net.link_geometry().s, net.live_slots())
+        np.testing.assert_array_equal(m.geometry().T, m.tri_array())
 
     same()
+    with pytest.raises(ValueError, match="read-only"):
+        net.link_geometry().length[0] = 1.0  # the shared arrays cannot be changed in place
     m.move(rng.uniform(-0.05, 0.05, m.pos.shape) * ~net.fixed[:, None])
     same()
     m.set_position(5, m.pos[5] + 0.03)
+    same()
+    s = net.live_slots()
+    net.remove_link((int(net.a[s[3]]), int(net.b[s[3]])))  # the links alone change
     same()
     snap = net.snapshot()
     s = net.live_slots()
@@ -583,6 +590,22 @@ def test_positions_are_read_only_and_every_change_refreshes_the_cached_geometry(
     net.restore(snap)
     same()
     assert len(m.pos) == len(snap[0].pos)
+    # a flip changes links and triangles and moves no vertex
+    net = _cell()
+    m = net.mesh
+    x, y = net.fibre_vertex.size // 3, 0
+    for e in m.edges():
+        if len(m.et[e]) == 2 and net.fibre[net.slot[e]] < 0:
+            x, y = e
+            break
+    t1, t2 = m.et[(x, y)]
+    r, q = m.opposite((x, y), t1), m.opposite((x, y), t2)
+    mid = 0.5 * (m.pos[x] + m.pos[y])
+    for v in (r, q):  # squeeze the opposite vertices towards the edge: obtuse opposite angles
+        m.set_position(v, mid + 0.3 * (m.pos[v] - mid))
+    same()
+    assert flip_edge(net, (x, y))
+    same()
 
 
 def test_the_cached_triangle_geometry_is_the_direct_one_bit_for_bit(rng):

@@ -73,7 +73,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rhofit.models._checks import require_choice, require_positive
-from rhofit.models.network.mesh import TriMesh, edge_key
+from rhofit.models.network.mesh import TriMesh, edge_key, frozen
 from rhofit.models.protocol import StressProtocol
 
 __all__ = ["NetworkParameters", "CableNetwork", "LinkGeometry", "NetworkError", "SQRT3_2"]
@@ -211,7 +211,7 @@ _LINK_STATES = itertools.count(1)
 
 
 class LinkGeometry(NamedTuple):
-    """The live links' slots, end positions, vectors a -> b and lengths (µm)."""
+    """The live links' slots, end positions, vectors a -> b and lengths (µm), read-only."""
 
     s: np.ndarray
     pa: np.ndarray
@@ -347,6 +347,7 @@ class CableNetwork:
         return self.mesh.copy(), arrays, dict(self.slot), self._n
 
     def restore(self, snap) -> None:
+        """Take back a :meth:`snapshot`, which is consumed (its arrays become this network's)."""
         mesh, arrays, self.slot, self._n = snap
         self.mesh.restore(mesh)
         for name, arr in arrays.items():
@@ -371,8 +372,8 @@ class CableNetwork:
         once per state of the positions and links: a time step, the stability bound and
         the remeshing after the step ask for the same ones."""
         key = (self.mesh.state, self._links_state)
-        if self._geometry_key != key:
-            self._geometry = self._segments(self.live_slots())
+        if self._geometry_key != key:  # read-only: every user of this state shares it
+            self._geometry = LinkGeometry(*frozen(*self._segments(self.live_slots())))
             self._geometry_key = key
         return self._geometry
 

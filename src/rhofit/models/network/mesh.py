@@ -29,6 +29,7 @@ __all__ = [
     "triangle_heights",
     "row_norms",
     "TriangleGeometry",
+    "frozen",
 ]
 
 
@@ -65,6 +66,14 @@ def row_norms(d: np.ndarray) -> np.ndarray:
     return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
 
 
+def frozen(*arrays: np.ndarray):
+    """The arrays, made read-only (cached geometry: an in-place change would corrupt the
+    next user's); one array alone if one is given."""
+    for a in arrays:
+        a.flags.writeable = False
+    return arrays[0] if len(arrays) == 1 else arrays
+
+
 def triangle_heights(pos: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Smallest height of every triangle of T and the index (0..2) of its longest edge
     (edge i joins corners i and i + 1)."""
@@ -80,27 +89,28 @@ class TriangleGeometry:
     """The triangles' corners, edges, doubled areas, heights and corner angles at one state
     of a mesh's positions (:meth:`TriMesh.geometry`), each formed once, on first use: a time
     step, its check and the remeshing after it ask for the same ones. Edge i runs from
-    corner i to corner i + 1; every quantity is the one formed from the corners directly,
-    bit for bit (a difference reversed is the negated one, exactly)."""
+    corner i to corner i + 1; every quantity has the value of the one formed from the
+    corners directly, to the last bit (a difference reversed is the negated one, exactly;
+    a cosine of 0 may come out as -0). The arrays are read-only."""
 
     def __init__(self, pos: np.ndarray, T: np.ndarray) -> None:
         self.T = T
-        self.corners = _gather(pos, T)
+        self.corners = frozen(*_gather(pos, T))
 
     @cached_property
     def doubled(self) -> np.ndarray:
         """:func:`doubled_areas` of the triangles."""
-        return _doubled(*self.corners)
+        return frozen(_doubled(*self.corners))
 
     @cached_property
     def edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a, b, c = self.corners
-        return b - a, c - b, a - c
+        return frozen(b - a, c - b, a - c)
 
     @cached_property
     def lengths2(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The squared lengths of the three edges."""
-        return tuple(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] for d in self.edges)
+        return frozen(*(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] for d in self.edges))
 
     @cached_property
     def heights(self) -> np.ndarray:
@@ -108,7 +118,7 @@ class TriangleGeometry:
         of the largest squared length is the largest of the :func:`row_norms`, bit for bit
         (a correctly rounded square root is monotone)."""
         l2 = self.lengths2
-        return np.abs(self.doubled) / np.sqrt(np.maximum(np.maximum(l2[0], l2[1]), l2[2]))
+        return frozen(np.abs(self.doubled) / np.sqrt(np.maximum(np.maximum(l2[0], l2[1]), l2[2])))
 
     @cached_property
     def cosines(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -120,7 +130,7 @@ class TriangleGeometry:
         for i in range(3):
             u, v = E[i], E[i - 1]  # corner i -> i + 1, and corner i + 2 -> i
             out.append(-(u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]) / (n[i] * n[i - 1]))
-        return tuple(out)
+        return frozen(*out)
 
 
 class TriMesh:
@@ -160,7 +170,8 @@ class TriMesh:
 
     def restore(self, copy: TriMesh) -> None:
         """Take back the state of ``copy`` (from :meth:`copy`) in place: whoever holds this
-        mesh sees the restored one."""
+        mesh sees the restored one. The copy is consumed: this mesh takes its arrays, so
+        the copy must not be changed or restored again afterwards."""
         vars(self).update(vars(copy))
         self._touch()
 
