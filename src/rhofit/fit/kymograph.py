@@ -168,30 +168,33 @@ class KymographObjective:
         return prop, const
 
     # --- the inner problem ------------------------------------------------------------------
+    def _bounds(self, names) -> tuple[np.ndarray, np.ndarray]:
+        """The bounds (lo, hi) of the linear coordinates ``names``."""
+        idx = [self.linear.index(name) for name in names]
+        return np.array([self.lin_lo[i] for i in idx]), np.array([self.lin_hi[i] for i in idx])
+
     def _held(self, fixed: dict[str, float] | None) -> dict[str, float]:
         """Held s_j, each moved within its coordinate's bounds."""
-        return {
-            name: float(
-                np.clip(
-                    val, self.lin_lo[self.linear.index(name)], self.lin_hi[self.linear.index(name)]
-                )
-            )
-            for name, val in (fixed or {}).items()
-        }
+        names = list(fixed or {})
+        lo, hi = self._bounds(names)
+        return {name: float(np.clip(fixed[name], lo[i], hi[i])) for i, name in enumerate(names)}
+
+    @staticmethod
+    def _with_dependents(name: str, cols: dict, prop: dict) -> np.ndarray:
+        """The column of s_j: its own, plus w times each fixed stress proportional to it."""
+        col = cols[name]
+        for dep, (base, w) in prop.items():
+            if base == name:
+                col = col + w * cols[dep]
+        return col
 
     @staticmethod
     def _linear_columns(U, E, free, fixed, const, prop, n: int):
         r"""Displacement and strain columns of the free s_j (a fixed stress proportional to
         the scale stress added to the scale's column) and the offsets of the held ones:
         :math:`u = \text{offset} + A s`, :math:`\partial_X u = \text{eoff} + A_e s`."""
-        cols, ecols = [], []
-        for name in free:
-            col, ecol = U[name], E[name]
-            for dep, (base, w) in prop.items():
-                if base == name:
-                    col, ecol = col + w * U[dep], ecol + w * E[dep]
-            cols.append(col)
-            ecols.append(ecol)
+        cols = [KymographObjective._with_dependents(name, U, prop) for name in free]
+        ecols = [KymographObjective._with_dependents(name, E, prop) for name in free]
         offset = np.zeros(n)
         eoff = np.zeros(n)
         for name, val in list(fixed.items()) + list(const.items()):
@@ -212,8 +215,7 @@ class KymographObjective:
         the previous evaluation, the s_j kept within their bounds; X, s, the iterations and
         the last Jacobian of the raw residuals in (X, s) (for the error model's estimate)."""
         widest = max(fields.values(), key=lambda fld: fld.modes)
-        lo = np.array([self.lin_lo[self.linear.index(n)] for n in free])
-        hi = np.array([self.lin_hi[self.linear.index(n)] for n in free])
+        lo, hi = self._bounds(free)
         L = self.record.L_um
         X = np.clip(self._warm.get("X", self.X0).copy(), -L, L)
         p, ti, m, n = self.p_idx, self.t_idx, X.size, self.n
@@ -386,8 +388,7 @@ class KymographObjective:
         free = list(solved)
         # the inner columns: X (1 + du/dX on its path) and the free s_j off their bounds
         dudx = -Jin[np.arange(self.n), self.p_idx]
-        lo = [self.lin_lo[self.linear.index(nm)] for nm in free]
-        hi = [self.lin_hi[self.linear.index(nm)] for nm in free]
+        lo, hi = self._bounds(free)
         active = [i for i, nm in enumerate(free) if lo[i] < solved[nm] < hi[i]]
         A = -Jin[:, X.size + np.array(active, dtype=int)] if active else np.zeros((self.n, 0))
         cols = []
@@ -403,8 +404,7 @@ class KymographObjective:
         prop, const = self._fixed_stress_weights(theta_nl)
         dfixed = {}
         for name, val in held.items():  # d m / d log10 s_j: s_j ln10 (U_j + its dependents)
-            col = U0[name] + sum(w * U0[dep] for dep, (base, w) in prop.items() if base == name)
-            dfixed[name] = math.log(10.0) * val * col
+            dfixed[name] = math.log(10.0) * val * self._with_dependents(name, U0, prop)
         names = list(dfixed)
         M = np.column_stack(cols + [dfixed[nm] for nm in names]) if cols or names else None
         out = np.zeros((self.n, 0)) if M is None else self._project(dudx, A, M)

@@ -1,13 +1,28 @@
-"""Validation helpers shared by the model layer.
+"""Validation helpers shared by the model layer (and the solvers).
 
 Every message is built first, then raised, and names the parameter and its valid range.
+:func:`read_only` guards arrays that are built once and shared.
 """
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["require_finite", "require_positive", "require_nonnegative", "require_choice"]
+__all__ = [
+    "require_finite",
+    "require_positive",
+    "require_nonnegative",
+    "require_choice",
+    "read_only",
+]
+
+
+def read_only(*arrays):
+    """The arrays, made read-only (built once and shared, e.g. cached: an in-place change
+    would corrupt every later user's); the array itself if only one is given."""
+    for a in arrays:
+        a.flags.writeable = False
+    return arrays[0] if len(arrays) == 1 else arrays
 
 
 def _as_float(name: str, value: object) -> float:

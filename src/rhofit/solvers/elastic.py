@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from rhofit.models._checks import read_only
+
 __all__ = ["ElasticShapes"]
 
 
@@ -46,9 +48,7 @@ class ElasticShapes:
         """The shapes of (L, l0, length, end), built once and shared, read-only: a fit with
         a fixed l_p asks for the same ones at every evaluation."""
         shapes = ElasticShapes(L, l0, length, end)
-        shapes.gradient_gram.flags.writeable = False  # formed now, so shared from here on
-        for a in (shapes.c, shapes.coef):
-            a.flags.writeable = False
+        read_only(shapes.gradient_gram, shapes.c, shapes.coef)  # the Gram formed now, shared
         return shapes
 
     def value(self, x: np.ndarray) -> np.ndarray:

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rhofit.models._checks import read_only
 from rhofit.models.rheology import Compliance
 
 __all__ = ["ModeTransfer", "mode_transfer", "wavenumbers"]
@@ -62,9 +63,7 @@ def wavenumbers(L: float, l0: float, end: str, n0: int, n1: int):
     kk = np.where(k > 0, k, 1.0)
     p = np.where(k > 0, np.sin(k * L) / kk, L) / norm
     q = np.where(k > 0, np.sin(k * l0) / kk, l0) / norm
-    for a in (k, p, q):
-        a.flags.writeable = False
-    return k, p, q
+    return read_only(k, p, q)
 
 
 @dataclass(frozen=True, eq=False)

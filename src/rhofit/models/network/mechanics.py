@@ -65,15 +65,14 @@ of the linearised system (:meth:`CableNetwork.stable_dt`).
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from rhofit.models._checks import require_choice, require_positive
-from rhofit.models.network.mesh import TriMesh, edge_key, frozen
+from rhofit.models._checks import read_only, require_choice, require_positive
+from rhofit.models.network.mesh import TriMesh, edge_key
 from rhofit.models.protocol import StressProtocol
 
 __all__ = ["NetworkParameters", "CableNetwork", "LinkGeometry", "NetworkError", "SQRT3_2"]
@@ -206,10 +205,6 @@ def rectangle_share(a: np.ndarray, b: np.ndarray, hx: float, hy: float) -> np.nd
     return np.clip(t1 - t0, 0.0, 1.0)
 
 
-#: every change of a network's links gets a number no other state of any network has
-_LINK_STATES = itertools.count(1)
-
-
 class LinkGeometry(NamedTuple):
     """The live links' slots, end positions, vectors a -> b and lengths (µm), read-only."""
 
@@ -322,9 +317,7 @@ class CableNetwork:
         return s
 
     def _links_changed(self) -> None:
-        self._links_state = next(_LINK_STATES)
-        self._geometry_key: tuple[int, int] | None = None
-        self._geometry: LinkGeometry | None = None
+        self._geometry: LinkGeometry | None = None  # of the mesh state _geometry_state
 
     def live_slots(self) -> np.ndarray:
         return np.flatnonzero(self.live[: self._n])
@@ -371,10 +364,10 @@ class CableNetwork:
         """The live links' segments at the present positions (:class:`LinkGeometry`), formed
         once per state of the positions and links: a time step, the stability bound and
         the remeshing after the step ask for the same ones."""
-        key = (self.mesh.state, self._links_state)
-        if self._geometry_key != key:  # read-only: every user of this state shares it
-            self._geometry = LinkGeometry(*frozen(*self._segments(self.live_slots())))
-            self._geometry_key = key
+        if self._geometry is None or self._geometry_state != self.mesh.state:
+            # read-only: every user of this state shares it
+            self._geometry = LinkGeometry(*read_only(*self._segments(self.live_slots())))
+            self._geometry_state = self.mesh.state
         return self._geometry
 
     def active_force(self, t: float, s: np.ndarray | None = None) -> np.ndarray:

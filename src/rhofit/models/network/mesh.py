@@ -19,6 +19,8 @@ from functools import cached_property
 
 import numpy as np
 
+from rhofit.models._checks import read_only
+
 __all__ = [
     "TriMesh",
     "MeshError",
@@ -29,7 +31,6 @@ __all__ = [
     "triangle_heights",
     "row_norms",
     "TriangleGeometry",
-    "frozen",
 ]
 
 
@@ -66,14 +67,6 @@ def row_norms(d: np.ndarray) -> np.ndarray:
     return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
 
 
-def frozen(*arrays: np.ndarray):
-    """The arrays, made read-only (cached geometry: an in-place change would corrupt the
-    next user's); one array alone if one is given."""
-    for a in arrays:
-        a.flags.writeable = False
-    return arrays[0] if len(arrays) == 1 else arrays
-
-
 def triangle_heights(pos: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Smallest height of every triangle of T and the index (0..2) of its longest edge
     (edge i joins corners i and i + 1)."""
@@ -95,22 +88,22 @@ class TriangleGeometry:
 
     def __init__(self, pos: np.ndarray, T: np.ndarray) -> None:
         self.T = T
-        self.corners = frozen(*_gather(pos, T))
+        self.corners = read_only(*_gather(pos, T))
 
     @cached_property
     def doubled(self) -> np.ndarray:
         """:func:`doubled_areas` of the triangles."""
-        return frozen(_doubled(*self.corners))
+        return read_only(_doubled(*self.corners))
 
     @cached_property
     def edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a, b, c = self.corners
-        return frozen(b - a, c - b, a - c)
+        return read_only(b - a, c - b, a - c)
 
     @cached_property
     def lengths2(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The squared lengths of the three edges."""
-        return frozen(*(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] for d in self.edges))
+        return read_only(*(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] for d in self.edges))
 
     @cached_property
     def heights(self) -> np.ndarray:
@@ -118,7 +111,9 @@ class TriangleGeometry:
         of the largest squared length is the largest of the :func:`row_norms`, bit for bit
         (a correctly rounded square root is monotone)."""
         l2 = self.lengths2
-        return frozen(np.abs(self.doubled) / np.sqrt(np.maximum(np.maximum(l2[0], l2[1]), l2[2])))
+        return read_only(
+            np.abs(self.doubled) / np.sqrt(np.maximum(np.maximum(l2[0], l2[1]), l2[2]))
+        )
 
     @cached_property
     def cosines(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -130,7 +125,7 @@ class TriangleGeometry:
         for i in range(3):
             u, v = E[i], E[i - 1]  # corner i -> i + 1, and corner i + 2 -> i
             out.append(-(u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]) / (n[i] * n[i - 1]))
-        return frozen(*out)
+        return read_only(*out)
 
 
 class TriMesh:
@@ -180,14 +175,13 @@ class TriMesh:
         """The positions changed: what was formed from them is stale."""
         self.state = next(_STATES)
         self._geometry: TriangleGeometry | None = None
+        self._view = read_only(self._pos.view())  # sees in-place moves; a new array: anew
 
     @property
     def pos(self) -> np.ndarray:
         """The vertices' positions (µm), read-only: change them with :meth:`move` or
         :meth:`set_position`, which tell the cached geometry."""
-        view = self._pos.view()
-        view.flags.writeable = False
-        return view
+        return self._view
 
     def add_vertex(self, p) -> int:
         self._pos = np.vstack([self._pos, np.asarray(p, dtype=float)[None, :]])

@@ -454,7 +454,7 @@ def remesh(net: CableNetwork) -> int:
     net.passes += 1
     m = net.mesh
     g = net.link_geometry()
-    s, length = g.s, row_norms(g.d)
+    s, length = g.s, row_norms(g.d)  # not g.length (hypot): the lengths the checks always had
     high, low = net.l0_mean * net.S, net.l0_mean / net.S
     long_ = np.flatnonzero(length > high)
     for j in long_[np.argsort(-length[long_], kind="stable")]:
