@@ -101,6 +101,14 @@ class Budgeted:
         self.budget.record(time.perf_counter() - t0, count=J.shape[1])
         return out
 
+    def profiled(self, *args, **kwargs):
+        """The strain-energy objective with its stresses solved inside
+        (:meth:`EnergyObjective.profiled`), counted as one evaluation."""
+        t0 = time.perf_counter()
+        f, theta = out = self._objective.profiled(*args, **kwargs)
+        self.budget.record(time.perf_counter() - t0, f)
+        return out
+
     def evaluate_physical(self, *args, **kwargs):
         t0 = time.perf_counter()
         res = self._objective.evaluate_physical(*args, **kwargs)

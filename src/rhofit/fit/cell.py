@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -175,7 +175,10 @@ def _estimate(raw, obj, budget, record, options, progress) -> _Estimate:
         return obj.evaluate(theta_nl).f
 
     try:
-        starts, best, t_fit = multistart(f_nl, nom[nl], lo[nl], hi[nl], options, seed, progress)
+        if getattr(raw, "profiles_amplitudes", False):  # strain energy: amplitudes inside
+            starts, best, t_fit = _multistart_outer(obj, nom, lo, hi, options, seed, progress)
+        else:
+            starts, best, t_fit = multistart(f_nl, nom[nl], lo[nl], hi[nl], options, seed, progress)
     except FitTimeLimit as exc:  # not one evaluation ended in time: report the nominal point
         starts, t_fit = [], budget.elapsed()
         best = StartResult(
@@ -537,6 +540,27 @@ def _fit_jacobian(raw, obj, x: np.ndarray, ev, h: float = 1e-4) -> np.ndarray:
     return np.column_stack(cols) if cols else np.zeros((r0.size, 0))
 
 
+def _multistart_outer(obj, nom, lo, hi, options, seed, progress):
+    """The multistart over the strain-energy coordinates other than the stresses', which
+    :meth:`~rhofit.fit.energy.EnergyObjective.profiled` solves inside (variable projection):
+    the starts and the best in every coordinate (a start's stresses at their nominal
+    values, the best's solved)."""
+    out = obj.outer_pos
+    starts, best, t_fit = multistart(
+        lambda x: obj.profiled(x)[0], nom[out], lo[out], hi[out], options, seed, progress
+    )
+
+    def full(r, x):
+        x0 = nom.copy()
+        x0[out] = r.x0
+        return replace(r, x0=x0, x=x)
+
+    def solved(r):
+        return full(r, obj.unwrapped.profiled(r.x)[1])
+
+    return [solved(r) for r in starts], solved(best), t_fit
+
+
 def _refit_ar1(raw, obj, best, ev, lo, hi, options, progress):
     """Feasible GLS: rho from the independent-error fit (corrected for what the fit itself
     absorbs of the errors), then the optimum refined under it."""
@@ -554,17 +578,26 @@ def _refit_ar1(raw, obj, best, ev, lo, hi, options, progress):
         progress(f"error model: AR(1) with rho = {rho:.3f}; refining")
     seen = {"x": np.asarray(best.x, dtype=float), "f": np.inf, "n": 0}
 
+    # strain energy: the outer coordinates, the stresses solved inside (_multistart_outer)
+    out = raw.outer_pos if getattr(raw, "profiles_amplitudes", False) else None
+
     def tracked(x):
-        f = obj.evaluate(x).f
+        if out is None:
+            f = obj.evaluate(x).f
+        else:
+            f, x = obj.profiled(x)
         seen["n"] += 1
         if f < seen["f"]:
             seen["x"], seen["f"] = np.array(x, dtype=float), f
         return f
 
+    x0, lo0, hi0 = (best.x, lo, hi) if out is None else (best.x[out], lo[out], hi[out])
     try:
         x, f, nfev, status, msg = nelder_mead(
-            tracked, best.x, lo, hi, options, step=0.5 * options.simplex_step
+            tracked, x0, lo0, hi0, options, step=0.5 * options.simplex_step
         )
+        if out is not None:
+            x = raw.profiled(x)[1]
     except FitTimeLimit as exc:  # keep the best point the refinement reached
         x, status, msg, nfev = seen["x"], "time_limit", str(exc), seen["n"]
     ev = raw.evaluate(x)

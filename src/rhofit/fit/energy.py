@@ -9,10 +9,12 @@ parameters of the coordinates (:class:`~rhofit.fit.coords.EnergyCoords`), after 
 history of the background stress. ``observable="substrate"`` compares the data with the
 substrate's share of W (what traction-force microscopy measures,
 :meth:`rhofit.models.bar.BanerjeeMarchetti.substrate_share`), ``"coupling"`` with all of it.
-Every coordinate is a Nelder–Mead dimension. :math:`f` is :math:`-2\log` of the Gaussian
-likelihood with the noise variance profiled out (up to a constant); A is the Prais–Winsten
-transform of the AR(1) error model in time (:mod:`rhofit.fit.noise`; the identity while its
-rho is 0).
+The multistart solves the stresses' coordinates inside each evaluation
+(:meth:`EnergyObjective.profiled`: W is a quadratic form in the stresses) and walks the
+others; :meth:`EnergyObjective.evaluate` takes every coordinate (the reported point, the
+Hessian, the profiles). :math:`f` is :math:`-2\log` of the Gaussian likelihood with the
+noise variance profiled out (up to a constant); A is the Prais–Winsten transform of the
+AR(1) error model in time (:mod:`rhofit.fit.noise`; the identity while its rho is 0).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from rhofit.fit.coords import EnergyCoords
+from rhofit.fit.coords import EnergyCoords, energy_name
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.fit.noise import AR1
 from rhofit.fit.record import CellRecord
@@ -30,6 +32,7 @@ from rhofit.models.bar import BanerjeeMarchetti, MaxwellBar
 from rhofit.models.parameters import build_model
 from rhofit.models.protocol import StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
+from rhofit.solvers.exact import EnergyGram
 
 __all__ = ["EnergyObjective", "OBSERVABLES"]
 
@@ -74,6 +77,21 @@ class EnergyObjective:
         self.nl_pos = list(range(len(coords.names)))
         self.lin_pos: list[int] = []
         self.nevals = 0
+        # the stresses' coordinates q = sigma^2/E, solved inside by the multistart
+        # (:meth:`profiled`): with l_p fixed and E not set by sigma_out, E is known from the
+        # other coordinates and W is a quadratic form in the stresses
+        self.amp_ids = [sid for sid in coords.stress_ids if energy_name(sid) in coords.names]
+        self.amp_pos = [coords.names.index(energy_name(sid)) for sid in self.amp_ids]
+        self.outer_pos = [i for i in range(len(coords.names)) if i not in self.amp_pos]
+        self.profiles_amplitudes = bool(
+            self.amp_pos and coords.lp_mode == "fixed" and coords.scale_id != "sigma_out_Pa"
+        )
+        self._times, self._order = np.unique(self.t, return_inverse=True)
+        if self._times.size == self.t.size and (self._times == self.t).all():
+            self._order = None  # the record's times are the Gram matrix's
+        self._amp_warm = np.array([coords.coords[i].nominal for i in self.amp_pos])
+        # the protocol holds the pulses sorted by their start (StressProtocol)
+        self._pulse_order = sorted(range(len(record.pulses)), key=lambda i: record.pulses[i][0])
 
     def model(self, phys: dict[str, float]) -> tuple[MaxwellBar, StressProtocol]:
         r = self.record
@@ -100,6 +118,126 @@ class EnergyObjective:
         check_finite(rss, self.record.cell_id, phys)
         f = self.n * math.log(max(rss, 1e-300) / self.n)
         return Evaluation(f, rss, theta, res, {"raw_residuals": raw, **extra})
+
+    def profiled(self, theta_outer: np.ndarray) -> tuple[float, np.ndarray]:
+        r"""f with the stresses' coordinates solved inside, and the whole coordinate vector.
+
+        Variable projection of the amplitudes: with :math:`c` the stresses (σ_out, then each
+        pulse's σ_act) and :math:`G(t)` the energy's Gram matrix of their unit responses
+        (:class:`rhofit.solvers.exact.EnergyGram`), the model is
+        :math:`W(t) = c^\top G(t)\, c` (times :attr:`share`), and
+
+        .. math::
+
+            \tilde f(\theta_{outer}) = \min_{c_{lo} \le c \le c_{hi},\, b}
+            n \log(\lVert A(w - c^\top G c - b h)\rVert^2 / n),
+
+        the bounds those of the coordinates :math:`q = c^2/E` (E from the other coordinates),
+        b the drift if it is fitted. The inner problem is a small non-linear least-squares
+        problem (quartic in c), solved by projected Gauss–Newton from the previous solution
+        (:meth:`_solve_amplitudes`). The truncation rule of the exact solver is applied to W
+        at the solved amplitudes; N modes are doubled and the amplitudes solved again when it
+        fails. Only for :attr:`profiles_amplitudes`; the multistart walks ``theta_outer``.
+        """
+        self.nevals += 1
+        theta = np.empty(len(self.coords.names))
+        theta[self.outer_pos] = theta_outer
+        theta[self.amp_pos] = self._amp_warm
+        phys = self.coords.to_physical(theta)
+        E = phys["E_Pa"]
+        bar, prot = self.model(phys)
+        # the Gram matrix's sources: sigma_out, then the protocol's pulses (sorted by t_on)
+        ids = ["sigma_out_Pa"] + [f"sigma_act_Pa_{i + 1}" for i in self._pulse_order]
+        c = np.array([phys[sid] for sid in ids])
+        free = np.array([ids.index(sid) for sid in self.amp_ids])
+        lo = np.array([self.coords.coords[i].lower for i in self.amp_pos])
+        hi = np.array([self.coords.coords[i].upper for i in self.amp_pos])
+        c_lo, c_hi = np.sqrt(E * 10.0**lo), np.sqrt(E * 10.0**hi)
+        opts = self._solver_options
+        gram = EnergyGram(bar, prot, self._times)
+        # the modes the previous solution needs here; then the rule at the solved amplitudes
+        while not gram.converged(c, opts.tol) and 2 * gram.n <= opts.max_modes:
+            gram.refine()
+        while True:
+            G = gram.G if self._order is None else gram.G[:, :, self._order]
+            c, rss = self._solve_amplitudes(self.share * G, c, free, c_lo, c_hi)
+            if gram.converged(c, opts.tol) or 2 * gram.n > opts.max_modes:
+                break
+            gram.refine()
+        check_finite(rss, self.record.cell_id, phys)
+        self._amp_warm = np.log10(c[free] ** 2 / E)
+        theta[self.amp_pos] = self._amp_warm
+        return self.n * math.log(max(rss, 1e-300) / self.n), theta
+
+    def _solve_amplitudes(self, G, c0, free, c_lo, c_hi) -> tuple[np.ndarray, float]:
+        """Projected Gauss–Newton for :meth:`profiled`: the amplitudes and the RSS.
+
+        ``c0``: every source's amplitude, of which those at the indices ``free`` are solved
+        within [c_lo, c_hi] (the others are held). A step that does not lower the RSS is
+        halved; an amplitude at a bound whose step points out is held there and the step
+        solved again without it. A fitted drift is solved exactly at every step.
+        """
+        k = free.size
+        h = self._hours
+        fit_drift = self.drift and self.fixed_drift is None
+        b_fixed = self.fixed_drift if self.drift and self.fixed_drift is not None else 0.0
+        base = self.w - b_fixed * h
+        hw = self.noise.whiten(h) if fit_drift else None
+
+        S = G.shape[0]
+        flat = G.reshape(S, -1)
+
+        def residual(c):
+            Gc = (c @ flat).reshape(S, -1)  # (S, n_t): (G c)_i(t), G symmetric
+            return base - c @ Gc, Gc
+
+        def rss_of(raw):
+            rw = self.noise.whiten(raw)
+            if fit_drift:  # the drift b t solved exactly for these amplitudes
+                rw = rw - (hw @ rw) / (hw @ hw) * hw
+            return float(rw @ rw)
+
+        c = np.array(c0, dtype=float)
+        c[free] = np.clip(c[free], c_lo, c_hi)
+        raw, Gc = residual(c)
+        rss = rss_of(raw)
+        for _ in range(100):
+            J = 2.0 * Gc[free].T  # d(model)/dc of the free amplitudes; raw = w - model
+            if fit_drift:
+                J = np.hstack([J, h[:, None]])
+            Jw, rw = self.noise.whiten(J), self.noise.whiten(raw)
+            x = c[free]
+            use = np.ones(J.shape[1], dtype=bool)
+            for _ in range(k + 1):
+                step = np.zeros(J.shape[1])
+                A = Jw[:, use]
+                try:  # normal equations: a handful of columns, solved at every step
+                    step[use] = np.linalg.solve(A.T @ A, A.T @ rw)
+                except np.linalg.LinAlgError:
+                    step[use] = np.linalg.lstsq(A, rw, rcond=None)[0]
+                d = step[:k]
+                out = ((x <= c_lo) & (d < 0)) | ((x >= c_hi) & (d > 0))
+                if not (out & use[:k]).any():
+                    break
+                use[:k] &= ~out
+            alpha, improved = 1.0, False
+            while alpha > 1e-6:
+                trial = c.copy()
+                trial[free] = np.clip(x + alpha * d, c_lo, c_hi)
+                raw_t, Gc_t = residual(trial)
+                rss_t = rss_of(raw_t)
+                if rss_t <= rss:
+                    improved = True
+                    break
+                alpha *= 0.5
+            if not improved:
+                break
+            change = rss - rss_t
+            moved = float(np.max(np.abs(trial[free] - x) / x))
+            c, raw, Gc, rss = trial, raw_t, Gc_t, rss_t
+            if change <= 1e-13 * rss or moved <= 1e-12:
+                break
+        return c, rss
 
     def _remove_drift(self, raw: np.ndarray) -> tuple[np.ndarray, dict]:
         r"""The residuals less the best drift :math:`b\,t` (generalised least squares in b).

@@ -46,6 +46,9 @@ coefficients of S and W decay like :math:`k^{-4}` once t > 0, so their tails fal
 
 from __future__ import annotations
 
+import dataclasses
+import types
+
 import numpy as np
 
 from rhofit.models.bar import PJ_PER_PA_UM3, MaxwellBar
@@ -58,9 +61,15 @@ from rhofit.solvers.base import (
     motor_stress_integrals,
 )
 from rhofit.solvers.elastic import ElasticShapes
-from rhofit.solvers.modal import Modes, Timeline, coefficients, sin_over_k
+from rhofit.solvers.modal import Modes, Timeline, coefficients, initial_state, sin_over_k
 
-__all__ = ["solve_exact", "ModalField", "SteadyFlowField", "TruncationError"]
+__all__ = [
+    "solve_exact",
+    "EnergyGram",
+    "ModalField",
+    "SteadyFlowField",
+    "TruncationError",
+]
 
 _N0 = 64
 _CHUNK = 1 << 20  # at most this many (time, mode) pairs in memory at once
@@ -340,6 +349,220 @@ def solve_exact(
         strain_energy_pJ=full["W"][inv] if "W" in full else None,
         info=info,
     )
+
+
+class EnergyGram:
+    r"""The strain energy as a quadratic form in the protocol's stresses.
+
+    The sources are :math:`\sigma_{out}` and each pulse's :math:`\sigma_{act}`, in this order
+    (the pulses in the protocol's order); each pulse's ``sigma_rel_Pa`` must be 0, so that
+    the motor stress is linear in them. The stress is linear in the motor stress, so for
+    amplitudes c (the protocol's own stresses, or any others) the energy is
+
+    .. math::
+
+        W(t) = \sum_{ij} c_i c_j\, G_{ij}(t), \qquad
+        G_{ij} = \frac{w h}{kN}\Big[\sum_n \frac{L k_n^2}{2}
+        (r^i_n r^j_n + r^i_n e^j_n + e^i_n r^j_n) + g^i\cdot\Gamma g^j\Big],
+
+    with :math:`a^i_n = r^i_n + e^i_n` the coefficients of the unit source i and its
+    closed-form part (:class:`_ElasticPart`, :math:`\Gamma` its gradient Gram matrix): the
+    terms of :func:`_series` and :func:`_observables` for one source, so that W at the
+    protocol's stresses is that of :func:`solve_exact` with the same modes (to rounding).
+    All sources are solved in one pass (:func:`_source_coefficients`).
+
+    ``G`` (S, S, n_t) holds the first :attr:`n` modes, ``half`` the first n/2: the
+    truncation rule of this module applies to W at the amplitudes a caller chooses
+    (:meth:`converged`), and :meth:`refine` doubles n, adding only the new modes. The first
+    pass is that of :func:`solve_exact` (16 modes with springs). Used by the strain-energy
+    fit, which solves the amplitudes inside each evaluation.
+    """
+
+    def __init__(self, bar: MaxwellBar, protocol: StressProtocol, t: np.ndarray) -> None:
+        if any(p.sigma_rel_Pa != 0.0 for p in protocol.pulses):
+            msg = "EnergyGram: every pulse must relax to sigma_rel_Pa = 0"
+            raise ValueError(msg)
+        check_history(bar, protocol)
+        self.bar = bar
+        self.t = np.asarray(t, dtype=float)
+        self.sources = _UnitSources(protocol, self.t)
+        self.factor = bar.energy_factor() * PJ_PER_PA_UM3
+        springs = bar.has_springs
+        n = _N0 // 4 if springs else _N0
+        modes = Modes(bar, 0, n, extra=_ElasticPart.rate(bar) if springs else None)
+        a = _source_coefficients(modes, self.sources)  # (S, n (+2), n_t)
+        self.g = None
+        closed = 0.0
+        if springs:
+            # _ElasticPart of each source: g = (sigma_out, sigma_0) + (beta_inf/tau) Phi_inf[.]
+            tau, lp, ell = bar.tau_s, bar.penetration_length_um, bar.ell_um
+            g = ((1.0 - ell**2 / lp**2) / tau) * a[:, n:]  # (S, 2, n_t)
+            g[0, 0] += 1.0
+            g[1:, 1] += self.sources.sig0[1:]
+            self.g = g
+            gram = ElasticShapes.of(bar.L_um, bar.l0_um, lp, bar.end).gradient_gram
+            closed = np.einsum("iat,ab,jbt->ijt", g, gram, g)
+        h = n // 2
+        self.half = self.factor * (self._modal(modes, a, slice(0, h)) + closed)
+        self.G = self.half + self.factor * self._modal(modes, a, slice(h, n))
+        self.n = n
+
+    def _modal(self, modes: Modes, a: np.ndarray, cols: slice) -> np.ndarray:
+        """The modes ``cols``' part of G: w_n (r^i r^j + r^i e^j + e^i r^j) summed."""
+        R = a[:, cols]
+        w = (modes.k[cols] ** 2 * (self.bar.L_um / 2))[:, None]  # int_0^L sin^2(k x) = L/2
+        if self.g is None:
+            return np.einsum("int,jnt->ijt", R * w, R)
+        g = self.g
+        wB = (self.bar.tau_s / modes.B[cols])[:, None]
+        E = wB * (g[:, 0:1] * modes.p[cols, None] + g[:, 1:2] * modes.q[cols, None])
+        R = R - E
+        Rw = R * w
+        cross = np.einsum("int,jnt->ijt", Rw, E)
+        return np.einsum("int,jnt->ijt", Rw, R) + cross + cross.transpose(1, 0, 2)
+
+    def refine(self) -> None:
+        """Double the modes (the new ones only): ``half`` becomes the present G."""
+        modes = Modes(self.bar, self.n, 2 * self.n)
+        a = _source_coefficients(modes, self.sources)
+        self.half = self.G
+        self.G = self.G + self.factor * self._modal(modes, a, slice(0, modes.n))
+        self.n *= 2
+
+    def converged(self, c: np.ndarray, tol: float) -> bool:
+        """The truncation rule of this module for W = c.G.c: n and n/2 modes agree to
+        ``tol`` of the largest magnitude of W."""
+        W = np.einsum("ijt,i,j->t", self.G, c, c)
+        Wh = np.einsum("ijt,i,j->t", self.half, c, c)
+        scale = float(np.max(np.abs(W))) if W.size else 0.0
+        return scale == 0.0 or float(np.max(np.abs(W - Wh))) <= tol * scale
+
+
+class _UnitSources:
+    """The unit sources of :class:`EnergyGram` at the times t: sigma_out = 1 alone, then each
+    pulse with sigma_act = 1 alone, their segments between every break point (one constant
+    and one exponential per pulse and segment, as :class:`~rhofit.models.protocol.Segment`)
+    and each source's sigma_0(t) (S, n_t), by the expressions of
+    :class:`~rhofit.models.protocol.Pulse` with sigma_act = 1 and sigma_rel = 0."""
+
+    def __init__(self, protocol: StressProtocol, t: np.ndarray) -> None:
+        self.protocol, self.t = protocol, t
+        pulses = protocol.pulses
+        on, off = (np.array([getattr(p, k) for p in pulses]) for k in ("t_on_s", "t_off_s"))
+        ta, tr = (np.array([getattr(p, k) for p in pulses]) for k in ("tau_act_s", "tau_rel_s"))
+        s_off = -np.expm1(-(off - on) / ta)  # Pulse.sigma_off_Pa of a unit pulse
+        self.rates = np.concatenate([1.0 / ta, 1.0 / tr])
+        t_end = float(t.max()) if t.size else 1.0
+        knots = [b for b in protocol.breakpoints if b < t_end] + [t_end]
+        starts = np.array(knots[:-1])
+        nseg, P = starts.size, len(pulses)
+        st = starts[None, :]
+        rising = (st >= on[:, None]) & (st < off[:, None])
+        falling = st >= off[:, None]
+        self.C0 = np.where(rising, 1.0, 0.0)
+        self.MU = np.where(rising, 1.0 / ta[:, None], np.where(falling, 1.0 / tr[:, None], 1.0))
+        self.AM = np.where(
+            rising,
+            -np.exp(-np.maximum(st - on[:, None], 0.0) * self.MU),
+            np.where(
+                falling, s_off[:, None] * np.exp(-np.maximum(st - off[:, None], 0.0) * self.MU), 0.0
+            ),
+        )
+        if (np.diff(t) <= 0).any():
+            msg = "EnergyGram needs strictly increasing times"
+            raise ValueError(msg)
+        # a time on a break point (t > 0) belongs to the segment before it (modal.py)
+        seg_of = np.minimum(np.maximum(np.searchsorted(starts, t, side="left") - 1, 0), nseg - 1)
+        self.bounds = np.searchsorted(seg_of, np.arange(nseg + 1), side="left")
+        self.since = t - starts[seg_of]
+        self.lengths = np.diff(starts)
+        self.em_mu = np.expm1(-self.MU[:, seg_of] * self.since[None, :])  # (P, n_t)
+        self.emu_end = np.expm1(-self.MU[:, :-1] * self.lengths[None, :])  # (P, nseg - 1)
+        self.sig0 = np.zeros((P + 1, t.size))
+        if P:  # Pulse.stress: -expm1(-a/tau_act) + sigma_off expm1(-b/tau_rel)
+            a = np.clip(t[None, :] - on[:, None], 0.0, (off - on)[:, None])
+            b = np.maximum(t[None, :] - off[:, None], 0.0)
+            self.sig0[1:] = -np.expm1(-a / ta[:, None]) + s_off[:, None] * np.expm1(
+                -b / tr[:, None]
+            )
+        # what initial_state reads of a Timeline: the background's history
+        self.background = types.SimpleNamespace(history=protocol.history_s, sigma_out=1.0)
+
+    def protocols(self) -> list[StressProtocol]:
+        """The unit sources as protocols (for the general path)."""
+        h = self.protocol.history_s
+        units = [dataclasses.replace(p, sigma_act_Pa=1.0) for p in self.protocol.pulses]
+        return [StressProtocol(1.0, (), h)] + [StressProtocol(0.0, (p,)) for p in units]
+
+
+def _source_coefficients(modes: Modes, src: _UnitSources) -> np.ndarray:
+    r"""Coefficients a_n(t) of each unit source, (S, n, n_t).
+
+    :func:`~rhofit.solvers.modal.coefficients_fast` for the S protocols at once: they share
+    the modes, the segments and the exponentials of the modes' rates, and differ in their
+    constants and exponentials per segment. Time runs along the last axis. Within a
+    segment, with :math:`\epsilon = \mathrm{expm1}(-\lambda T)`, :math:`\Phi_0 =
+    -\epsilon/\lambda` (T for λ = 0), :math:`\epsilon_\mu = \mathrm{expm1}(-\mu T)`,
+    :math:`\sigma_0 = c_0 + c_1(1 + \epsilon_\mu)`, :math:`b = \beta(p\sigma_{out} + q c_0)`
+    and :math:`d = \beta q c_1/(\lambda - \mu)`, coefficients_fast's state
+    :math:`z = (1 + \epsilon) Z + b\Phi_0 + (\epsilon_\mu - \epsilon) d` is
+    :math:`Z + \epsilon (Z - d) + \Phi_0 b + \epsilon_\mu d`, so a = (τ s + z)/B is four
+    terms of per-segment vectors, one product each with the exponentials. Near a resonance
+    (a rate within 1e-4 of a pulse's) the general path, source by source.
+    """
+    lam = modes.lam
+    if src.rates.size:
+        r = src.rates
+        gap = np.abs(lam[:, None] - r[None, :]) / np.maximum(lam[:, None], r[None, :])
+        if not (gap > 1e-4).all():
+            tls = [Timeline(p, src.t) for p in src.protocols()]
+            return np.stack([coefficients(modes, tl, False, False)["a"].T for tl in tls])
+    beta, B, taus, p, q = modes.beta, modes.B, modes.taus, modes.p, modes.q
+    (P, nseg), n = src.C0.shape, lam.size
+    D = np.divide(
+        (beta * q)[None, None, :] * src.AM[:, :, None],
+        lam[None, None, :] - src.MU[:, :, None],
+        out=np.zeros((P, nseg, n)),
+        where=src.AM[:, :, None] != 0.0,
+    )  # (P, nseg, n)
+    pos = lam > 0
+    inv_lam = np.where(pos, 1.0 / np.where(pos, lam, 1.0), 0.0)[:, None]
+
+    def exps(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        em = np.expm1(-lam[:, None] * T[None, :])
+        phi0 = em * -inv_lam
+        if not pos.all():
+            phi0[~pos] = T  # lam = 0: int_0^T dr
+        return em, phi0
+
+    em, phi0 = exps(src.since)  # (n, n_t), every source's
+    em_end, phi0_end = exps(src.lengths)  # (n, nseg - 1)
+    bp, bq, tq = beta * p, beta * q, taus * q
+    Z = np.zeros((P + 1, n))
+    Z[0] = initial_state(modes, src.background)
+    out = np.empty((P + 1, n, src.t.size))
+    for s in range(nseg):
+        ZD = Z.copy()
+        ZD[1:] -= D[:, s]
+        b = np.empty((P + 1, n))
+        b[0] = bp
+        b[1:] = src.C0[:, s, None] * bq
+        lo, hi = src.bounds[s], src.bounds[s + 1]
+        if hi > lo:
+            base = Z.copy()
+            base[0] += taus * p
+            base[1:] += (src.C0[:, s] + src.AM[:, s])[:, None] * tq
+            Dp = (D[:, s] + src.AM[:, s, None] * tq) / B
+            out[:, :, lo:hi] = (
+                (base / B)[:, :, None]
+                + em[None, :, lo:hi] * (ZD / B)[:, :, None]
+                + phi0[None, :, lo:hi] * (b / B)[:, :, None]
+            )
+            out[1:, :, lo:hi] += src.em_mu[:, None, lo:hi] * Dp[:, :, None]
+        if s < nseg - 1:
+            Z = Z + em_end[:, s] * ZD + phi0_end[:, s] * b
+            Z[1:] += src.emu_end[:, s, None] * D[:, s]
+    return out
 
 
 class ModalField:
