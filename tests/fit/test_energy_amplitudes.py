@@ -18,6 +18,7 @@ from rhofit.io.parameter_table import ParameterSpec, read_parameter_table
 from rhofit.solvers import Request, SolverOptions, simulate
 from rhofit.solvers.exact import EnergyGram
 from rhofit.solvers.modal import Modes
+from rhofit.studies.synth import ar1_errors
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE = read_parameter_table(ROOT / "config" / "parameters.tsv")
@@ -119,14 +120,14 @@ def test_the_gram_matrix_refuses_what_it_cannot_write_as_a_quadratic_form():
         EnergyGram(bar, StressProtocol(1000.0), np.array([5.0, 1.0]))
 
 
-def _record(noise=0.005, seed=0, drift=0.0, times=None) -> CellRecord:
+def _record(noise=0.005, seed=0, drift=0.0, rho=0.0, reverse=False) -> CellRecord:
     prot, t = CASES["two pulses after 6 h"]
-    t = t if times is None else times
     W = simulate(_bar(), prot, Request(t_s=t, strain_energy=True), "exact").strain_energy_pJ
     rng = np.random.default_rng(seed)
-    w = W + drift * t / 3600.0 + rng.normal(0.0, noise * W.std(), t.size)
+    w = W + drift * t / 3600.0 + ar1_errors(rng, t.size, noise * W.std(), rho)
     table = pd.DataFrame({"t_s": t, "strain_energy_pJ": w})
     pulses = tuple((p.t_on_s, p.t_off_s) for p in prot.pulses)
+    pulses = pulses[::-1] if reverse else pulses  # the sheet's order, not the light's
     return CellRecord("s1", "3T3", "strain_energy", 25.0, 8.0, pulses, table, width_um=30.0)
 
 
@@ -231,18 +232,81 @@ def test_without_a_known_modulus_the_stresses_stay_simplex_coordinates():
     assert not EnergyObjective(_record(), coords, history_s=21600.0).profiles_amplitudes
 
 
-def test_the_fit_finds_the_optimum_of_every_coordinate_with_the_stresses_solved_inside():
-    record = _record(noise=0.01, seed=3)
-    options = FitOptions(history_s={"strain_energy": 21600.0}, n_starts=2, profiles=False)
-    fit = fit_cell(record, TABLE, options)
+def _assert_nothing_lower_in_every_coordinate(record, fit, options):
+    """Nelder-Mead in all the coordinates, from the fit's optimum and under its error model,
+    finds no lower f."""
     obj = _obj(record)
+    obj.noise.rho = fit.meta["rho"]
     theta = np.log10([fit.parameters.set_index("parameter").loc[n, "value"]
                       for n in obj.coords.names])  # fmt: skip
     f_fit = obj.evaluate(theta).f
     lo = np.array([c.lower for c in obj.coords.coords])
     hi = np.array([c.upper for c in obj.coords.coords])
-    # Nelder-Mead in all 11 coordinates from the fit's optimum finds nothing lower
     _, f_all, *_ = nelder_mead(lambda x: obj.evaluate(x).f, theta, lo, hi, options, step=0.05)
     assert f_all >= f_fit - 1e-3
+
+
+def test_the_fit_finds_the_optimum_of_every_coordinate_with_the_stresses_solved_inside():
+    record = _record(noise=0.01, seed=3)
+    options = FitOptions(
+        history_s={"strain_energy": 21600.0}, n_starts=2, profiles=False, error_model="iid"
+    )
+    fit = fit_cell(record, TABLE, options)
+    _assert_nothing_lower_in_every_coordinate(record, fit, options)
     starts = fit.starts
     assert (starts.f - starts.f.min()).max() < 0.05  # both starts reach the one optimum
+
+
+def _table(**changes) -> dict:
+    table = {scene: dict(specs) for scene, specs in TABLE.items()}
+    table["strain_energy"].update(changes)
+    return table
+
+
+VARIANTS = {
+    "pulses out of order, a fitted lag": (
+        dict(reverse=True),
+        _table(lag_s=ParameterSpec("lag_s", "strain_energy", "log10", 1.0, 300.0, 20.0, True, "s")),
+        {},
+    ),
+    "the scale on eta": ({}, TABLE, dict(scale={"strain_energy": ("eta_Pa_s", 1.25e7)})),
+    "the substrate's share": ({}, TABLE, dict(strain_energy="substrate")),
+}
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_profiled_f_is_the_full_f_in_every_variant(variant):
+    rec_kw, table, opt_kw = VARIANTS[variant]
+    obj = _obj(_record(**rec_kw), table, **opt_kw)
+    assert obj.profiles_amplitudes
+    for x in _walk(obj, 6):
+        f, theta = obj.profiled(x)
+        assert abs(obj.evaluate(theta).f - f) < 1e-6
+        other = theta.copy()
+        other[obj.amp_pos] *= 1.0 + 1e-3
+        assert obj.evaluate(other).f >= f - 1e-8
+
+
+def test_any_warm_start_within_the_bounds_gives_the_same_f_and_modes():
+    obj = _obj(_record())
+    lo = np.array([obj.coords.coords[i].lower for i in obj.amp_pos])
+    hi = np.array([obj.coords.coords[i].upper for i in obj.amp_pos])
+    rng = np.random.default_rng(5)
+    for x in _walk(obj, 4):
+        f, theta = obj.profiled(x)
+        bar, prot = obj.model(obj.coords.to_physical(theta))
+        n = simulate(bar, prot, obj._request, "exact", obj._solver_options).info["modes"]
+        for _ in range(4):
+            obj._amp_warm = rng.uniform(lo, hi)
+            f2, theta2 = obj.profiled(x)
+            assert abs(f2 - f) < 1e-7
+            np.testing.assert_allclose(theta2, theta, atol=1e-6)
+        assert n in (16, 32)  # the exact solver's modes at the solved stresses: few
+
+
+def test_with_correlated_errors_the_ar1_refinement_also_solves_the_stresses_inside():
+    record = _record(noise=0.01, seed=4, rho=0.6)
+    options = FitOptions(history_s={"strain_energy": 21600.0}, n_starts=2, profiles=False)
+    fit = fit_cell(record, TABLE, options)
+    assert fit.meta["rho"] > 0.3
+    _assert_nothing_lower_in_every_coordinate(record, fit, options)

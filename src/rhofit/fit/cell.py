@@ -543,22 +543,27 @@ def _fit_jacobian(raw, obj, x: np.ndarray, ev, h: float = 1e-4) -> np.ndarray:
 def _multistart_outer(obj, nom, lo, hi, options, seed, progress):
     """The multistart over the strain-energy coordinates other than the stresses', which
     :meth:`~rhofit.fit.energy.EnergyObjective.profiled` solves inside (variable projection):
-    the starts and the best in every coordinate (a start's stresses at their nominal
-    values, the best's solved)."""
+    the starts and the best in every coordinate (a start's x0 with the stresses' nominal
+    values; its x with the stresses solved there, as the evaluation that gave its f)."""
     out = obj.outer_pos
-    starts, best, t_fit = multistart(
-        lambda x: obj.profiled(x)[0], nom[out], lo[out], hi[out], options, seed, progress
-    )
+    solved = {}  # every point evaluated: its coordinates with the stresses solved
 
-    def full(r, x):
+    def f(x):
+        value, theta = obj.profiled(x)
+        solved[np.asarray(x, dtype=float).tobytes()] = theta
+        return value
+
+    starts, best, t_fit = multistart(f, nom[out], lo[out], hi[out], options, seed, progress)
+
+    def full(r):
         x0 = nom.copy()
         x0[out] = r.x0
+        x = solved.get(np.asarray(r.x, dtype=float).tobytes())
+        if x is None:  # not a point of the walk (e.g. clipped by the simplex): solve it
+            x = obj.unwrapped.profiled(r.x)[1]
         return replace(r, x0=x0, x=x)
 
-    def solved(r):
-        return full(r, obj.unwrapped.profiled(r.x)[1])
-
-    return [solved(r) for r in starts], solved(best), t_fit
+    return [full(r) for r in starts], full(best), t_fit
 
 
 def _refit_ar1(raw, obj, best, ev, lo, hi, options, progress):
@@ -596,8 +601,8 @@ def _refit_ar1(raw, obj, best, ev, lo, hi, options, progress):
         x, f, nfev, status, msg = nelder_mead(
             tracked, x0, lo0, hi0, options, step=0.5 * options.simplex_step
         )
-        if out is not None:
-            x = raw.profiled(x)[1]
+        if out is not None:  # the coordinates of the best point, its stresses solved
+            x = seen["x"]
     except FitTimeLimit as exc:  # keep the best point the refinement reached
         x, status, msg, nfev = seen["x"], "time_limit", str(exc), seen["n"]
     ev = raw.evaluate(x)
@@ -642,13 +647,26 @@ def _nuisance_test(raw, obj, best, ev, lo, hi, options, term="drift_pJ_per_h") -
     p is half this one, so this p is conservative for the lag.
     """
     nl = raw.nl_pos
-    keep = np.array([term != "lag_s" or name != "lag_s" for name in raw.nonlinear])
     x_full = np.asarray(best.x, dtype=float)
+    if getattr(raw, "profiles_amplitudes", False):  # as the fit: the stresses solved inside
+        out = raw.outer_pos
+        names = [raw.coords.names[i] for i in out]
+        x_start, lo, hi = x_full[out], lo[out], hi[out]
+
+        def value(y):
+            return obj.profiled(y)[0]
+    else:
+        names, x_start, lo, hi = raw.nonlinear, x_full, lo[nl], hi[nl]
+
+        def value(y):
+            return obj.evaluate(y).f
+
+    keep = np.array([term != "lag_s" or name != "lag_s" for name in names])
 
     def f_without(x):
-        y = x_full.copy()
+        y = x_start.copy()
         y[keep] = x
-        return obj.evaluate(y).f
+        return value(y)
 
     if term == "lag_s":
         raw.coords.lag_off = True
@@ -656,12 +674,7 @@ def _nuisance_test(raw, obj, best, ev, lo, hi, options, term="drift_pJ_per_h") -
         raw.drift = False
     try:
         _, f0, *_ = nelder_mead(
-            f_without,
-            x_full[keep],
-            lo[nl][keep],
-            hi[nl][keep],
-            options,
-            step=0.5 * options.simplex_step,
+            f_without, x_start[keep], lo[keep], hi[keep], options, step=0.5 * options.simplex_step
         )
     except FitTimeLimit:  # no optimum without the term in time: no test (its f at this
         # estimate only bounds that optimum from above and would inflate the ratio)

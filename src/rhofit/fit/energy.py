@@ -86,8 +86,12 @@ class EnergyObjective:
         self.profiles_amplitudes = bool(
             self.amp_pos and coords.lp_mode == "fixed" and coords.scale_id != "sigma_out_Pa"
         )
+        # the Gram matrix's times: the record's, sorted, and t = 0 after a history, as
+        # solve_exact takes them (its truncation rule sees that row too)
         self._times, self._order = np.unique(self.t, return_inverse=True)
-        if self._times.size == self.t.size and (self._times == self.t).all():
+        if history_s > 0.0 and self._times.size and self._times[0] != 0.0:
+            self._times, self._order = np.concatenate([[0.0], self._times]), self._order + 1
+        elif self._times.size == self.t.size and (self._times == self.t).all():
             self._order = None  # the record's times are the Gram matrix's
         self._amp_warm = np.array([coords.coords[i].nominal for i in self.amp_pos])
         # the protocol holds the pulses sorted by their start (StressProtocol)
@@ -165,7 +169,7 @@ class EnergyObjective:
                 break
             gram.refine()
         check_finite(rss, self.record.cell_id, phys)
-        self._amp_warm = np.log10(c[free] ** 2 / E)
+        self._amp_warm = np.clip(np.log10(c[free] ** 2 / E), lo, hi)  # a bound, not an ulp past
         theta[self.amp_pos] = self._amp_warm
         return self.n * math.log(max(rss, 1e-300) / self.n), theta
 
@@ -220,6 +224,8 @@ class EnergyObjective:
                 if not (out & use[:k]).any():
                     break
                 use[:k] &= ~out
+            if not (np.abs(d) > 1e-12 * x).any():  # converged: no step left to try
+                break
             alpha, improved = 1.0, False
             while alpha > 1e-6:
                 trial = c.copy()

@@ -422,11 +422,16 @@ class EnergyGram:
         return np.einsum("int,jnt->ijt", Rw, R) + cross + cross.transpose(1, 0, 2)
 
     def refine(self) -> None:
-        """Double the modes (the new ones only): ``half`` becomes the present G."""
-        modes = Modes(self.bar, self.n, 2 * self.n)
-        a = _source_coefficients(modes, self.sources)
-        self.half = self.G
-        self.G = self.G + self.factor * self._modal(modes, a, slice(0, modes.n))
+        """Double the modes (the new ones only, in chunks of bounded memory): ``half``
+        becomes the present G."""
+        S, m = self.G.shape[0], self.t.size
+        step = max(8, _CHUNK // max(S * m, 1))
+        G = self.G
+        for c0 in range(self.n, 2 * self.n, step):
+            modes = Modes(self.bar, c0, min(2 * self.n, c0 + step))
+            a = _source_coefficients(modes, self.sources)
+            G = G + self.factor * self._modal(modes, a, slice(0, modes.n))
+        self.half, self.G = self.G, G
         self.n *= 2
 
     def converged(self, c: np.ndarray, tol: float) -> bool:
@@ -468,8 +473,8 @@ class _UnitSources:
                 falling, s_off[:, None] * np.exp(-np.maximum(st - off[:, None], 0.0) * self.MU), 0.0
             ),
         )
-        if (np.diff(t) <= 0).any():
-            msg = "EnergyGram needs strictly increasing times"
+        if not t.size or (np.diff(t) <= 0).any() or t[0] < 0:
+            msg = "EnergyGram needs strictly increasing times >= 0"
             raise ValueError(msg)
         # a time on a break point (t > 0) belongs to the segment before it (modal.py)
         seg_of = np.minimum(np.maximum(np.searchsorted(starts, t, side="left") - 1, 0), nseg - 1)
