@@ -93,9 +93,17 @@ class EnergyObjective:
             self._times, self._order = np.concatenate([[0.0], self._times]), self._order + 1
         elif self._times.size == self.t.size and (self._times == self.t).all():
             self._order = None  # the record's times are the Gram matrix's
-        self._amp_warm = np.array([coords.coords[i].nominal for i in self.amp_pos])
-        # the protocol holds the pulses sorted by their start (StressProtocol)
-        self._pulse_order = sorted(range(len(record.pulses)), key=lambda i: record.pulses[i][0])
+        amp = [coords.coords[i] for i in self.amp_pos]
+        self._amp_lo, self._amp_hi = (
+            np.array([c.lower for c in amp]),
+            np.array([c.upper for c in amp]),
+        )
+        self._amp_warm = np.array([c.nominal for c in amp])
+        # the Gram matrix's sources: sigma_out, then the protocol's pulses, which
+        # StressProtocol sorts by their start; and where the solved stresses are among them
+        order = sorted(range(len(record.pulses)), key=lambda i: record.pulses[i][0])
+        self._source_ids = ["sigma_out_Pa"] + [f"sigma_act_Pa_{i + 1}" for i in order]
+        self._free = np.array([self._source_ids.index(sid) for sid in self.amp_ids], dtype=int)
 
     def model(self, phys: dict[str, float]) -> tuple[MaxwellBar, StressProtocol]:
         r = self.record
@@ -150,12 +158,8 @@ class EnergyObjective:
         phys = self.coords.to_physical(theta)
         E = phys["E_Pa"]
         bar, prot = self.model(phys)
-        # the Gram matrix's sources: sigma_out, then the protocol's pulses (sorted by t_on)
-        ids = ["sigma_out_Pa"] + [f"sigma_act_Pa_{i + 1}" for i in self._pulse_order]
-        c = np.array([phys[sid] for sid in ids])
-        free = np.array([ids.index(sid) for sid in self.amp_ids])
-        lo = np.array([self.coords.coords[i].lower for i in self.amp_pos])
-        hi = np.array([self.coords.coords[i].upper for i in self.amp_pos])
+        c = np.array([phys[sid] for sid in self._source_ids])
+        free, lo, hi = self._free, self._amp_lo, self._amp_hi
         c_lo, c_hi = np.sqrt(E * 10.0**lo), np.sqrt(E * 10.0**hi)
         opts = self._solver_options
         gram = EnergyGram(bar, prot, self._times)

@@ -163,10 +163,26 @@ def _pulse_samples(pulses: tuple[Pulse, ...], t: np.ndarray, left: bool) -> tupl
     def col(name: str) -> np.ndarray:
         return np.array([getattr(p, name) for p in pulses]).reshape(shape)
 
+    return pulse_curves(
+        t,
+        col("t_on_s"),
+        col("t_off_s"),
+        col("sigma_act_Pa"),
+        col("tau_act_s"),
+        col("tau_rel_s"),
+        col("sigma_rel_Pa"),
+        col("sigma_off_Pa"),
+        left,
+    )
+
+
+def pulse_curves(t, t_on, t_off, sa, ta, tr, sr, s_off, left: bool) -> tuple:
+    """Stress, its integral and its rate of pulses given by their parameters (arrays that
+    broadcast against ``t[None]``; ``s_off`` is :attr:`Pulse.sigma_off_Pa`): the
+    expressions of :class:`Pulse` (:func:`_pulse_samples`; the unit pulses of
+    :class:`~rhofit.solvers.exact.EnergyGram`, whose parameters are arrays)."""
     t = t[None, ...]
-    t_on, t_off, ta, tr = col("t_on_s"), col("t_off_s"), col("tau_act_s"), col("tau_rel_s")
-    sa, sr = col("sigma_act_Pa"), col("sigma_rel_Pa")
-    drop = col("sigma_off_Pa") - sr
+    drop = s_off - sr
     a = np.clip(t - t_on, 0.0, t_off - t_on)
     b = np.maximum(t - t_off, 0.0)
     ea, eb = -a / ta, -b / tr

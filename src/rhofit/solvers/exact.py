@@ -52,7 +52,7 @@ import types
 import numpy as np
 
 from rhofit.models.bar import PJ_PER_PA_UM3, MaxwellBar
-from rhofit.models.protocol import StressProtocol
+from rhofit.models.protocol import StressProtocol, pulse_curves
 from rhofit.solvers.base import (
     Request,
     Solution,
@@ -61,7 +61,14 @@ from rhofit.solvers.base import (
     motor_stress_integrals,
 )
 from rhofit.solvers.elastic import ElasticShapes
-from rhofit.solvers.modal import Modes, Timeline, coefficients, initial_state, sin_over_k
+from rhofit.solvers.modal import (
+    Modes,
+    Timeline,
+    apart,
+    coefficients,
+    initial_state,
+    sin_over_k,
+)
 
 __all__ = [
     "solve_exact",
@@ -447,8 +454,8 @@ class _UnitSources:
     """The unit sources of :class:`EnergyGram` at the times t: sigma_out = 1 alone, then each
     pulse with sigma_act = 1 alone, their segments between every break point (one constant
     and one exponential per pulse and segment, as :class:`~rhofit.models.protocol.Segment`)
-    and each source's sigma_0(t) (S, n_t), by the expressions of
-    :class:`~rhofit.models.protocol.Pulse` with sigma_act = 1 and sigma_rel = 0."""
+    and each source's sigma_0(t) (S, n_t), by :func:`~rhofit.models.protocol.pulse_curves`
+    with sigma_act = 1 and sigma_rel = 0."""
 
     def __init__(self, protocol: StressProtocol, t: np.ndarray) -> None:
         self.protocol, self.t = protocol, t
@@ -484,12 +491,9 @@ class _UnitSources:
         self.em_mu = np.expm1(-self.MU[:, seg_of] * self.since[None, :])  # (P, n_t)
         self.emu_end = np.expm1(-self.MU[:, :-1] * self.lengths[None, :])  # (P, nseg - 1)
         self.sig0 = np.zeros((P + 1, t.size))
-        if P:  # Pulse.stress: -expm1(-a/tau_act) + sigma_off expm1(-b/tau_rel)
-            a = np.clip(t[None, :] - on[:, None], 0.0, (off - on)[:, None])
-            b = np.maximum(t[None, :] - off[:, None], 0.0)
-            self.sig0[1:] = -np.expm1(-a / ta[:, None]) + s_off[:, None] * np.expm1(
-                -b / tr[:, None]
-            )
+        if P:
+            col = (on[:, None], off[:, None], 1.0, ta[:, None], tr[:, None], 0.0, s_off[:, None])
+            self.sig0[1:] = pulse_curves(t, *col, left=True)[0]
         # what initial_state reads of a Timeline: the background's history
         self.background = types.SimpleNamespace(history=protocol.history_s, sigma_out=1.0)
 
@@ -516,12 +520,9 @@ def _source_coefficients(modes: Modes, src: _UnitSources) -> np.ndarray:
     (a rate within 1e-4 of a pulse's) the general path, source by source.
     """
     lam = modes.lam
-    if src.rates.size:
-        r = src.rates
-        gap = np.abs(lam[:, None] - r[None, :]) / np.maximum(lam[:, None], r[None, :])
-        if not (gap > 1e-4).all():
-            tls = [Timeline(p, src.t) for p in src.protocols()]
-            return np.stack([coefficients(modes, tl, False, False)["a"].T for tl in tls])
+    if not apart(lam, src.rates).all():
+        tls = [Timeline(p, src.t) for p in src.protocols()]
+        return np.stack([coefficients(modes, tl, False, False)["a"].T for tl in tls])
     beta, B, taus, p, q = modes.beta, modes.B, modes.taus, modes.p, modes.q
     (P, nseg), n = src.C0.shape, lam.size
     D = np.divide(

@@ -185,12 +185,8 @@ def coefficients(
     the separable fast path (:func:`coefficients_fast`); the others (λ within a relative 1e-4
     of a protocol rate) the general one.
     """
-    rates, t = tl.rates, tl.t
-    lam = modes.lam
-    ok = np.ones(lam.size, dtype=bool)
-    if rates.size:
-        gap = np.abs(lam[:, None] - rates[None, :]) / np.maximum(lam[:, None], rates[None, :])
-        ok &= (gap > 1e-4).all(axis=1)
+    t, lam = tl.t, modes.lam
+    ok = apart(lam, tl.rates)
     if ok.all():
         return coefficients_fast(modes, tl, need_integral, need_rate)
     if not ok.any():
@@ -206,6 +202,15 @@ def coefficients(
         val[:, ok], val[:, ~ok] = fast[key], slow[key]
         out[key] = val
     return out
+
+
+def apart(lam: np.ndarray, rates: np.ndarray) -> np.ndarray:
+    """Which rates lam are apart from every rate of the protocol (relative gap > 1e-4): the
+    columns :func:`coefficients_fast` can take."""
+    if not rates.size:
+        return np.ones(lam.size, dtype=bool)
+    gap = np.abs(lam[:, None] - rates[None, :]) / np.maximum(lam[:, None], rates[None, :])
+    return (gap > 1e-4).all(axis=1)
 
 
 def coefficients_fast(
