@@ -127,6 +127,8 @@ class SolverOptions:
     ``strict``: ``exact`` only; if the tolerance is not reached within ``max_modes``, raise
     (True) or return the result of ``max_modes`` modes with its estimated error in
     ``info["estimated_error"]`` (False; the fits use it at extreme trial parameters).
+    ``kernel``: ``exact`` only; solve the Maxwell bar on glass with the compiled kernel
+    (:mod:`rhofit.solvers.kernel`, True) or with the NumPy path, its test oracle (False).
     """
 
     n_elements: int | None = None
@@ -136,6 +138,7 @@ class SolverOptions:
     tol: float = 1e-8
     max_modes: int = 1 << 18
     strict: bool = True
+    kernel: bool = True
 
     def __post_init__(self) -> None:
         if self.n_elements is not None and (

@@ -61,6 +61,7 @@ from rhofit.solvers.base import (
     motor_stress_integrals,
 )
 from rhofit.solvers.elastic import ElasticShapes
+from rhofit.solvers.kernel import glass_solve
 from rhofit.solvers.modal import (
     Modes,
     Timeline,
@@ -69,6 +70,7 @@ from rhofit.solvers.modal import (
     initial_state,
     sin_over_k,
 )
+from rhofit.solvers.transfer import wavenumbers
 
 __all__ = [
     "solve_exact",
@@ -221,12 +223,7 @@ def _observables(
     if "stress" in raw:
         out["stress"] = raw["stress"]
         if at0.any():
-            # glass at 0+: Sigma = sigma_m exactly (the series converges only in L2 there)
-            xp = np.abs(request.profile_x_um)
-            s = np.full(xp.shape, tl.sigma_out)  # sigma_0(0) = 0: pulses rise from 0
-            if bar.end == "free":
-                s = np.where(xp >= bar.L_um, 0.0, s)
-            out["stress"][at0] = s
+            out["stress"][at0] = _stress_at_rest_start(bar, tl.protocol, request.profile_x_um)
     if "S" in raw:
         xs = np.abs(request.x_um)
         sign = np.where(request.x_um < 0, -1.0, 1.0)[None, :]
@@ -255,6 +252,15 @@ def _at_rest_start(bar: MaxwellBar, protocol: StressProtocol, t: np.ndarray) -> 
     return np.zeros(t.size, dtype=bool)
 
 
+def _stress_at_rest_start(bar: MaxwellBar, protocol: StressProtocol, x: np.ndarray) -> np.ndarray:
+    """Glass at 0+ from rest: Sigma = sigma_m exactly (the series converges only in L2)."""
+    xp = np.abs(x)
+    s = np.full(xp.shape, protocol.sigma_out_Pa)  # sigma_0(0) = 0: pulses rise from 0
+    if bar.end == "free":
+        s = np.where(xp >= bar.L_um, 0.0, s)
+    return s
+
+
 def _with_start(protocol: StressProtocol, t: np.ndarray) -> tuple[np.ndarray, int]:
     """The sorted times with t = 0 added after a history (the displacements' reference)."""
     if protocol.starts_at_rest or (t.size and t[0] == 0.0):
@@ -278,6 +284,18 @@ class _Converged:
     def __init__(self, tl, elastic, full, n, worst, chunks) -> None:
         self.tl, self.elastic, self.full = tl, elastic, full
         self.n, self.worst, self.chunks = n, worst, chunks
+
+
+def _check_truncation(n: int, worst: float, options: SolverOptions) -> None:
+    """Raise :class:`TruncationError` if ``n`` modes miss ``options.tol`` and it is strict."""
+    if worst <= options.tol or not options.strict:
+        return
+    msg = (
+        f"exact solver: {n} modes reach a relative accuracy of only {worst:.2e}, "
+        f"short of tol = {options.tol:.1e}; raise max_modes (now {options.max_modes}) "
+        "or avoid output times very close to t = 0 with an incompatible initial stress"
+    )
+    raise TruncationError(msg)
 
 
 def _converge(
@@ -317,14 +335,8 @@ def _converge(
         if worst <= options.tol:
             return _Converged(tl, elastic, full, n, worst, chunks)
         if 2 * n > options.max_modes:
-            if not options.strict:
-                return _Converged(tl, elastic, full, n, worst, chunks)
-            msg = (
-                f"exact solver: {n} modes reach a relative accuracy of only {worst:.2e}, "
-                f"short of tol = {options.tol:.1e}; raise max_modes (now {options.max_modes}) "
-                "or avoid output times very close to t = 0 with an incompatible initial stress"
-            )
-            raise TruncationError(msg)
+            _check_truncation(n, worst, options)
+            return _Converged(tl, elastic, full, n, worst, chunks)
         added = _mode_sums(bar, tl, request, n, 2 * n, elastic, chunks)
         n *= 2
 
@@ -342,9 +354,12 @@ def solve_exact(
     t, inv = np.unique(request.t_s, return_inverse=True)
     t, shift = _with_start(protocol, t)
     inv = inv + shift
-    res = _converge(bar, protocol, request, t, options)
-    full = res.full
-    info = {"modes": res.n, "estimated_error": res.worst, "resolution": f"{res.n} modes"}
+    if options.kernel and bar.scene == "glass":
+        full, n, worst = _solve_glass_compiled(bar, protocol, request, t, options)
+    else:
+        res = _converge(bar, protocol, request, t, options)
+        full, n, worst = res.full, res.n, res.worst
+    info = {"modes": n, "estimated_error": worst, "resolution": f"{n} modes"}
     return Solution(
         solver="exact",
         t_s=request.t_s,
@@ -356,6 +371,29 @@ def solve_exact(
         strain_energy_pJ=full["W"][inv] if "W" in full else None,
         info=info,
     )
+
+
+def _solve_glass_compiled(bar, protocol, request: Request, t: np.ndarray, options):
+    """The observables of :func:`_converge` on glass from the compiled kernel
+    (:func:`rhofit.solvers.kernel.glass_solve`; the same rule, the same rows set exactly)."""
+    at0 = _at_rest_start(bar, protocol, t)
+    x, xp = request.x_um, request.profile_x_um
+    u, v, stress, n, worst, _, _ = glass_solve(
+        bar, protocol, t, ~at0, np.abs(x), np.abs(xp), request.velocity, options.tol,
+        options.max_modes,
+    )  # fmt: skip
+    _check_truncation(n, worst, options)
+    full = {}
+    if xp.size:
+        if at0.any():
+            stress[at0] = _stress_at_rest_start(bar, protocol, xp)
+        full["stress"] = stress
+    if x.size:
+        sign = np.where(x < 0, -1.0, 1.0)[None, :]
+        for key, val in (("u", u), ("v", v)) if request.velocity else (("u", u),):
+            val[at0] = 0.0  # glass at 0+: no displacement, a flat stress away from l0 and L
+            full[key] = sign * val
+    return full, n, worst
 
 
 class EnergyGram:
@@ -603,11 +641,37 @@ class ModalField:
         check_history(bar, protocol)
         self.bar, self.protocol = bar, protocol
         t_all, self._shift = _with_start(protocol, self.t)
-        res = _converge(bar, protocol, request, t_all, options, keep=True)
+        if options.kernel and bar.scene == "glass":
+            a, ia, sig0, isig0 = self._compiled(t_all, request.x_um, options)
+        else:
+            a, ia, sig0, isig0 = self._numpy(t_all, request, options)
+        # c eta u = tau (S - M - ref) + (IS - IM) with S = a sk, IS = ia sk, M = sigma_out x
+        # + sigma_0 min(x, l0), IM = sigma_out t x + int sigma_0 min(x, l0), and ref the row
+        # at t = 0 after a history (r0 = 1) or 0 from rest (r0 = 0); so, formed once here,
+        #   c eta u = P sk - alpha x - beta min(x, l0)  (+ G w_int(x) with springs),
+        #   c eta e = P ck - alpha - beta H(l0 - x)     (+ G w(x)),
+        # P = tau (a - r0 a_0) + ia, alpha = sigma_out (t + tau (1 - r0)),
+        # beta = tau (sigma_0 - r0 sigma_0(0)) + int sigma_0, G likewise of the closed form
+        tau = bar.tau_s
+        r0 = 0.0 if protocol.starts_at_rest else 1.0
+        ceta, keep = bar.c * bar.eta_Pa_s, slice(self._shift, None)
+        t = t_all[:, None]
+        self._P = ((tau * (a - r0 * a[:1]) + ia) / ceta)[keep]
+        self._alpha = (protocol.sigma_out_Pa * (t + tau * (1.0 - r0)) / ceta)[keep]
+        sig0, isig0 = sig0[:, None], isig0[:, None]
+        self._beta = ((tau * (sig0 - r0 * sig0[:1]) + isig0) / ceta)[keep]
+        el = self._el
+        self._G = None if el is None else ((tau * (el.g - r0 * el.g[:1]) + el.ig) / ceta)[keep]
+        at0 = _at_rest_start(bar, protocol, t_all)[keep]
+        self._at0 = at0 if at0.any() else None
+
+    def _numpy(self, t_all: np.ndarray, request: Request, options: SolverOptions) -> tuple:
+        """a_n and their integrals over all modes, (n_t, N) each (the elastic part taken
+        out), and sigma_0 with its integral at ``t_all``: the NumPy path."""
+        res = _converge(self.bar, self.protocol, request, t_all, options, keep=True)
         self.modes = res.n
         self.estimated_error = res.worst
         self._el = res.elastic
-        # one matrix of coefficients over all modes (the elastic part taken out)
         a, ia, k = [], [], []
         for modes, coef, cols in res.chunks:
             ac, iac = coef["a"][:, cols], coef["Ia"][:, cols]
@@ -617,26 +681,23 @@ class ModalField:
             a.append(ac)
             ia.append(iac)
             k.append(modes.k[cols])
-        a, ia, self._k = np.hstack(a), np.hstack(ia), np.concatenate(k)
-        # c eta u = tau (S - M - ref) + (IS - IM) with S = a sk, IS = ia sk, M = sigma_out x
-        # + sigma_0 min(x, l0), IM = sigma_out t x + int sigma_0 min(x, l0), and ref the row
-        # at t = 0 after a history (r0 = 1) or 0 from rest (r0 = 0); so, formed once here,
-        #   c eta u = P sk - alpha x - beta min(x, l0)  (+ G w_int(x) with springs),
-        #   c eta e = P ck - alpha - beta H(l0 - x)     (+ G w(x)),
-        # P = tau (a - r0 a_0) + ia, alpha = sigma_out (t + tau (1 - r0)),
-        # beta = tau (sigma_0 - r0 sigma_0(0)) + int sigma_0, G likewise of the closed form
-        tl, tau = res.tl, bar.tau_s
-        r0 = 0.0 if protocol.starts_at_rest else 1.0
-        ceta, keep = bar.c * bar.eta_Pa_s, slice(self._shift, None)
-        t = t_all[:, None]
-        self._P = ((tau * (a - r0 * a[:1]) + ia) / ceta)[keep]
-        self._alpha = (tl.sigma_out * (t + tau * (1.0 - r0)) / ceta)[keep]
-        sig0, isig0 = tl.sig0[:, None], tl.isig0[:, None]
-        self._beta = ((tau * (sig0 - r0 * sig0[:1]) + isig0) / ceta)[keep]
-        el = self._el
-        self._G = None if el is None else ((tau * (el.g - r0 * el.g[:1]) + el.ig) / ceta)[keep]
-        at0 = _at_rest_start(bar, protocol, t_all)[keep]
-        self._at0 = at0 if at0.any() else None
+        self._k = np.concatenate(k)
+        return np.hstack(a), np.hstack(ia), res.tl.sig0, res.tl.isig0
+
+    def _compiled(self, t_all: np.ndarray, x_um: np.ndarray, options: SolverOptions) -> tuple:
+        """What :meth:`_numpy` gives, on glass, from the compiled kernel."""
+        bar, protocol = self.bar, self.protocol
+        later = ~_at_rest_start(bar, protocol, t_all)
+        empty = np.empty(0)
+        _, _, _, n, worst, a, ia = glass_solve(
+            bar, protocol, t_all, later, np.abs(x_um), empty, False, options.tol,
+            options.max_modes, keep=True,
+        )  # fmt: skip
+        _check_truncation(n, worst, options)
+        self.modes, self.estimated_error, self._el = n, worst, None
+        self._k = wavenumbers(bar.L_um, bar.l0_um, bar.end, 0, n)[0]
+        sig0, isig0, _ = protocol.samples(t_all, left=True)
+        return a, ia, sig0, isig0
 
     def _check_x(self, x_um) -> np.ndarray:
         x_um = np.asarray(x_um, dtype=float)

@@ -274,7 +274,12 @@ def coefficients_fast(
         if series.any():
             ri, ci = np.nonzero(series)  # x has the full shape, T one column
             xs, Ts = x[ri, ci], T[ri, 0]
-            poly = 1 / 2 - xs * (1 / 6 - xs * (1 / 24 - xs * (1 / 120 - xs * (1 / 720))))
+            # sum_j (-x)^j / (j + 2)! by Horner, to rounding for x < 0.1 (the five terms
+            # used before left a relative error of x^5/2520, 4e-9 at x = 0.1: found by the
+            # compiled kernel, confirmed against the Laplace reference)
+            poly = np.zeros_like(xs)
+            for j in range(11, -1, -1):
+                poly = 1.0 / math.factorial(j + 2) - xs * poly
             psi0[ri, ci] = Ts**2 * poly
         blk[at] = -em_mu / MU[rows]  # int_0^T e^{-mu r} dr
         y = bconst * psi0 - phi0 * Dsum + blk @ D

@@ -1,0 +1,117 @@
+"""The compiled glass kernel against the NumPy modal path, its test oracle."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from params import bar, protocol
+from rhofit import Pulse, StressProtocol
+from rhofit.solvers import Request, SolverOptions, TruncationError, simulate
+from rhofit.solvers.exact import ModalField
+from rhofit.solvers.transfer import wavenumbers
+from rhofit.verification.bar import stiff_cases
+
+
+def _rel(a, b) -> float:
+    scale = np.max(np.abs(b))
+    return float(np.max(np.abs(a - b)) / scale) if scale > 0 else float(np.max(np.abs(a)))
+
+
+def _both(b, prot, req, tol=1e-10, **kw):
+    sols = [
+        simulate(b, prot, req, "exact", SolverOptions(tol=tol, kernel=k, **kw))
+        for k in (True, False)
+    ]
+    return sols
+
+
+def _assert_same(new, old, tol=1e-10, tol_velocity=1e-10):
+    assert new.info["modes"] == old.info["modes"]
+    for name in ("displacement_um", "velocity_um_per_s", "stress_Pa"):
+        a, b = getattr(new, name), getattr(old, name)
+        assert (a is None) == (b is None), name
+        if a is not None:
+            assert a.shape == b.shape
+            bound = tol_velocity if name == "velocity_um_per_s" else tol
+            assert _rel(a, b) <= bound, (name, _rel(a, b))
+
+
+GLASS = [p for p in stiff_cases() if p.bar.scene == "glass"]
+
+
+@pytest.mark.parametrize("problem", GLASS, ids=[p.name for p in GLASS])
+def test_kernel_matches_numpy_path_on_the_verification_matrix(problem):
+    """Every glass case of the verification report (stiff, extreme, the t = 0 step), with
+    velocity and stress profiles too: the same modes and the same values to 1e-10."""
+    req = problem.request
+    x = req.x_um
+    full = Request(t_s=req.t_s, x_um=x, profile_x_um=np.abs(x), velocity=True)
+    new, old = _both(problem.bar, problem.protocol, full, strict=False, max_modes=1 << 14)
+    # ell >> L: a_n' = (beta s - lambda z + tau s')/B cancels to (ell k)^2 ~ 1e8 of its
+    # terms; both paths are 1.2-1.3e-9 from a reference of 16x the modes at tol 1e-12
+    _assert_same(new, old, tol_velocity=3e-9 if problem.name.endswith("ell>>L") else 1e-10)
+
+
+@pytest.mark.parametrize("end", ["free", "fixed"])
+@pytest.mark.parametrize("history", [0.0, 900.0, np.inf])
+def test_kernel_ends_histories_and_relaxing_pulses(end, history):
+    """Both ends, a start from rest, a finite and an infinite history, two pulses of which
+    one relaxes towards sigma_rel > 0, times on break points and at t = 0, points on the
+    edge of the activated region, at the end and negative."""
+    b = bar("glass", end)
+    pulses = (
+        Pulse(200.0, 500.0, 2500.0, 40.0, 90.0, 300.0),
+        Pulse(900.0, 1300.0, 1800.0, 70.0, 150.0),
+    )
+    prot = StressProtocol(400.0, pulses, history_s=history)
+    t = np.array([0.0, 100.0, 200.0, 350.0, 500.0, 700.0, 900.0, 1300.0, 2000.0])
+    x = np.array([-12.0, 0.0, 1.0, b.l0_um, 7.5, b.L_um])
+    req = Request(t_s=t, x_um=x, profile_x_um=np.abs(x), velocity=True)
+    new, old = _both(b, prot, req)
+    _assert_same(new, old)
+
+
+def test_kernel_at_a_resonance():
+    """A pulse time constant equal to a mode's relaxation time (lambda_n = 1/tau_act), and
+    one 1e-7 apart: the NumPy path takes its general branch for that mode, the kernel its
+    stable divided differences for every mode; both agree to 1e-10."""
+    b = bar("glass")
+    k, _, _ = wavenumbers(b.L_um, b.l0_um, b.end, 0, 8)
+    lam = (1.0 + (b.ell_um * k) ** 2) / b.tau_s
+    t = np.linspace(0.0, 2400.0, 13)
+    req = Request(t_s=t, x_um=[3.0, 10.0, 20.0], velocity=True)
+    for tau_act in (1.0 / lam[3], (1.0 + 1e-7) / lam[3]):
+        prot = StressProtocol(300.0, (Pulse(300.0, 1200.0, 3000.0, tau_act, 1.0 / lam[5]),))
+        new, old = _both(b, prot, req)
+        _assert_same(new, old)
+
+
+def test_modal_field_from_the_kernel():
+    """ModalField on glass (the kymograph fit's unit responses) from the kernel: the same
+    modes, displacements and strains as the NumPy path, at points other than its probes."""
+    b = bar("glass")
+    t = np.linspace(0.0, 2400.0, 25)
+    probe = np.linspace(2.0, 25.0, 8)
+    pts = np.array([-20.0, -3.3, 0.7, 2.5, 9.1, 29.0])
+    for prot in (protocol(), StressProtocol(1.0, history_s=600.0)):
+        fields = [
+            ModalField(b, prot, t, probe, SolverOptions(tol=1e-8, kernel=k)) for k in (True, False)
+        ]
+        assert fields[0].modes == fields[1].modes
+        (u1, e1), (u0, e0) = (f.displacement_and_strain(pts) for f in fields)
+        assert _rel(u1, u0) <= 1e-10
+        assert _rel(e1, e0) <= 1e-10
+
+
+def test_kernel_truncation_fails_loudly_and_reports_its_error():
+    b = bar("glass")
+    req = Request(t_s=[1e-3], x_um=[29.9])
+    with pytest.raises(TruncationError, match="short of tol"):
+        simulate(b, protocol(), req, "exact", SolverOptions(tol=1e-10, max_modes=256))
+    lax = SolverOptions(tol=1e-10, max_modes=256, strict=False)
+    new = simulate(b, protocol(), req, "exact", lax)
+    old = simulate(b, protocol(), req, "exact", dataclasses.replace(lax, kernel=False))
+    assert new.info["modes"] == old.info["modes"] == 256
+    assert new.info["estimated_error"] == pytest.approx(old.info["estimated_error"], rel=1e-6)
+    assert new.info["estimated_error"] > 1e-10
