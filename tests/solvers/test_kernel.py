@@ -1,4 +1,4 @@
-"""The compiled glass kernel against the NumPy modal path, its test oracle."""
+"""The compiled modal kernel against the NumPy modal path, its test oracle."""
 
 import dataclasses
 
@@ -8,9 +8,9 @@ import pytest
 from params import bar, protocol
 from rhofit import Pulse, StressProtocol
 from rhofit.solvers import Request, SolverOptions, TruncationError, simulate
-from rhofit.solvers.exact import ModalField
+from rhofit.solvers.exact import EnergyGram, ModalField
 from rhofit.solvers.transfer import wavenumbers
-from rhofit.verification.bar import stiff_cases
+from rhofit.verification.bar import stiff_cases, strain_energy_problem
 
 
 def _rel(a, b) -> float:
@@ -28,7 +28,7 @@ def _both(b, prot, req, tol=1e-10, **kw):
 
 def _assert_same(new, old, tol=1e-10, tol_velocity=1e-10):
     assert new.info["modes"] == old.info["modes"]
-    for name in ("displacement_um", "velocity_um_per_s", "stress_Pa"):
+    for name in ("displacement_um", "velocity_um_per_s", "stress_Pa", "strain_energy_pJ"):
         a, b = getattr(new, name), getattr(old, name)
         assert (a is None) == (b is None), name
         if a is not None:
@@ -37,29 +37,47 @@ def _assert_same(new, old, tol=1e-10, tol_velocity=1e-10):
             assert _rel(a, b) <= bound, (name, _rel(a, b))
 
 
-GLASS = [p for p in stiff_cases() if p.bar.scene == "glass"]
+CASES = stiff_cases()
 
 
-@pytest.mark.parametrize("problem", GLASS, ids=[p.name for p in GLASS])
+@pytest.mark.parametrize("problem", CASES, ids=[p.name for p in CASES])
 def test_kernel_matches_numpy_path_on_the_verification_matrix(problem):
-    """Every glass case of the verification report (stiff, extreme, the t = 0 step), with
-    velocity and stress profiles too: the same modes and the same values to 1e-10."""
-    req = problem.request
-    x = req.x_um
-    full = Request(t_s=req.t_s, x_um=x, profile_x_um=np.abs(x), velocity=True)
-    new, old = _both(problem.bar, problem.protocol, full, strict=False, max_modes=1 << 14)
-    # ell >> L: a_n' = (beta s - lambda z + tau s')/B cancels to (ell k)^2 ~ 1e8 of its
-    # terms; both paths are 1.2-1.3e-9 from a reference of 16x the modes at tol 1e-12
-    _assert_same(new, old, tol_velocity=3e-9 if problem.name.endswith("ell>>L") else 1e-10)
+    """Every case of the verification report (stiff, extreme, the t = 0 step; glass and
+    substrate), with velocity, stress profiles and the strain energy too: the same modes
+    and the same values to 1e-10 of each observable's largest magnitude."""
+    b, req = problem.bar, problem.request
+    x = req.x_um if req.x_um.size else np.array([3.0, 10.0, b.L_um])
+    full = Request(t_s=req.t_s, x_um=x, profile_x_um=np.abs(x), velocity=True,
+                   strain_energy=b.has_springs)  # fmt: skip
+    new, old = _both(b, problem.protocol, full, strict=False, max_modes=1 << 14)
+    tol, tol_v = 1e-10, 1e-10
+    if problem.name.endswith("ell>>L"):
+        # a_n' = (beta s - lambda z + tau s')/B cancels to (ell k)^2 ~ 1e8 of its terms;
+        # both paths are 1.2-1.3e-9 from a reference of 16x the modes at tol 1e-12
+        tol_v = 3e-9
+    if problem.name.endswith("strain_energy/viscous"):
+        # tau = 0.3 s, 8192 modes: W differs by 2.1e-10; both paths are 1.3-1.5e-10 from
+        # the independent Laplace reference (tests/laplace_reference.py)
+        tol = 3e-10
+    _assert_same(new, old, tol=tol, tol_velocity=tol_v)
 
 
-@pytest.mark.parametrize("end", ["free", "fixed"])
-@pytest.mark.parametrize("history", [0.0, 900.0, np.inf])
-def test_kernel_ends_histories_and_relaxing_pulses(end, history):
-    """Both ends, a start from rest, a finite and an infinite history, two pulses of which
-    one relaxes towards sigma_rel > 0, times on break points and at t = 0, points on the
-    edge of the activated region, at the end and negative."""
-    b = bar("glass", end)
+# an infinite history needs friction: on springs alone there is no steady state
+SCENES = [
+    (scene, end, history)
+    for scene in ("glass", "substrate", "full")
+    for end in ("free", "fixed")
+    for history in (0.0, 900.0, np.inf)
+    if scene != "substrate" or np.isfinite(history)
+]
+
+
+@pytest.mark.parametrize(("scene", "end", "history"), SCENES)
+def test_kernel_ends_histories_and_relaxing_pulses(scene, end, history):
+    """Every scene, both ends, a start from rest, a finite and an infinite history, two
+    pulses of which one relaxes towards sigma_rel > 0, times on break points and at t = 0,
+    points on the edge of the activated region, at the end and negative."""
+    b = bar(scene, end)
     pulses = (
         Pulse(200.0, 500.0, 2500.0, 40.0, 90.0, 300.0),
         Pulse(900.0, 1300.0, 1800.0, 70.0, 150.0),
@@ -67,7 +85,7 @@ def test_kernel_ends_histories_and_relaxing_pulses(end, history):
     prot = StressProtocol(400.0, pulses, history_s=history)
     t = np.array([0.0, 100.0, 200.0, 350.0, 500.0, 700.0, 900.0, 1300.0, 2000.0])
     x = np.array([-12.0, 0.0, 1.0, b.l0_um, 7.5, b.L_um])
-    req = Request(t_s=t, x_um=x, profile_x_um=np.abs(x), velocity=True)
+    req = Request(t_s=t, x_um=x, profile_x_um=np.abs(x), velocity=True, strain_energy=b.has_springs)
     new, old = _both(b, prot, req)
     _assert_same(new, old)
 
@@ -87,13 +105,14 @@ def test_kernel_at_a_resonance():
         _assert_same(new, old)
 
 
-def test_modal_field_from_the_kernel():
-    """ModalField on glass (the kymograph fit's unit responses) from the kernel: the same
-    modes, displacements and strains as the NumPy path, at points other than its probes."""
-    b = bar("glass")
+@pytest.mark.parametrize("scene", ["glass", "substrate", "full"])
+def test_modal_field_from_the_kernel(scene):
+    """ModalField (the kymograph fit's unit responses) from the kernel: the same modes,
+    displacements and strains as the NumPy path, at points other than its probes."""
+    b = bar(scene)
     t = np.linspace(0.0, 2400.0, 25)
-    probe = np.linspace(2.0, 25.0, 8)
-    pts = np.array([-20.0, -3.3, 0.7, 2.5, 9.1, 29.0])
+    probe = np.linspace(0.05, 0.85, 8) * b.L_um
+    pts = np.array([-0.8, -0.11, 0.02, 0.1, 0.3, 0.97]) * b.L_um
     for prot in (protocol(), StressProtocol(1.0, history_s=600.0)):
         fields = [
             ModalField(b, prot, t, probe, SolverOptions(tol=1e-8, kernel=k)) for k in (True, False)
@@ -115,3 +134,20 @@ def test_kernel_truncation_fails_loudly_and_reports_its_error():
     assert new.info["modes"] == old.info["modes"] == 256
     assert new.info["estimated_error"] == pytest.approx(old.info["estimated_error"], rel=1e-6)
     assert new.info["estimated_error"] > 1e-10
+
+
+def test_energy_gram_from_the_kernel():
+    """EnergyGram (the strain-energy fit's quadratic form): G, its first half and the
+    closed-form parts equal to the NumPy path's, after the first pass and after two
+    doublings, for the three-pulse protocol after a history and from rest."""
+    pb = strain_energy_problem()
+    for prot in (pb.protocol, dataclasses.replace(pb.protocol, history_s=0.0)):
+        new = EnergyGram(pb.bar, prot, pb.request.t_s)
+        old = EnergyGram(pb.bar, prot, pb.request.t_s, kernel=False)
+        for _ in range(3):
+            assert new.n == old.n
+            assert _rel(new.G, old.G) <= 1e-12
+            assert _rel(new.half, old.half) <= 1e-12
+            new.refine()
+            old.refine()
+        assert _rel(new.g, old.g) <= 1e-12

@@ -61,7 +61,8 @@ from rhofit.solvers.base import (
     motor_stress_integrals,
 )
 from rhofit.solvers.elastic import ElasticShapes
-from rhofit.solvers.kernel import glass_solve
+from rhofit.solvers.kernel import bar_solve, gram_add, gram_sources
+from rhofit.solvers.kernel import parameters as kernel_parameters
 from rhofit.solvers.modal import (
     Modes,
     Timeline,
@@ -354,8 +355,8 @@ def solve_exact(
     t, inv = np.unique(request.t_s, return_inverse=True)
     t, shift = _with_start(protocol, t)
     inv = inv + shift
-    if options.kernel and bar.scene == "glass":
-        full, n, worst = _solve_glass_compiled(bar, protocol, request, t, options)
+    if options.kernel:
+        full, n, worst = _solve_compiled(bar, protocol, request, t, options)
     else:
         res = _converge(bar, protocol, request, t, options)
         full, n, worst = res.full, res.n, res.worst
@@ -373,14 +374,14 @@ def solve_exact(
     )
 
 
-def _solve_glass_compiled(bar, protocol, request: Request, t: np.ndarray, options):
-    """The observables of :func:`_converge` on glass from the compiled kernel
-    (:func:`rhofit.solvers.kernel.glass_solve`; the same rule, the same rows set exactly)."""
+def _solve_compiled(bar, protocol, request: Request, t: np.ndarray, options):
+    """The observables of :func:`_converge` from the compiled kernel
+    (:func:`rhofit.solvers.kernel.bar_solve`: the same rule, the same rows set exactly)."""
     at0 = _at_rest_start(bar, protocol, t)
     x, xp = request.x_um, request.profile_x_um
-    u, v, stress, n, worst, _, _ = glass_solve(
-        bar, protocol, t, ~at0, np.abs(x), np.abs(xp), request.velocity, options.tol,
-        options.max_modes,
+    u, v, stress, W, n, worst, *_ = bar_solve(
+        bar, protocol, t, ~at0, np.abs(x), np.abs(xp), request.velocity,
+        request.strain_energy, options.tol, options.max_modes,
     )  # fmt: skip
     _check_truncation(n, worst, options)
     full = {}
@@ -393,6 +394,8 @@ def _solve_glass_compiled(bar, protocol, request: Request, t: np.ndarray, option
         for key, val in (("u", u), ("v", v)) if request.velocity else (("u", u),):
             val[at0] = 0.0  # glass at 0+: no displacement, a flat stress away from l0 and L
             full[key] = sign * val
+    if request.strain_energy:
+        full["W"] = W
     return full, n, worst
 
 
@@ -423,7 +426,9 @@ class EnergyGram:
     fit, which solves the amplitudes inside each evaluation.
     """
 
-    def __init__(self, bar: MaxwellBar, protocol: StressProtocol, t: np.ndarray) -> None:
+    def __init__(
+        self, bar: MaxwellBar, protocol: StressProtocol, t: np.ndarray, kernel: bool = True
+    ) -> None:
         if any(p.sigma_rel_Pa != 0.0 for p in protocol.pulses):
             msg = "EnergyGram: every pulse must relax to sigma_rel_Pa = 0"
             raise ValueError(msg)
@@ -432,6 +437,15 @@ class EnergyGram:
         self.t = np.asarray(t, dtype=float)
         self.sources = _UnitSources(protocol, self.t)
         self.factor = bar.energy_factor() * PJ_PER_PA_UM3
+        #: the compiled kernel's parameters and the unit pulses (None: the NumPy path)
+        self._kernel = None
+        if kernel:
+            units = [dataclasses.replace(p, sigma_act_Pa=1.0) for p in protocol.pulses]
+            self._kernel = kernel_parameters(
+                bar, StressProtocol(1.0, tuple(units), protocol.history_s)
+            )
+            self._compiled_first_pass()
+            return
         springs = bar.has_springs
         n = _N0 // 4 if springs else _N0
         modes = Modes(bar, 0, n, extra=_ElasticPart.rate(bar) if springs else None)
@@ -466,9 +480,31 @@ class EnergyGram:
         cross = np.einsum("int,jnt->ijt", Rw, E)
         return np.einsum("int,jnt->ijt", Rw, R) + cross + cross.transpose(1, 0, 2)
 
+    def _compiled_first_pass(self) -> None:
+        """G and half of the first 16 modes, and g, from the compiled kernel
+        (:func:`rhofit.solvers.kernel.gram_add`: the same terms, every mode's coefficients
+        by the stable forms)."""
+        g, pulses = self._kernel
+        self.g = gram_sources(g, pulses, self.t)
+        lp = self.bar.penetration_length_um
+        gram = ElasticShapes.of(self.bar.L_um, self.bar.l0_um, lp, self.bar.end).gradient_gram
+        closed = np.einsum("iat,ab,jbt->ijt", self.g, gram, self.g)
+        n = _N0 // 4
+        self.half = self.factor * closed
+        gram_add(g, pulses, self.t, self.g, 0, n // 2, self.half)
+        self.G = self.half.copy()
+        gram_add(g, pulses, self.t, self.g, n // 2, n, self.G)
+        self.n = n
+
     def refine(self) -> None:
         """Double the modes (the new ones only, in chunks of bounded memory): ``half``
         becomes the present G."""
+        if self._kernel is not None:
+            G = self.G.copy()
+            gram_add(*self._kernel, self.t, self.g, self.n, 2 * self.n, G)
+            self.half, self.G = self.G, G
+            self.n *= 2
+            return
         S, m = self.G.shape[0], self.t.size
         step = max(8, _CHUNK // max(S * m, 1))
         G = self.G
@@ -641,7 +677,7 @@ class ModalField:
         check_history(bar, protocol)
         self.bar, self.protocol = bar, protocol
         t_all, self._shift = _with_start(protocol, self.t)
-        if options.kernel and bar.scene == "glass":
+        if options.kernel:
             a, ia, sig0, isig0 = self._compiled(t_all, request.x_um, options)
         else:
             a, ia, sig0, isig0 = self._numpy(t_all, request, options)
@@ -685,16 +721,19 @@ class ModalField:
         return np.hstack(a), np.hstack(ia), res.tl.sig0, res.tl.isig0
 
     def _compiled(self, t_all: np.ndarray, x_um: np.ndarray, options: SolverOptions) -> tuple:
-        """What :meth:`_numpy` gives, on glass, from the compiled kernel."""
+        """What :meth:`_numpy` gives, from the compiled kernel."""
         bar, protocol = self.bar, self.protocol
         later = ~_at_rest_start(bar, protocol, t_all)
         empty = np.empty(0)
-        _, _, _, n, worst, a, ia = glass_solve(
-            bar, protocol, t_all, later, np.abs(x_um), empty, False, options.tol,
+        _, _, _, _, n, worst, a, ia, g, ig = bar_solve(
+            bar, protocol, t_all, later, np.abs(x_um), empty, False, False, options.tol,
             options.max_modes, keep=True,
         )  # fmt: skip
         _check_truncation(n, worst, options)
         self.modes, self.estimated_error, self._el = n, worst, None
+        if bar.has_springs:
+            shapes = ElasticShapes.of(bar.L_um, bar.l0_um, bar.penetration_length_um, bar.end)
+            self._el = types.SimpleNamespace(g=g, ig=ig, shapes=shapes)
         self._k = wavenumbers(bar.L_um, bar.l0_um, bar.end, 0, n)[0]
         sig0, isig0, _ = protocol.samples(t_all, left=True)
         return a, ia, sig0, isig0

@@ -1,20 +1,20 @@
-r"""Compiled modal kernel of the Maxwell bar on glass (numba): plain arrays in, series out.
+r"""Compiled modal kernel of the 1D Maxwell bar (numba): plain arrays in, series out.
 
 The same solution as :mod:`rhofit.solvers.exact` and :mod:`rhofit.solvers.modal` (their
-module docstrings hold the model; seed Suppl. Note eq. 1.3, 1.5–1.7 with the motor stress of
+module docstrings hold the model; seed Suppl. Note eq. 1.3–1.7 with the motor stress of
 Fig. 2), written as scalar loops over the modes, so that a solve builds no objects and no
-(time, mode) arrays. On glass (friction, no springs, :math:`l_p = 0`) each mode
+(time, mode) arrays. Each mode
 
 .. math::
 
     k_n = (n + \tfrac12)\pi/L\ \text{(free end)}\ \text{or}\ n\pi/L\ \text{(fixed)},\qquad
-    A_n = 1 + \ell^2 k_n^2,\quad B_n = \tau,\quad \lambda_n = A_n/B_n,\quad
+    A_n = 1 + \ell^2 k_n^2,\quad B_n = \tau(1 + l_p^2 k_n^2),\quad \lambda_n = A_n/B_n,\quad
     \beta_n = 1 - \lambda_n\tau,
 
 obeys :math:`z_n' = -\lambda_n z_n + \beta_n s_n`, :math:`a_n = (\tau s_n + z_n)/B_n`,
 with :math:`s_n = p_n\sigma_{out} + q_n\sigma_0(t)`, solved in closed form over each segment
-between the protocol's break points (where :math:`\sigma_0 = c_0 + \sum_m c_m
-e^{-\mu_m (t - t_0)}`, one exponential per pulse that has started):
+between the protocol's break points (where :math:`\sigma_0 = \sum_m c_{0,m} + c_m
+e^{-\mu_m (t - t_0)}`, one constant and one exponential per pulse that has started):
 
 .. math::
 
@@ -25,16 +25,20 @@ e^{-\mu_m (t - t_0)}`, one exponential per pulse that has started):
 and its time integral with :math:`\Psi = \int_0^T \Phi`. Every mode takes the stable forms
 of :func:`rhofit.solvers.modal.coefficients_general` (divided differences when
 :math:`|\lambda - \mu| T` is small), so no rate near a pulse's needs another path: the
-kernel is resonance-safe by construction. Observables and the truncation rule are those of
+kernel is resonance-safe by construction. With substrate springs the slowly converging
+elastic part is summed in closed form as in :class:`rhofit.solvers.exact._ElasticPart`
+(its two pseudo-modes, rate :math:`\ell^2/(\tau l_p^2)`, are solved by the same function),
+and the series hold the remainder. Observables and the truncation rule are those of
 :func:`rhofit.solvers.exact.solve_exact`: the series with N modes against its first N/2,
-N doubled from 64 until they agree to ``tol`` relative to each observable's largest
-magnitude (only the new modes are added).
+N doubled from 64 (16 with springs) until they agree to ``tol`` relative to each
+observable's largest magnitude (only the new modes are added). :func:`_gram_add` forms the
+strain energy's quadratic form of :class:`rhofit.solvers.exact.EnergyGram` likewise.
 
-numba compiles the functions on their first call and caches the machine code beside this
-file (``cache=True``): a fresh clone pays the compile once (a few seconds), later processes
-load it. numba is imported when a kernel is first asked for, so ``import rhofit`` does not
-pay for it. :func:`rhofit.solvers.exact.solve_exact` keeps the NumPy path as the kernel's
-test oracle (``SolverOptions(kernel=False)``).
+numba compiles the functions on their first call and caches the machine code in
+``__pycache__`` beside this file (``cache=True``): a fresh clone pays the compile once
+(about 30 s on the 2-core machine), later processes load it (about 1 s with numba's
+import). numba is imported when a kernel is first asked for, so ``import rhofit`` does not
+pay for it. The NumPy path stays as the kernel's test oracle (``SolverOptions(kernel=False)``).
 """
 
 from __future__ import annotations
@@ -44,9 +48,11 @@ from functools import cache
 
 import numpy as np
 
-__all__ = ["glass_solve", "glass_kernel"]
+from rhofit.models.bar import PJ_PER_PA_UM3
+from rhofit.solvers.elastic import ElasticShapes
 
-_N0 = 64  # first truncation, as solvers.exact
+__all__ = ["bar_solve", "gram_sources", "gram_add", "compiled"]
+
 _SMALL = 0.1  # below this argument the direct formulas lose digits: use the stable ones
 
 
@@ -99,171 +105,69 @@ def _conv2(lam, mu, T, F, phi):
     return T * T * _simplex(mu * T, lam * T)
 
 
-def _segments(on, off, sa, ta, tr, sr, t_end):
-    """Break points below t_end and, per segment, c_0 and (mu_m, c_m) per pulse (0: not on).
-
-    The expressions of :meth:`rhofit.models.protocol.StressProtocol.segments`; a pulse that
-    has not started has amplitude 0 and adds nothing.
-    """
-    P = on.size
+def _segments(pulses, t_end):
+    """Break points below t_end and, per segment and pulse, the constant c_0, the rate mu
+    and the amplitude c at the segment's start (0: the pulse has not started): the
+    expressions of :meth:`rhofit.models.protocol.StressProtocol.segments`, one column per
+    pulse. ``pulses``: (P, 6) rows (t_on, t_off, sigma_act, tau_act, tau_rel, sigma_rel)."""
+    P = pulses.shape[0]
     pts = np.empty(2 * P + 1)
     pts[0] = 0.0
-    pts[1 : P + 1] = on
-    pts[P + 1 :] = off
+    pts[1 : P + 1] = pulses[:, 0]
+    pts[P + 1 :] = pulses[:, 1]
     pts = np.unique(pts)
-    n_in = 0
+    nseg = 0
     for b in pts:
         if b < t_end:
-            n_in += 1
-    starts = pts[:n_in].copy()
-    nseg = n_in
-    C0 = np.zeros(nseg)
+            nseg += 1
+    starts = pts[:nseg].copy()
+    C0 = np.zeros((nseg, max(P, 1)))
     MU = np.ones((nseg, max(P, 1)))
     AM = np.zeros((nseg, max(P, 1)))
     for s in range(nseg):
         t0 = starts[s]
         for i in range(P):
-            if t0 < on[i]:
+            on, off, sa, ta, tr, sr = pulses[i]
+            if t0 < on:
                 continue
-            if t0 < off[i]:  # rising
-                C0[s] += sa[i]
-                mu = 1.0 / ta[i]
-                MU[s, i] = mu
-                AM[s, i] = -sa[i] * math.exp(-(t0 - on[i]) * mu)
+            if t0 < off:  # rising
+                C0[s, i] = sa
+                MU[s, i] = 1.0 / ta
+                AM[s, i] = -sa * math.exp(-(t0 - on) * MU[s, i])
             else:  # relaxing
-                s_off = sa[i] * -math.expm1(-(off[i] - on[i]) / ta[i])
-                C0[s] += sr[i]
-                mu = 1.0 / tr[i]
-                MU[s, i] = mu
-                AM[s, i] = (s_off - sr[i]) * math.exp(-(t0 - off[i]) * mu)
+                s_off = sa * -math.expm1(-(off - on) / ta)
+                C0[s, i] = sr
+                MU[s, i] = 1.0 / tr
+                AM[s, i] = (s_off - sr) * math.exp(-(t0 - off) * MU[s, i])
     return starts, C0, MU, AM
 
 
-def _pulse_samples(t, on, off, sa, ta, tr, sr):
+def _pulse_samples(t, pulses):
     r""":math:`\sigma_0`, its integral and its left rate at t (the Pulse expressions)."""
-    nt, P = t.size, on.size
+    nt = t.size
     sig, isig, dsig = np.zeros(nt), np.zeros(nt), np.zeros(nt)
-    for i in range(P):
-        s_off = sa[i] * -math.expm1(-(off[i] - on[i]) / ta[i])
-        drop = s_off - sr[i]
+    for i in range(pulses.shape[0]):
+        on, off, sa, ta, tr, sr = pulses[i]
+        drop = sa * -math.expm1(-(off - on) / ta) - sr
         for j in range(nt):
-            a = min(max(t[j] - on[i], 0.0), off[i] - on[i])
-            b = max(t[j] - off[i], 0.0)
-            ea, eb = -a / ta[i], -b / tr[i]
+            a = min(max(t[j] - on, 0.0), off - on)
+            b = max(t[j] - off, 0.0)
+            ea, eb = -a / ta, -b / tr
             rise_e, fall_e = math.expm1(ea), math.expm1(eb)
-            sig[j] += -sa[i] * rise_e + drop * fall_e
-            isig[j] += sa[i] * (a + ta[i] * rise_e) + (sr[i] * b - drop * tr[i] * fall_e)
-            if t[j] > on[i] and t[j] <= off[i]:
-                dsig[j] += (sa[i] / ta[i]) * math.exp(ea)
-            elif t[j] > off[i]:
-                dsig[j] -= (drop / tr[i]) * math.exp(eb)
+            sig[j] += -sa * rise_e + drop * fall_e
+            isig[j] += sa * (a + ta * rise_e) + (sr * b - drop * tr * fall_e)
+            if t[j] > on and t[j] <= off:
+                dsig[j] += (sa / ta) * math.exp(ea)
+            elif t[j] > off:
+                dsig[j] -= (drop / tr) * math.exp(eb)
     return sig, isig, dsig
 
 
-def _mode(n, L, l0, free_end, tau, ell):
-    """k, p, q, A, B, lambda, beta of mode n on glass (transfer.wavenumbers, modal.Modes)."""
-    if free_end:
-        k = (n + 0.5) * math.pi / L
-        norm = L / 2
-    else:
-        k = n * math.pi / L
-        norm = L if n == 0 else L / 2
-    if k > 0:
-        p, q = math.sin(k * L) / k / norm, math.sin(k * l0) / k / norm
-    else:
-        p, q = L / norm, l0 / norm
-    A = 1.0 + (ell * k) ** 2
-    B = tau
-    lam = A / B
-    return k, p, q, A, B, lam, 1.0 - lam * tau
-
-
-def _add_modes(n0, n1, g, lay, t, x, xp, want_u, want_v, S, IS, St, ST, keep, ka, kia):
-    """Add the modes n0 <= n < n1 to the sums S, IS, St (at x) and ST (at xp).
-
-    ``g``: the parameters of :func:`_glass_solve`; ``lay``: the time layout of
-    :func:`_layout`. With ``keep``, the coefficients a_n and their integrals are written to
-    column n of ``ka`` and ``kia``.
-    """
-    L, l0, free_end, tau, ell, s_out, history = g[0], g[1], g[2] > 0, g[3], g[4], g[5], g[6]
-    starts, C0, MU, AM, seg_of, first, T_out, T_end, EMU, FF, EMU_end, FF_end = lay
-    nt, nseg, P = t.size, starts.size, AM.shape[1]
-    need_int = want_u
-    a = np.empty(nt)
-    ia = np.empty(nt)
-    da = np.empty(nt)
-    sk, ck = np.empty(x.size), np.empty(xp.size)
-    for n in range(n0, n1):
-        k, p, q, A, B, lam, beta = _mode(n, L, l0, free_end, tau, ell)
-        if history == 0.0 or s_out == 0.0:
-            z0 = 0.0
-        elif math.isinf(history):
-            z0 = beta * p * s_out / lam
-        else:
-            z0 = beta * p * s_out * (-math.expm1(-lam * history) / lam)
-        Is0, Iz0 = 0.0, 0.0
-        for sgi in range(nseg):
-            const = p * s_out + q * C0[sgi]
-            last = sgi == nseg - 1
-            lo, hi = first[sgi], first[sgi + 1]
-            for r in range(lo, hi + (0 if last else 1)):
-                at_end = r == hi
-                T = T_end[sgi] if at_end else T_out[r]
-                em = math.expm1(-lam * T)
-                E = 1.0 + em
-                phi0 = -em / lam  # lam > 0 on glass
-                z = E * z0 + beta * const * phi0
-                s = const
-                ds = 0.0
-                Is = Is0 + const * T
-                Iz = 0.0
-                if need_int:
-                    Iz = Iz0 + z0 * phi0 + beta * const * _psi0(lam, T, phi0)
-                for m in range(P):
-                    c = AM[sgi, m]
-                    if c == 0.0:
-                        continue
-                    mu = MU[sgi, m]
-                    emu = EMU_end[sgi, m] if at_end else EMU[r, m]
-                    F = FF_end[sgi, m] if at_end else FF[r, m]
-                    amp = q * c
-                    phi = _conv(lam, mu, T, E, emu)
-                    z += beta * amp * phi
-                    s += amp * emu
-                    ds -= amp * mu * emu
-                    Is += amp * F
-                    if need_int:
-                        Iz += beta * amp * _conv2(lam, mu, T, F, phi)
-                if at_end:
-                    z0, Is0, Iz0 = z, Is, Iz
-                else:
-                    a[r] = (tau * s + z) / B
-                    da[r] = (s - A * a[r] + tau * ds) / B
-                    ia[r] = (tau * Is + Iz) / B
-        if keep:
-            ka[:, n] = a
-            kia[:, n] = ia
-        for j in range(xp.size):
-            ck[j] = math.cos(k * xp[j])
-        for j in range(x.size):
-            sk[j] = math.sin(k * x[j]) / k if k > 0 else x[j]
-        for r in range(nt):
-            for j in range(xp.size):
-                ST[r, j] += a[r] * ck[j]
-            if want_u:
-                for j in range(x.size):
-                    S[r, j] += a[r] * sk[j]
-                    IS[r, j] += ia[r] * sk[j]
-            if want_v:
-                for j in range(x.size):
-                    St[r, j] += da[r] * sk[j]
-
-
-def _layout(t, on, off, sa, ta, tr, sr):
+def _layout(t, pulses):
     """The segments, each output time's segment and time into it, and the pulses'
     exponentials e^{-mu T} and integrals T h(mu T) at the output times and segment ends."""
     t_end = t[-1] if t[-1] > 0 else 1.0
-    starts, C0, MU, AM = _segments(on, off, sa, ta, tr, sr, t_end)
+    starts, C0, MU, AM = _segments(pulses, t_end)
     nseg, P, nt = starts.size, AM.shape[1], t.size
     seg_of = np.empty(nt, np.int64)
     for r in range(nt):  # a time on a break point (t > 0) belongs to the segment before it
@@ -289,23 +193,195 @@ def _layout(t, on, off, sa, ta, tr, sr):
             mu, T = MU[s, m], T_end[s]
             EMU_end[s, m] = math.exp(-mu * T)
             FF_end[s, m] = T * _h(mu * T)
-    return starts, C0, MU, AM, seg_of, first, T_out, T_end, EMU, FF, EMU_end, FF_end
+    return starts, C0, MU, AM, first, T_out, T_end, EMU, FF, EMU_end, FF_end
 
 
-def _observables(tau, ceta, at_rest, t, x, xp, want_v, S, IS, St, ST, m, im, mt, u, v, sig):
-    """u, v and the stress from the sums (solvers.base: c eta u = tau (S - M) + int (S - M),
-    after a history less its value at t = 0; v its left time derivative)."""
+def _initial(lam, beta, p, s_out, history):
+    """z(0) after the history of the background stress (modal.initial_state)."""
+    if history == 0.0 or s_out == 0.0:
+        return 0.0
+    if math.isinf(history):
+        return beta * p * s_out / lam
+    phi = -math.expm1(-lam * history) / lam if lam > 0 else history
+    return beta * p * s_out * phi
+
+
+def _coef(lam, beta, B, taus, A, p, q, s_out, z0, wgt, lay, need_int, a, ia, da):
+    """a(t), its integral and its left rate at the output times of one mode (rate lam,
+    beta, B, own time constant taus, A; projections p, q) for the source s_out and the
+    pulses weighted by ``wgt``, from z(0) = z0 (modal.coefficients_general, scalar)."""
+    starts, C0, MU, AM, first, T_out, T_end, EMU, FF, EMU_end, FF_end = lay
+    nseg, P = starts.size, AM.shape[1]
+    Is0, Iz0 = 0.0, 0.0
+    for sgi in range(nseg):
+        c0 = 0.0
+        for m in range(P):
+            c0 += wgt[m] * C0[sgi, m]
+        const = p * s_out + q * c0
+        last = sgi == nseg - 1
+        lo, hi = first[sgi], first[sgi + 1]
+        for r in range(lo, hi + (0 if last else 1)):
+            at_end = r == hi
+            T = T_end[sgi] if at_end else T_out[r]
+            em = math.expm1(-lam * T)
+            E = 1.0 + em
+            phi0 = -em / lam if lam > 0 else T
+            z = E * z0 + beta * const * phi0
+            s = const
+            ds = 0.0
+            Is = Is0 + const * T
+            Iz = 0.0
+            if need_int:
+                Iz = Iz0 + z0 * phi0 + beta * const * _psi0(lam, T, phi0)
+            for m in range(P):
+                c = wgt[m] * AM[sgi, m]
+                if c == 0.0:
+                    continue
+                mu = MU[sgi, m]
+                emu = EMU_end[sgi, m] if at_end else EMU[r, m]
+                F = FF_end[sgi, m] if at_end else FF[r, m]
+                amp = q * c
+                phi = _conv(lam, mu, T, E, emu)
+                z += beta * amp * phi
+                s += amp * emu
+                ds -= amp * mu * emu
+                Is += amp * F
+                if need_int:
+                    Iz += beta * amp * _conv2(lam, mu, T, F, phi)
+            if at_end:
+                z0, Is0, Iz0 = z, Is, Iz
+            else:
+                a[r] = (taus * s + z) / B
+                da[r] = (s - A * a[r] + taus * ds) / B
+                ia[r] = (taus * Is + Iz) / B
+
+
+def _mode(n, L, l0, free_end, tau, ell, lp):
+    """k, p, q, A, B, lambda, beta of mode n (transfer.wavenumbers, modal.Modes)."""
+    if free_end:
+        k = (n + 0.5) * math.pi / L
+        norm = L / 2
+    else:
+        k = n * math.pi / L
+        norm = L if n == 0 else L / 2
+    if k > 0:
+        p, q = math.sin(k * L) / k / norm, math.sin(k * l0) / k / norm
+    else:
+        p, q = L / norm, l0 / norm
+    A = 1.0 + (ell * k) ** 2
+    B = tau * (1.0 + (lp * k) ** 2)
+    lam = A / B
+    return k, p, q, A, B, lam, 1.0 - lam * tau
+
+
+def _closed(g, lay, t, pulses, s_out, wgt, sig0, isig0, dsig0, need_int):
+    r"""The closed-form part's time functions (exact._ElasticPart): g, its integral and rate
+    (n_t, 2), columns sigma_out H(t) and sigma_0(t), from the pseudo-modes of rate
+    :math:`\ell^2/(\tau l_p^2)` (B = 1, no own time constant)."""
+    tau, ell, lp, history = g[3], g[4], g[5], g[7]
     nt = t.size
-    for j in range(xp.size):
+    lam = ell**2 / (tau * lp**2)
+    kk = (1.0 - ell**2 / lp**2) / tau
+    G, IG, DG = np.zeros((nt, 2)), np.zeros((nt, 2)), np.zeros((nt, 2))
+    phi, psi, dphi = np.empty(nt), np.empty(nt), np.empty(nt)
+    for j in range(2):
+        pj, qj = (1.0, 0.0) if j == 0 else (0.0, 1.0)
+        z0 = _initial(lam, 1.0, pj, s_out, history)
+        _coef(lam, 1.0, 1.0, 0.0, 0.0, pj, qj, s_out, z0, wgt, lay, need_int, phi, psi, dphi)
         for r in range(nt):
-            sig[r, j] = ST[r, j]
-    for j in range(x.size):
-        ref = 0.0 if at_rest else S[0, j] - m[0, j]
+            sig = s_out if j == 0 else sig0[r]
+            isig = s_out * t[r] if j == 0 else isig0[r]
+            dsig = 0.0 if j == 0 else dsig0[r]
+            G[r, j] = sig + kk * phi[r]
+            IG[r, j] = isig + kk * psi[r]
+            DG[r, j] = dsig + kk * (sig - lam * phi[r])
+    return G, IG, DG
+
+
+def _add_modes(n0, n1, g, lay, cl, t, x, xp, want_v, want_w, sums, keep, ka, kia):
+    """Add the modes n0 <= n < n1 to ``sums`` = (S, IS, St at x; the stress at xp; W), the
+    series of the remainder after the closed-form part ``cl`` = (G, IG, DG) with springs.
+    With ``keep``, the coefficients (remainders) and their integrals go to column n of
+    ``ka`` and ``kia``."""
+    L, l0, free_end, tau, ell, lp = g[0], g[1], g[2] > 0, g[3], g[4], g[5]
+    s_out, history, springs = g[6], g[7], g[9] > 0
+    S, IS, St, ST, WW = sums
+    G, IG, DG = cl
+    nt = t.size
+    want_u = x.size > 0
+    a, ia, da = np.empty(nt), np.empty(nt), np.empty(nt)
+    sk, ck = np.empty(x.size), np.empty(xp.size)
+    wgt = np.ones(lay[3].shape[1])
+    for n in range(n0, n1):
+        k, p, q, A, B, lam, beta = _mode(n, L, l0, free_end, tau, ell, lp)
+        z0 = _initial(lam, beta, p, s_out, history)
+        _coef(lam, beta, B, tau, A, p, q, s_out, z0, wgt, lay, want_u, a, ia, da)
+        w = k * k * (L / 2)  # int_0^L sin^2(k x) dx = L/2 for k > 0
         for r in range(nt):
-            d = S[r, j] - m[r, j]
-            u[r, j] = (tau * (d - ref) + (IS[r, j] - im[r, j])) / ceta
+            e = 0.0
+            if springs:
+                wb = tau / B
+                e = wb * (G[r, 0] * p + G[r, 1] * q)
+                a[r] -= e
+                ia[r] -= wb * (IG[r, 0] * p + IG[r, 1] * q)
+                da[r] -= wb * (DG[r, 0] * p + DG[r, 1] * q)
+            if want_w:
+                WW[r, 0] += w * a[r] * (a[r] + 2.0 * e)
+        if keep:
+            ka[:, n] = a
+            kia[:, n] = ia
+        for j in range(xp.size):
+            ck[j] = math.cos(k * xp[j])
+        for j in range(x.size):
+            sk[j] = math.sin(k * x[j]) / k if k > 0 else x[j]
+        for r in range(nt):
+            for j in range(xp.size):
+                ST[r, j] += a[r] * ck[j]
+            if want_u:
+                for j in range(x.size):
+                    S[r, j] += a[r] * sk[j]
+                    IS[r, j] += ia[r] * sk[j]
             if want_v:
-                v[r, j] = (tau * (St[r, j] - mt[r, j]) + d) / ceta
+                for j in range(x.size):
+                    St[r, j] += da[r] * sk[j]
+
+
+def _observables(g, t, x, want_v, sums, mot, cl, shp, out):
+    """u, v, the stress and W from the sums (solvers.base: c eta u = tau (S - M) +
+    int (S - M), after a history less its value at t = 0; v its left time derivative), the
+    closed-form part added with springs (exact._observables)."""
+    tau, history, ceta, springs, wfac = g[3], g[7], g[8], g[9] > 0, g[10]
+    S, IS, St, ST, WW = sums
+    m, im, mt = mot
+    G, IG, DG = cl
+    shp_x, shp_xp, gram = shp
+    u, v, sig, W = out
+    nt = t.size
+    for r in range(nt):
+        for j in range(sig.shape[1]):
+            sig[r, j] = ST[r, j]
+            if springs:
+                sig[r, j] += G[r, 0] * shp_xp[0, j] + G[r, 1] * shp_xp[1, j]
+        W[r, 0] = WW[r, 0]
+        if springs:
+            for i in range(2):
+                for j in range(2):
+                    W[r, 0] += G[r, i] * gram[i, j] * G[r, j]
+        W[r, 0] *= wfac
+    for j in range(x.size):
+        ref = 0.0
+        for r in range(nt):
+            s_, is_, st_ = S[r, j], IS[r, j], St[r, j]
+            if springs:
+                s_ += G[r, 0] * shp_x[0, j] + G[r, 1] * shp_x[1, j]
+                is_ += IG[r, 0] * shp_x[0, j] + IG[r, 1] * shp_x[1, j]
+                st_ += DG[r, 0] * shp_x[0, j] + DG[r, 1] * shp_x[1, j]
+            d = s_ - m[r, j]
+            if r == 0 and history != 0.0:
+                ref = d  # the row at t = 0 after a history
+            u[r, j] = (tau * (d - ref) + (is_ - im[r, j])) / ceta
+            if want_v:
+                v[r, j] = (tau * (st_ - mt[r, j]) + d) / ceta
 
 
 def _worst(full, part, later):
@@ -320,66 +396,121 @@ def _worst(full, part, later):
     return diff / scale if scale > 0.0 else 0.0
 
 
-def _glass_solve(g, pulses, t, later, x, xp, want_v, tol, max_modes, keep):
-    """The truncation loop of solvers.exact._converge on glass (module doc).
+def _bar_solve(g, pulses, t, later, x, xp, shp, want_v, want_w, tol, max_modes, keep):
+    """The truncation loop of solvers.exact._converge (module doc).
 
-    ``g`` = (L, l0, free end (1) or fixed (0), tau, ell, s_out, history, c eta), floats;
-    ``pulses``: (P, 6), one row (t_on, t_off, sigma_act, tau_act, tau_rel, sigma_rel) per
-    pulse, sorted; ``t`` sorted and unique (with t = 0 after a history); ``later``: the rows the
-    rule compares; ``x``, ``xp`` >= 0. Returns u, v, the stress, the modes N, the estimated
-    error and, with ``keep``, the coefficients a_n and their integrals of every mode,
-    (n_t, N) each.
+    ``g`` = (L, l0, free end (1) or fixed (0), tau, ell, l_p, s_out, history, c eta,
+    springs (1 or 0), the energy factor w h/kN in pJ/(Pa^2 um)); ``pulses``: (P, 6), one
+    row (t_on, t_off, sigma_act, tau_act, tau_rel, sigma_rel) per pulse; ``t`` sorted and
+    unique (with t = 0 after a history); ``later``: the rows the rule compares; ``x``,
+    ``xp`` >= 0; ``shp``: the elastic shapes' integrals at x, values at xp and gradient
+    Gram matrix (with springs). Returns u, v, the stress, W (n_t, 1), the modes N, the
+    estimated error, with ``keep`` the remainders' coefficients and their integrals of every
+    mode (n_t, N), and the closed-form part's g and its integral (n_t, 2).
     """
-    on, off, sa, ta, tr = pulses[:, 0], pulses[:, 1], pulses[:, 2], pulses[:, 3], pulses[:, 4]
-    sr = pulses[:, 5]
-    l0, tau, s_out, history, ceta = g[1], g[3], g[5], g[6], g[7]
-    lay = _layout(t, on, off, sa, ta, tr, sr)
+    l0, s_out, springs = g[1], g[6], g[9] > 0
+    lay = _layout(t, pulses)
     nt, nx, nxp = t.size, x.size, xp.size
-    want_u = nx > 0
-    sig0, isig0, dsig0 = _pulse_samples(t, on, off, sa, ta, tr, sr)
-    m = np.empty((nt, nx))
-    im = np.empty((nt, nx))
-    mt = np.empty((nt, nx))
+    sig0, isig0, dsig0 = _pulse_samples(t, pulses)
+    wgt = np.ones(max(pulses.shape[0], 1))
+    if springs:
+        cl = _closed(g, lay, t, pulses, s_out, wgt, sig0, isig0, dsig0, nx > 0)
+    else:
+        cl = (np.zeros((nt, 2)), np.zeros((nt, 2)), np.zeros((nt, 2)))
+    m, im, mt = np.empty((nt, nx)), np.empty((nt, nx)), np.empty((nt, nx))
     for j in range(nx):
         xin = min(x[j], l0)
         for r in range(nt):
             m[r, j] = s_out * x[j] + sig0[r] * xin
             im[r, j] = s_out * t[r] * x[j] + isig0[r] * xin
             mt[r, j] = dsig0[r] * xin
-    at_rest = history == 0.0
-    n = _N0
-    cap = n if keep else 0
-    ka, kia = np.empty((nt, cap)), np.empty((nt, cap))
-    S, IS, St, ST = np.zeros((nt, nx)), np.zeros((nt, nx)), np.zeros((nt, nx)), np.zeros((nt, nxp))
-    _add_modes(0, n // 2, g, lay, t, x, xp, want_u, want_v, S, IS, St, ST, keep, ka, kia)
-    aS, aIS, aSt = np.zeros((nt, nx)), np.zeros((nt, nx)), np.zeros((nt, nx))
-    aST = np.zeros((nt, nxp))
-    _add_modes(n // 2, n, g, lay, t, x, xp, want_u, want_v, aS, aIS, aSt, aST, keep, ka, kia)
-    pu, pv, ps = np.empty((nt, nx)), np.empty((nt, nx)), np.empty((nt, nxp))
-    fu, fv, fs = np.empty((nt, nx)), np.empty((nt, nx)), np.empty((nt, nxp))
+    mot = (m, im, mt)
+
+    sums = (np.zeros((nt, nx)), np.zeros((nt, nx)), np.zeros((nt, nx)), np.zeros((nt, nxp)),
+            np.zeros((nt, 1)))  # fmt: skip
+    adds = (np.zeros((nt, nx)), np.zeros((nt, nx)), np.zeros((nt, nx)), np.zeros((nt, nxp)),
+            np.zeros((nt, 1)))  # fmt: skip
+    n = 16 if springs else 64  # with springs the remainder falls like k^-5: a quarter suffices
+    ka, kia = np.empty((nt, n if keep else 0)), np.empty((nt, n if keep else 0))
+    _add_modes(0, n // 2, g, lay, cl, t, x, xp, want_v, want_w, sums, keep, ka, kia)
+    _add_modes(n // 2, n, g, lay, cl, t, x, xp, want_v, want_w, adds, keep, ka, kia)
+    part = (np.empty((nt, nx)), np.empty((nt, nx)), np.empty((nt, nxp)), np.empty((nt, 1)))
+    full = (np.empty((nt, nx)), np.empty((nt, nx)), np.empty((nt, nxp)), np.empty((nt, 1)))
     while True:
-        _observables(tau, ceta, at_rest, t, x, xp, want_v, S, IS, St, ST, m, im, mt, pu, pv, ps)
-        S += aS
-        IS += aIS
-        St += aSt
-        ST += aST
-        _observables(tau, ceta, at_rest, t, x, xp, want_v, S, IS, St, ST, m, im, mt, fu, fv, fs)
-        worst = max(_worst(fu, pu, later), _worst(fs, ps, later))
+        _observables(g, t, x, want_v, sums, mot, cl, shp, part)
+        for i in range(5):
+            sums[i][:] += adds[i]
+        _observables(g, t, x, want_v, sums, mot, cl, shp, full)
+        worst = max(_worst(full[0], part[0], later), _worst(full[2], part[2], later))
         if want_v:
-            worst = max(worst, _worst(fv, pv, later))
+            worst = max(worst, _worst(full[1], part[1], later))
+        if want_w:
+            worst = max(worst, _worst(full[3], part[3], later))
         if worst <= tol or 2 * n > max_modes:
-            return fu, fv, fs, n, worst, ka, kia
-        aS[:] = 0.0
-        aIS[:] = 0.0
-        aSt[:] = 0.0
-        aST[:] = 0.0
+            return full[0], full[1], full[2], full[3][:, 0], n, worst, ka, kia, cl[0], cl[1]
+        for i in range(5):
+            adds[i][:] = 0.0
         if keep:  # room for the new modes' coefficients
             grown, grown_i = np.empty((nt, 2 * n)), np.empty((nt, 2 * n))
             grown[:, :n] = ka
             grown_i[:, :n] = kia
             ka, kia = grown, grown_i
-        _add_modes(n, 2 * n, g, lay, t, x, xp, want_u, want_v, aS, aIS, aSt, aST, keep, ka, kia)
+        _add_modes(n, 2 * n, g, lay, cl, t, x, xp, want_v, want_w, adds, keep, ka, kia)
         n *= 2
+
+
+def _sources(P):
+    """The unit sources of EnergyGram: sigma_out = 1 (with the history), then each pulse
+    alone; (s_out, weight of each pulse) per source."""
+    S = P + 1
+    s_out = np.zeros(S)
+    s_out[0] = 1.0
+    wgt = np.zeros((S, max(P, 1)))
+    for i in range(P):
+        wgt[i + 1, i] = 1.0
+    return s_out, wgt
+
+
+def _gram_sources(g, pulses, t):
+    """The closed-form part g (S, 2, n_t) of each unit source (EnergyGram.g)."""
+    P, nt = pulses.shape[0], t.size
+    lay = _layout(t, pulses)
+    s_out, wgt = _sources(P)
+    gs = np.zeros((P + 1, 2, nt))
+    for i in range(P + 1):
+        sig0, isig0, dsig0 = _pulse_samples(t, pulses[i - 1 : i] if i else pulses[:0])
+        G = _closed(g, lay, t, pulses, s_out[i], wgt[i], sig0, isig0, dsig0, False)[0]
+        for r in range(nt):
+            gs[i, 0, r] = G[r, 0]
+            gs[i, 1, r] = G[r, 1]
+    return gs
+
+
+def _gram_add(g, pulses, t, gs, n0, n1, out):
+    r"""Add the modes n0 <= n < n1 to the quadratic form ``out`` (S, S, n_t) of the unit
+    sources: :math:`\frac{wh}{kN}\sum_n \frac{L k_n^2}{2}(r^i r^j + r^i e^j + e^i r^j)`
+    (EnergyGram._modal), with the closed-form parts ``gs`` of :func:`_gram_sources`."""
+    L, l0, free_end, tau, ell, lp, history = g[0], g[1], g[2] > 0, g[3], g[4], g[5], g[7]
+    wfac = g[10]
+    P, nt = pulses.shape[0], t.size
+    S = P + 1
+    lay = _layout(t, pulses)
+    s_out, wgt = _sources(P)
+    R, E = np.empty((S, nt)), np.empty((S, nt))
+    a, ia, da = np.empty(nt), np.empty(nt), np.empty(nt)
+    for n in range(n0, n1):
+        k, p, q, A, B, lam, beta = _mode(n, L, l0, free_end, tau, ell, lp)
+        w = wfac * k * k * (L / 2)
+        for i in range(S):
+            z0 = _initial(lam, beta, p, s_out[i], history)
+            _coef(lam, beta, B, tau, A, p, q, s_out[i], z0, wgt[i], lay, False, a, ia, da)
+            for r in range(nt):
+                E[i, r] = (tau / B) * (gs[i, 0, r] * p + gs[i, 1, r] * q)
+                R[i, r] = a[r] - E[i, r]
+        for i in range(S):
+            for j in range(S):
+                for r in range(nt):
+                    out[i, j, r] += w * (R[i, r] * (R[j, r] + E[j, r]) + E[i, r] * R[j, r])
 
 
 _PY = {
@@ -390,39 +521,77 @@ _PY = {
     "_conv2": _conv2,
     "_segments": _segments,
     "_pulse_samples": _pulse_samples,
-    "_mode": _mode,
-    "_add_modes": _add_modes,
     "_layout": _layout,
+    "_initial": _initial,
+    "_coef": _coef,
+    "_mode": _mode,
+    "_closed": _closed,
+    "_add_modes": _add_modes,
     "_observables": _observables,
     "_worst": _worst,
-    "_glass_solve": _glass_solve,
+    "_bar_solve": _bar_solve,
+    "_sources": _sources,
+    "_gram_sources": _gram_sources,
+    "_gram_add": _gram_add,
 }
 
 
 @cache
-def glass_kernel():
-    """The compiled :func:`_glass_solve` (numba, cached on disk; compiled on first use)."""
+def compiled():
+    """The compiled kernels (numba, cached on disk; compiled on first use): a namespace
+    with ``bar_solve``, ``gram_sources`` and ``gram_add``."""
+    import types
+
     import numba
 
-    # compile the helpers first, each bound in this module's namespace, so that the callers
-    # compiled after them call machine code
+    # every helper bound in this module's namespace as compiled code before any caller is
+    # compiled, so that the callers call machine code
     for name, fn in _PY.items():
         globals()[name] = numba.njit(cache=True, error_model="numpy")(fn)
-    return globals()["_glass_solve"]
+    return types.SimpleNamespace(
+        bar_solve=globals()["_bar_solve"],
+        gram_sources=globals()["_gram_sources"],
+        gram_add=globals()["_gram_add"],
+    )
 
 
-def glass_solve(bar, protocol, t, later, x, xp, velocity: bool, tol: float, max_modes: int,
-                keep: bool = False):  # fmt: skip
-    """Call the compiled kernel for a Maxwell ``bar`` on glass and a ``protocol``; ``t``
-    sorted and unique, ``x`` and ``xp`` >= 0 (see :func:`_glass_solve`)."""
+def parameters(bar, protocol) -> tuple[np.ndarray, np.ndarray]:
+    """The kernel's ``g`` and ``pulses`` of a Maxwell ``bar`` and a ``protocol``."""
     pulses = np.array(
         [
             [p.t_on_s, p.t_off_s, p.sigma_act_Pa, p.tau_act_s, p.tau_rel_s, p.sigma_rel_Pa]
             for p in protocol.pulses
         ]  # fmt: skip
     ).reshape(-1, 6)
+    springs = bar.has_springs
     g = np.array([
         bar.L_um, bar.l0_um, 1.0 if bar.end == "free" else 0.0, bar.tau_s, bar.ell_um,
-        protocol.sigma_out_Pa, protocol.history_s, bar.c * bar.eta_Pa_s,
+        bar.penetration_length_um, protocol.sigma_out_Pa, protocol.history_s,
+        bar.c * bar.eta_Pa_s, 1.0 if springs else 0.0,
+        bar.energy_factor() * PJ_PER_PA_UM3 if springs else 0.0,
     ])  # fmt: skip
-    return glass_kernel()(g, pulses, t, later, x, xp, velocity, tol, max_modes, keep)
+    return g, pulses
+
+
+def bar_solve(bar, protocol, t, later, x, xp, velocity: bool, energy: bool, tol: float,
+              max_modes: int, keep: bool = False):  # fmt: skip
+    """Call the compiled :func:`_bar_solve` for a Maxwell ``bar`` and a ``protocol``; ``t``
+    sorted and unique, ``x`` and ``xp`` >= 0."""
+    g, pulses = parameters(bar, protocol)
+    if bar.has_springs:
+        sh = ElasticShapes.of(bar.L_um, bar.l0_um, bar.penetration_length_um, bar.end)
+        shp = (sh.integral(x), sh.value(xp), np.ascontiguousarray(sh.gradient_gram))
+    else:
+        shp = (np.zeros((2, x.size)), np.zeros((2, xp.size)), np.zeros((2, 2)))
+    return compiled().bar_solve(g, pulses, t, later, x, xp, shp, velocity, energy, tol,
+                                max_modes, keep)  # fmt: skip
+
+
+def gram_sources(g: np.ndarray, pulses: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """:func:`_gram_sources`, compiled."""
+    return compiled().gram_sources(g, pulses, t)
+
+
+def gram_add(g, pulses, t, gs, n0: int, n1: int, out: np.ndarray) -> None:
+    """:func:`_gram_add`, compiled."""
+    compiled().gram_add(g, pulses, t, gs, n0, n1, out)
