@@ -68,7 +68,7 @@ def measure(repeats: int, fits: bool, smoke: bool) -> dict[str, float | None]:
     out["forward solve"] = _median_time(solve, repeats)
     try:
         from rhofit.solvers.exact import _at_rest_start, _with_start
-        from rhofit.solvers.kernel import glass_kernel
+        from rhofit.solvers.kernel import compiled, parameters
     except ImportError:  # a version without the kernel
         out["forward solve, NumPy path"] = out["forward solve"]
         out["compiled kernel"] = None
@@ -77,14 +77,12 @@ def measure(repeats: int, fits: bool, smoke: bool) -> dict[str, float | None]:
         out["forward solve, NumPy path"] = _median_time(lambda: solve(numpy_opts), repeats)
         t, _ = _with_start(pb.protocol, np.unique(pb.request.t_s))
         later = ~_at_rest_start(pb.bar, pb.protocol, t)
-        b, p = pb.bar, pb.protocol
-        g = np.array([b.L_um, b.l0_um, 1.0, b.tau_s, b.ell_um, p.sigma_out_Pa, p.history_s,
-                      b.c * b.eta_Pa_s])  # fmt: skip
-        pulses = np.array([[q.t_on_s, q.t_off_s, q.sigma_act_Pa, q.tau_act_s, q.tau_rel_s,
-                            q.sigma_rel_Pa] for q in p.pulses])  # fmt: skip
-        x, xp, k = np.abs(pb.request.x_um), np.empty(0), glass_kernel()
+        g, pulses = parameters(pb.bar, pb.protocol)
+        x, xp, kern = np.abs(pb.request.x_um), np.empty(0), compiled().bar_solve
+        shp = (np.zeros((2, x.size)), np.zeros((2, 0)), np.zeros((2, 2)))
         out["compiled kernel"] = _median_time(
-            lambda: k(g, pulses, t, later, x, xp, False, 1e-5, 1 << 18, False), repeats
+            lambda: kern(g, pulses, t, later, x, xp, shp, False, False, 1e-5, 1 << 18, False),
+            repeats,
         )
     out["kernel with derivatives"] = None  # not built yet (issue: the fit engine, item 2)
     if fits:

@@ -16,6 +16,13 @@ def test_quick_report(tmp_path):
     wp = pd.read_parquet(out / "work_precision.parquet")
     exact = wp[wp.solver == "exact"]
     assert exact.error.min() < 1e-6
+    # the compiled kernel and its NumPy oracle: the same modes and errors at every tolerance
+    oracle = wp[wp.solver == "exact (NumPy)"]
+    keys = ["problem", "tol"]
+    both = exact.merge(oracle, on=keys, suffixes=("", "_numpy"))
+    assert len(both) == len(exact) == 4
+    assert (both.modes == both.modes_numpy).all()
+    np.testing.assert_allclose(both.error, both.error_numpy, rtol=1e-3, atol=1e-12)
     st = pd.read_parquet(out / "stiff_cases.parquet")
     default = st[(st.solver == "fe-bdf2") & (st.resolution == "default")]
     assert len(default) == 18 and default.bounded.all() and (default.error < 1e-3).all()

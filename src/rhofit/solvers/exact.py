@@ -61,7 +61,7 @@ from rhofit.solvers.base import (
     motor_stress_integrals,
 )
 from rhofit.solvers.elastic import ElasticShapes
-from rhofit.solvers.kernel import bar_solve, gram_add, gram_sources
+from rhofit.solvers.kernel import bar_solve, gram_add, gram_layout, gram_sources
 from rhofit.solvers.kernel import parameters as kernel_parameters
 from rhofit.solvers.modal import (
     Modes,
@@ -485,15 +485,16 @@ class EnergyGram:
         (:func:`rhofit.solvers.kernel.gram_add`: the same terms, every mode's coefficients
         by the stable forms)."""
         g, pulses = self._kernel
-        self.g = gram_sources(g, pulses, self.t)
+        self._layout = gram_layout(pulses, self.t)
+        self.g = gram_sources(g, self._layout, pulses, self.t)
         lp = self.bar.penetration_length_um
         gram = ElasticShapes.of(self.bar.L_um, self.bar.l0_um, lp, self.bar.end).gradient_gram
         closed = np.einsum("iat,ab,jbt->ijt", self.g, gram, self.g)
         n = _N0 // 4
         self.half = self.factor * closed
-        gram_add(g, pulses, self.t, self.g, 0, n // 2, self.half)
+        gram_add(g, self._layout, self.t, self.g, 0, n // 2, self.half)
         self.G = self.half.copy()
-        gram_add(g, pulses, self.t, self.g, n // 2, n, self.G)
+        gram_add(g, self._layout, self.t, self.g, n // 2, n, self.G)
         self.n = n
 
     def refine(self) -> None:
@@ -501,7 +502,7 @@ class EnergyGram:
         becomes the present G."""
         if self._kernel is not None:
             G = self.G.copy()
-            gram_add(*self._kernel, self.t, self.g, self.n, 2 * self.n, G)
+            gram_add(self._kernel[0], self._layout, self.t, self.g, self.n, 2 * self.n, G)
             self.half, self.G = self.G, G
             self.n *= 2
             return

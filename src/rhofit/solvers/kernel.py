@@ -51,7 +51,7 @@ import numpy as np
 from rhofit.models.bar import PJ_PER_PA_UM3
 from rhofit.solvers.elastic import ElasticShapes
 
-__all__ = ["bar_solve", "gram_sources", "gram_add", "compiled"]
+__all__ = ["bar_solve", "gram_layout", "gram_sources", "gram_add", "compiled"]
 
 _SMALL = 0.1  # below this argument the direct formulas lose digits: use the stable ones
 
@@ -208,16 +208,23 @@ def _initial(lam, beta, p, s_out, history):
 
 def _coef(lam, beta, B, taus, A, p, q, s_out, z0, wgt, lay, need_int, a, ia, da):
     """a(t), its integral and its left rate at the output times of one mode (rate lam,
-    beta, B, own time constant taus, A; projections p, q) for the source s_out and the
-    pulses weighted by ``wgt``, from z(0) = z0 (modal.coefficients_general, scalar)."""
+    beta, B, own time constant taus, A; projections p, q) for S sources at once, source i
+    being s_out[i] and the pulses weighted by wgt[i], from z(0) = z0[i]
+    (modal.coefficients_general, scalar); a, ia, da: (S, n_t). The exponentials of the
+    mode and its convolutions with each pulse are formed once for every source."""
     starts, C0, MU, AM, first, T_out, T_end, EMU, FF, EMU_end, FF_end = lay
-    nseg, P = starts.size, AM.shape[1]
-    Is0, Iz0 = 0.0, 0.0
+    nseg, P, S = starts.size, AM.shape[1], s_out.size
+    z0 = z0.copy()
+    Is0, Iz0 = np.zeros(S), np.zeros(S)
+    z, s, ds, Is, Iz = np.empty(S), np.empty(S), np.empty(S), np.empty(S), np.empty(S)
+    const = np.empty(S)
+    phi, conv2 = np.empty(P), np.empty(P)
     for sgi in range(nseg):
-        c0 = 0.0
-        for m in range(P):
-            c0 += wgt[m] * C0[sgi, m]
-        const = p * s_out + q * c0
+        for i in range(S):
+            c0 = 0.0
+            for m in range(P):
+                c0 += wgt[i, m] * C0[sgi, m]
+            const[i] = p * s_out[i] + q * c0
         last = sgi == nseg - 1
         lo, hi = first[sgi], first[sgi + 1]
         for r in range(lo, hi + (0 if last else 1)):
@@ -226,34 +233,42 @@ def _coef(lam, beta, B, taus, A, p, q, s_out, z0, wgt, lay, need_int, a, ia, da)
             em = math.expm1(-lam * T)
             E = 1.0 + em
             phi0 = -em / lam if lam > 0 else T
-            z = E * z0 + beta * const * phi0
-            s = const
-            ds = 0.0
-            Is = Is0 + const * T
-            Iz = 0.0
-            if need_int:
-                Iz = Iz0 + z0 * phi0 + beta * const * _psi0(lam, T, phi0)
-            for m in range(P):
-                c = wgt[m] * AM[sgi, m]
-                if c == 0.0:
+            psi0 = _psi0(lam, T, phi0) if need_int else 0.0
+            for m in range(P):  # the convolutions of the pulses that have started
+                if AM[sgi, m] == 0.0:
                     continue
-                mu = MU[sgi, m]
                 emu = EMU_end[sgi, m] if at_end else EMU[r, m]
                 F = FF_end[sgi, m] if at_end else FF[r, m]
-                amp = q * c
-                phi = _conv(lam, mu, T, E, emu)
-                z += beta * amp * phi
-                s += amp * emu
-                ds -= amp * mu * emu
-                Is += amp * F
+                phi[m] = _conv(lam, MU[sgi, m], T, E, emu)
                 if need_int:
-                    Iz += beta * amp * _conv2(lam, mu, T, F, phi)
-            if at_end:
-                z0, Is0, Iz0 = z, Is, Iz
-            else:
-                a[r] = (taus * s + z) / B
-                da[r] = (s - A * a[r] + taus * ds) / B
-                ia[r] = (taus * Is + Iz) / B
+                    conv2[m] = _conv2(lam, MU[sgi, m], T, F, phi[m])
+            for i in range(S):
+                z[i] = E * z0[i] + beta * const[i] * phi0
+                s[i] = const[i]
+                ds[i] = 0.0
+                Is[i] = Is0[i] + const[i] * T
+                Iz[i] = Iz0[i] + z0[i] * phi0 + beta * const[i] * psi0 if need_int else 0.0
+                for m in range(P):
+                    c = wgt[i, m] * AM[sgi, m]
+                    if c == 0.0:
+                        continue
+                    mu = MU[sgi, m]
+                    emu = EMU_end[sgi, m] if at_end else EMU[r, m]
+                    F = FF_end[sgi, m] if at_end else FF[r, m]
+                    amp = q * c
+                    z[i] += beta * amp * phi[m]
+                    s[i] += amp * emu
+                    ds[i] -= amp * mu * emu
+                    Is[i] += amp * F
+                    if need_int:
+                        Iz[i] += beta * amp * conv2[m]
+            for i in range(S):
+                if at_end:
+                    z0[i], Is0[i], Iz0[i] = z[i], Is[i], Iz[i]
+                else:
+                    a[i, r] = (taus * s[i] + z[i]) / B
+                    da[i, r] = (s[i] - A * a[i, r] + taus * ds[i]) / B
+                    ia[i, r] = (taus * Is[i] + Iz[i]) / B
 
 
 def _mode(n, L, l0, free_end, tau, ell, lp):
@@ -283,18 +298,19 @@ def _closed(g, lay, t, pulses, s_out, wgt, sig0, isig0, dsig0, need_int):
     lam = ell**2 / (tau * lp**2)
     kk = (1.0 - ell**2 / lp**2) / tau
     G, IG, DG = np.zeros((nt, 2)), np.zeros((nt, 2)), np.zeros((nt, 2))
-    phi, psi, dphi = np.empty(nt), np.empty(nt), np.empty(nt)
+    phi, psi, dphi = np.empty((1, nt)), np.empty((1, nt)), np.empty((1, nt))
     for j in range(2):
         pj, qj = (1.0, 0.0) if j == 0 else (0.0, 1.0)
-        z0 = _initial(lam, 1.0, pj, s_out, history)
-        _coef(lam, 1.0, 1.0, 0.0, 0.0, pj, qj, s_out, z0, wgt, lay, need_int, phi, psi, dphi)
+        z0 = np.full(1, _initial(lam, 1.0, pj, s_out, history))
+        _coef(lam, 1.0, 1.0, 0.0, 0.0, pj, qj, np.full(1, s_out), z0, wgt.reshape(1, -1), lay,
+              need_int, phi, psi, dphi)  # fmt: skip
         for r in range(nt):
             sig = s_out if j == 0 else sig0[r]
             isig = s_out * t[r] if j == 0 else isig0[r]
             dsig = 0.0 if j == 0 else dsig0[r]
-            G[r, j] = sig + kk * phi[r]
-            IG[r, j] = isig + kk * psi[r]
-            DG[r, j] = dsig + kk * (sig - lam * phi[r])
+            G[r, j] = sig + kk * phi[0, r]
+            IG[r, j] = isig + kk * psi[0, r]
+            DG[r, j] = dsig + kk * (sig - lam * phi[0, r])
     return G, IG, DG
 
 
@@ -309,13 +325,15 @@ def _add_modes(n0, n1, g, lay, cl, t, x, xp, want_v, want_w, sums, keep, ka, kia
     G, IG, DG = cl
     nt = t.size
     want_u = x.size > 0
-    a, ia, da = np.empty(nt), np.empty(nt), np.empty(nt)
+    a2, ia2, da2 = np.empty((1, nt)), np.empty((1, nt)), np.empty((1, nt))
+    a, ia, da = a2[0], ia2[0], da2[0]
     sk, ck = np.empty(x.size), np.empty(xp.size)
-    wgt = np.ones(lay[3].shape[1])
+    wgt = np.ones((1, lay[3].shape[1]))
+    sv, z0 = np.full(1, s_out), np.empty(1)
     for n in range(n0, n1):
         k, p, q, A, B, lam, beta = _mode(n, L, l0, free_end, tau, ell, lp)
-        z0 = _initial(lam, beta, p, s_out, history)
-        _coef(lam, beta, B, tau, A, p, q, s_out, z0, wgt, lay, want_u, a, ia, da)
+        z0[0] = _initial(lam, beta, p, s_out, history)
+        _coef(lam, beta, B, tau, A, p, q, sv, z0, wgt, lay, want_u, a2, ia2, da2)
         w = k * k * (L / 2)  # int_0^L sin^2(k x) dx = L/2 for k > 0
         for r in range(nt):
             e = 0.0
@@ -471,42 +489,43 @@ def _sources(P):
     return s_out, wgt
 
 
-def _gram_sources(g, pulses, t):
+def _gram_sources(g, lay, pulses, t):
     """The closed-form part g (S, 2, n_t) of each unit source (EnergyGram.g)."""
     P, nt = pulses.shape[0], t.size
-    lay = _layout(t, pulses)
     s_out, wgt = _sources(P)
     gs = np.zeros((P + 1, 2, nt))
     for i in range(P + 1):
         sig0, isig0, dsig0 = _pulse_samples(t, pulses[i - 1 : i] if i else pulses[:0])
-        G = _closed(g, lay, t, pulses, s_out[i], wgt[i], sig0, isig0, dsig0, False)[0]
+        G = _closed(g, lay, t, pulses, s_out[i], wgt[i, :P], sig0, isig0, dsig0, False)[0]
         for r in range(nt):
             gs[i, 0, r] = G[r, 0]
             gs[i, 1, r] = G[r, 1]
     return gs
 
 
-def _gram_add(g, pulses, t, gs, n0, n1, out):
+def _gram_add(g, lay, t, gs, n0, n1, out):
     r"""Add the modes n0 <= n < n1 to the quadratic form ``out`` (S, S, n_t) of the unit
     sources: :math:`\frac{wh}{kN}\sum_n \frac{L k_n^2}{2}(r^i r^j + r^i e^j + e^i r^j)`
-    (EnergyGram._modal), with the closed-form parts ``gs`` of :func:`_gram_sources`."""
+    (EnergyGram._modal), with the closed-form parts ``gs`` of :func:`_gram_sources` and the
+    layout ``lay`` of the unit pulses (:func:`_layout`)."""
     L, l0, free_end, tau, ell, lp, history = g[0], g[1], g[2] > 0, g[3], g[4], g[5], g[7]
     wfac = g[10]
-    P, nt = pulses.shape[0], t.size
-    S = P + 1
-    lay = _layout(t, pulses)
-    s_out, wgt = _sources(P)
+    P, nt = lay[3].shape[1], t.size
+    S = gs.shape[0]
+    s_out, wgt = _sources(S - 1)
     R, E = np.empty((S, nt)), np.empty((S, nt))
-    a, ia, da = np.empty(nt), np.empty(nt), np.empty(nt)
+    a, ia, da = np.empty((S, nt)), np.empty((S, nt)), np.empty((S, nt))
+    z0 = np.empty(S)
     for n in range(n0, n1):
         k, p, q, A, B, lam, beta = _mode(n, L, l0, free_end, tau, ell, lp)
         w = wfac * k * k * (L / 2)
         for i in range(S):
-            z0 = _initial(lam, beta, p, s_out[i], history)
-            _coef(lam, beta, B, tau, A, p, q, s_out[i], z0, wgt[i], lay, False, a, ia, da)
+            z0[i] = _initial(lam, beta, p, s_out[i], history)
+        _coef(lam, beta, B, tau, A, p, q, s_out, z0, wgt[:, :P], lay, False, a, ia, da)
+        for i in range(S):
             for r in range(nt):
                 E[i, r] = (tau / B) * (gs[i, 0, r] * p + gs[i, 1, r] * q)
-                R[i, r] = a[r] - E[i, r]
+                R[i, r] = a[i, r] - E[i, r]
         for i in range(S):
             for j in range(S):
                 for r in range(nt):
@@ -550,6 +569,7 @@ def compiled():
         globals()[name] = numba.njit(cache=True, error_model="numpy")(fn)
     return types.SimpleNamespace(
         bar_solve=globals()["_bar_solve"],
+        layout=globals()["_layout"],
         gram_sources=globals()["_gram_sources"],
         gram_add=globals()["_gram_add"],
     )
@@ -587,11 +607,16 @@ def bar_solve(bar, protocol, t, later, x, xp, velocity: bool, energy: bool, tol:
                                 max_modes, keep)  # fmt: skip
 
 
-def gram_sources(g: np.ndarray, pulses: np.ndarray, t: np.ndarray) -> np.ndarray:
+def gram_layout(pulses: np.ndarray, t: np.ndarray) -> tuple:
+    """:func:`_layout`, compiled: the time layout that :func:`gram_add` takes."""
+    return compiled().layout(t, pulses)
+
+
+def gram_sources(g: np.ndarray, lay: tuple, pulses: np.ndarray, t: np.ndarray) -> np.ndarray:
     """:func:`_gram_sources`, compiled."""
-    return compiled().gram_sources(g, pulses, t)
+    return compiled().gram_sources(g, lay, pulses, t)
 
 
-def gram_add(g, pulses, t, gs, n0: int, n1: int, out: np.ndarray) -> None:
+def gram_add(g, lay, t, gs, n0: int, n1: int, out: np.ndarray) -> None:
     """:func:`_gram_add`, compiled."""
-    compiled().gram_add(g, pulses, t, gs, n0, n1, out)
+    compiled().gram_add(g, lay, t, gs, n0, n1, out)

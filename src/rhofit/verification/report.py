@@ -3,7 +3,8 @@
 Writes to ``out``:
 
 * ``work_precision.parquet``: problem, solver, n_elements, dt_s, tol, modes, error, time_s
-  (minimum of the repeats) for a sweep of resolutions; ``work_precision.png/.svg``.
+  (minimum of the repeats) for a sweep of resolutions (``exact`` is the compiled kernel,
+  ``exact (NumPy)`` its NumPy oracle); ``work_precision.png/.svg``.
 * ``stiff_cases.parquet``: case, note, solver, resolution (``default`` or ``fixed`` =
   100 elements, dt = 10 s), bounded, oscillates, error, time_s, rheology;
   ``stiff_cases.png/.svg``. The Maxwell bar with every solver; the other rheologies
@@ -43,6 +44,8 @@ from rhofit.verification.bar import (
 __all__ = ["build_report", "work_precision", "stiff_table", "stability_table"]
 
 FE_SOLVERS = ("fe-bdf1", "fe-bdf2", "seed")
+#: the exact solver's rows of the work-precision sweep: (label, SolverOptions.kernel)
+EXACT_ROWS = (("exact", True), ("exact (NumPy)", False))
 FIXED = SolverOptions(n_elements=100, dt_s=10.0)
 #: quoted from the foundation issue (legacy dolfin 2019.2, BDF1, glass), not measured here
 FENICS = [
@@ -72,12 +75,14 @@ def work_precision(quick: bool = False, repeats: int = 5) -> pd.DataFrame:
     tols = (1e-4, 1e-7) if quick else tuple(10.0**-k for k in range(2, 11))
     for problem in (kymograph_problem(), strain_energy_problem()):
         ref = _reference(problem)
-        for tol in tols:
-            sol, t, _ = timed(problem, "exact", SolverOptions(tol=tol), repeats, TIMING_BUDGET_S)
+        # the compiled kernel (the default) and its NumPy oracle, one row each
+        for (label, kernel), tol in itertools.product(EXACT_ROWS, tols):
+            opts = SolverOptions(tol=tol, kernel=kernel)
+            sol, t, _ = timed(problem, "exact", opts, repeats, TIMING_BUDGET_S)
             rows.append(
                 dict(
                     problem=problem.name,
-                    solver="exact",
+                    solver=label,
                     n_elements=np.nan,
                     dt_s=np.nan,
                     tol=tol,
@@ -270,6 +275,7 @@ def _plots(out: Path, wp: pd.DataFrame, st: pd.DataFrame, stab: pd.DataFrame) ->
 
     colors = {
         "exact": "k",
+        "exact (NumPy)": "0.55",
         "fe-bdf1": "tab:blue",
         "fe-bdf2": "tab:green",
         "seed": "tab:red",
