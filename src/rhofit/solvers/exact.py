@@ -61,8 +61,9 @@ from rhofit.solvers.base import (
     motor_stress_integrals,
 )
 from rhofit.solvers.elastic import ElasticShapes
-from rhofit.solvers.kernel import bar_solve, gram_add, gram_layout, gram_sources
+from rhofit.solvers.kernel import bar_solve
 from rhofit.solvers.kernel import parameters as kernel_parameters
+from rhofit.solvers.kernel_gram import gram_add, gram_layout, gram_sources
 from rhofit.solvers.modal import (
     Modes,
     Timeline,

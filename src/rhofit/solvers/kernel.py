@@ -31,8 +31,9 @@ elastic part is summed in closed form as in :class:`rhofit.solvers.exact._Elasti
 and the series hold the remainder. Observables and the truncation rule are those of
 :func:`rhofit.solvers.exact.solve_exact`: the series with N modes against its first N/2,
 N doubled from 64 (16 with springs) until they agree to ``tol`` relative to each
-observable's largest magnitude (only the new modes are added). :func:`_gram_add` forms the
-strain energy's quadratic form of :class:`rhofit.solvers.exact.EnergyGram` likewise.
+observable's largest magnitude (only the new modes are added). :mod:`rhofit.solvers.kernel_gram`
+forms the strain energy's quadratic form of :class:`rhofit.solvers.exact.EnergyGram`
+likewise, :mod:`rhofit.solvers.kernel_rheology` the other rheologies' fields.
 
 numba compiles the functions on their first call and caches the machine code in
 ``__pycache__`` beside this file (``cache=True``): a fresh clone pays the compile once
@@ -51,7 +52,7 @@ import numpy as np
 from rhofit.models.bar import PJ_PER_PA_UM3
 from rhofit.solvers.elastic import ElasticShapes
 
-__all__ = ["bar_solve", "gram_layout", "gram_sources", "gram_add", "compiled"]
+__all__ = ["bar_solve", "compiled", "jit", "parameters"]
 
 _SMALL = 0.1  # below this argument the direct formulas lose digits: use the stable ones
 
@@ -477,61 +478,6 @@ def _bar_solve(g, pulses, t, later, x, xp, shp, want_v, want_w, tol, max_modes, 
         n *= 2
 
 
-def _sources(P):
-    """The unit sources of EnergyGram: sigma_out = 1 (with the history), then each pulse
-    alone; (s_out, weight of each pulse) per source."""
-    S = P + 1
-    s_out = np.zeros(S)
-    s_out[0] = 1.0
-    wgt = np.zeros((S, max(P, 1)))
-    for i in range(P):
-        wgt[i + 1, i] = 1.0
-    return s_out, wgt
-
-
-def _gram_sources(g, lay, pulses, t):
-    """The closed-form part g (S, 2, n_t) of each unit source (EnergyGram.g)."""
-    P, nt = pulses.shape[0], t.size
-    s_out, wgt = _sources(P)
-    gs = np.zeros((P + 1, 2, nt))
-    for i in range(P + 1):
-        sig0, isig0, dsig0 = _pulse_samples(t, pulses[i - 1 : i] if i else pulses[:0])
-        G = _closed(g, lay, t, pulses, s_out[i], wgt[i, :P], sig0, isig0, dsig0, False)[0]
-        for r in range(nt):
-            gs[i, 0, r] = G[r, 0]
-            gs[i, 1, r] = G[r, 1]
-    return gs
-
-
-def _gram_add(g, lay, t, gs, n0, n1, out):
-    r"""Add the modes n0 <= n < n1 to the quadratic form ``out`` (S, S, n_t) of the unit
-    sources: :math:`\frac{wh}{kN}\sum_n \frac{L k_n^2}{2}(r^i r^j + r^i e^j + e^i r^j)`
-    (EnergyGram._modal), with the closed-form parts ``gs`` of :func:`_gram_sources` and the
-    layout ``lay`` of the unit pulses (:func:`_layout`)."""
-    L, l0, free_end, tau, ell, lp, history = g[0], g[1], g[2] > 0, g[3], g[4], g[5], g[7]
-    wfac = g[10]
-    P, nt = lay[3].shape[1], t.size
-    S = gs.shape[0]
-    s_out, wgt = _sources(S - 1)
-    R, E = np.empty((S, nt)), np.empty((S, nt))
-    a, ia, da = np.empty((S, nt)), np.empty((S, nt)), np.empty((S, nt))
-    z0 = np.empty(S)
-    for n in range(n0, n1):
-        k, p, q, A, B, lam, beta = _mode(n, L, l0, free_end, tau, ell, lp)
-        w = wfac * k * k * (L / 2)
-        for i in range(S):
-            z0[i] = _initial(lam, beta, p, s_out[i], history)
-        _coef(lam, beta, B, tau, A, p, q, s_out, z0, wgt[:, :P], lay, False, a, ia, da)
-        for i in range(S):
-            for r in range(nt):
-                E[i, r] = (tau / B) * (gs[i, 0, r] * p + gs[i, 1, r] * q)
-                R[i, r] = a[i, r] - E[i, r]
-        for i in range(S):
-            for j in range(S):
-                for r in range(nt):
-                    out[i, j, r] += w * (R[i, r] * (R[j, r] + E[j, r]) + E[i, r] * R[j, r])
-
-
 _PY = {
     "_h": _h,
     "_simplex": _simplex,
@@ -549,30 +495,28 @@ _PY = {
     "_observables": _observables,
     "_worst": _worst,
     "_bar_solve": _bar_solve,
-    "_sources": _sources,
-    "_gram_sources": _gram_sources,
-    "_gram_add": _gram_add,
 }
+
+
+def jit(namespace: dict, functions: dict) -> None:
+    """Bind each of ``functions`` in ``namespace`` (a module's globals) as compiled code
+    (numba, cached on disk), all of them before any is compiled, so that the callers call
+    machine code; the modules of the other kernels reach these helpers as attributes of
+    this module, after :func:`compiled`."""
+    import numba
+
+    for name, fn in functions.items():
+        namespace[name] = numba.njit(cache=True, error_model="numpy")(fn)
 
 
 @cache
 def compiled():
     """The compiled kernels (numba, cached on disk; compiled on first use): a namespace
-    with ``bar_solve``, ``gram_sources`` and ``gram_add``."""
+    with ``bar_solve`` and ``layout``."""
     import types
 
-    import numba
-
-    # every helper bound in this module's namespace as compiled code before any caller is
-    # compiled, so that the callers call machine code
-    for name, fn in _PY.items():
-        globals()[name] = numba.njit(cache=True, error_model="numpy")(fn)
-    return types.SimpleNamespace(
-        bar_solve=globals()["_bar_solve"],
-        layout=globals()["_layout"],
-        gram_sources=globals()["_gram_sources"],
-        gram_add=globals()["_gram_add"],
-    )
+    jit(globals(), _PY)
+    return types.SimpleNamespace(bar_solve=globals()["_bar_solve"], layout=globals()["_layout"])
 
 
 def parameters(bar, protocol) -> tuple[np.ndarray, np.ndarray]:
@@ -605,18 +549,3 @@ def bar_solve(bar, protocol, t, later, x, xp, velocity: bool, energy: bool, tol:
         shp = (np.zeros((2, x.size)), np.zeros((2, xp.size)), np.zeros((2, 2)))
     return compiled().bar_solve(g, pulses, t, later, x, xp, shp, velocity, energy, tol,
                                 max_modes, keep)  # fmt: skip
-
-
-def gram_layout(pulses: np.ndarray, t: np.ndarray) -> tuple:
-    """:func:`_layout`, compiled: the time layout that :func:`gram_add` takes."""
-    return compiled().layout(t, pulses)
-
-
-def gram_sources(g: np.ndarray, lay: tuple, pulses: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """:func:`_gram_sources`, compiled."""
-    return compiled().gram_sources(g, lay, pulses, t)
-
-
-def gram_add(g, lay, t, gs, n0: int, n1: int, out: np.ndarray) -> None:
-    """:func:`_gram_add`, compiled."""
-    compiled().gram_add(g, lay, t, gs, n0, n1, out)
