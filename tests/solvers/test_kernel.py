@@ -151,3 +151,57 @@ def test_energy_gram_from_the_kernel():
             new.refine()
             old.refine()
         assert _rel(new.g, old.g) <= 1e-12
+
+
+RHEOLOGY_CASES = [
+    (rheology, p) for rheology in ("elastic", "kelvin_voigt", "sls", "burgers")
+    for p in stiff_cases(rheology)
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("rheology", "problem"), RHEOLOGY_CASES, ids=[f"{r}-{p.name}" for r, p in RHEOLOGY_CASES]
+)
+def test_rheology_kernel_matches_numpy_path(rheology, problem):
+    """The other rheologies' kernel (solvers/kernel_rheology.py) on the verification matrix:
+    the same modes, displacements, stress profiles and strain energies to 1e-10. The
+    velocity series (terms falling like k^-2) cancels where the bar is stiff against its
+    drag (viscous, ell >> L: 5e-10 between the paths, as the Maxwell bar's 1.3e-9 from a
+    finer reference); where the NumPy path itself says its series has not converged
+    (estimated error > 1e-6 at max_modes), only that verdict is compared."""
+    b, req = problem.bar, problem.request
+    x = req.x_um if req.x_um.size else np.array([3.0, 10.0, b.L_um])
+    full = Request(t_s=req.t_s, x_um=x, profile_x_um=np.abs(x), velocity=True,
+                   strain_energy=b.has_springs)  # fmt: skip
+    new, old = _both(b, problem.protocol, full, strict=False, max_modes=1 << 14)
+    assert new.info["modes"] == old.info["modes"]
+    for name in ("displacement_um", "stress_Pa", "strain_energy_pJ"):
+        a, ref = getattr(new, name), getattr(old, name)
+        if ref is not None:
+            assert _rel(a, ref) <= 1e-10, name
+    if old.info["estimated_error"] > 1e-6:  # not converged at max_modes: no solution
+        assert new.info["estimated_error"] > 1e-6
+        return
+    stiff = problem.name.endswith(("ell>>L", "viscous"))
+    assert _rel(new.velocity_um_per_s, old.velocity_um_per_s) <= (3e-9 if stiff else 1e-10)
+
+
+@pytest.mark.parametrize("rheology", ["elastic", "kelvin_voigt", "sls", "burgers"])
+def test_rheology_field_from_the_kernel(rheology):
+    """RheologyField (the comparison's unit responses) from the kernel: the same modes,
+    displacements and strains as the NumPy path, from rest and after a history."""
+    from rhofit.solvers.rheology import RheologyField
+    from rhofit.verification.bar import as_rheology
+
+    for scene in ("glass", "substrate"):
+        b = as_rheology(bar(scene), rheology)
+        t = np.linspace(0.0, 2400.0, 25)
+        probe = np.linspace(0.05, 0.85, 8) * b.L_um
+        pts = np.array([-0.8, -0.11, 0.02, 0.1, 0.3, 0.97]) * b.L_um
+        for prot in (protocol(), StressProtocol(1.0, protocol().pulses, history_s=600.0)):
+            opts = [SolverOptions(tol=1e-8, kernel=k) for k in (True, False)]
+            fields = [RheologyField(b, prot, t, probe, o) for o in opts]
+            assert fields[0].modes == fields[1].modes
+            (u1, e1), (u0, e0) = (f.displacement_and_strain(pts) for f in fields)
+            assert _rel(u1, u0) <= 1e-10
+            assert _rel(e1, e0) <= 1e-10

@@ -52,7 +52,7 @@ import numpy as np
 from rhofit.models.bar import PJ_PER_PA_UM3
 from rhofit.solvers.elastic import ElasticShapes
 
-__all__ = ["bar_solve", "compiled", "jit", "parameters"]
+__all__ = ["bar_solve", "compiled", "jit", "parameters", "pulse_rows"]
 
 _SMALL = 0.1  # below this argument the direct formulas lose digits: use the stable ones
 
@@ -519,14 +519,19 @@ def compiled():
     return types.SimpleNamespace(bar_solve=globals()["_bar_solve"], layout=globals()["_layout"])
 
 
+def pulse_rows(protocol) -> np.ndarray:
+    """The kernel's ``pulses``: one row (t_on, t_off, sigma_act, tau_act, tau_rel,
+    sigma_rel) per pulse of ``protocol``, (P, 6)."""
+    rows = [
+        [p.t_on_s, p.t_off_s, p.sigma_act_Pa, p.tau_act_s, p.tau_rel_s, p.sigma_rel_Pa]
+        for p in protocol.pulses
+    ]
+    return np.array(rows, dtype=float).reshape(-1, 6)
+
+
 def parameters(bar, protocol) -> tuple[np.ndarray, np.ndarray]:
     """The kernel's ``g`` and ``pulses`` of a Maxwell ``bar`` and a ``protocol``."""
-    pulses = np.array(
-        [
-            [p.t_on_s, p.t_off_s, p.sigma_act_Pa, p.tau_act_s, p.tau_rel_s, p.sigma_rel_Pa]
-            for p in protocol.pulses
-        ]  # fmt: skip
-    ).reshape(-1, 6)
+    pulses = pulse_rows(protocol)
     springs = bar.has_springs
     g = np.array([
         bar.L_um, bar.l0_um, 1.0 if bar.end == "free" else 0.0, bar.tau_s, bar.ell_um,

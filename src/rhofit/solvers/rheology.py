@@ -46,6 +46,7 @@ from rhofit.models.protocol import StressProtocol
 from rhofit.models.rheology import compliance
 from rhofit.solvers.base import Request, Solution, SolverOptions
 from rhofit.solvers.exact import TruncationError, _with_start
+from rhofit.solvers.kernel_rheology import rheology_solve
 from rhofit.solvers.modal import Modes, Timeline, coefficients, sin_over_k
 from rhofit.solvers.transfer import mode_transfer, wavenumbers
 
@@ -301,17 +302,63 @@ def _converge(prob: _Problem, request: Request, options: SolverOptions, blocks=N
         if worst <= options.tol:
             return full, n, worst
         if 2 * n > options.max_modes:
-            if not options.strict:
-                return full, n, worst
-            msg = (
-                f"exact solver ({prob.bar.rheology}): {n} modes reach a relative accuracy of "
-                f"only {worst:.2e}, short of tol = {options.tol:.1e}; raise max_modes (now "
-                f"{options.max_modes}) or avoid output times very close to a step of the "
-                "stress"
-            )
-            raise TruncationError(msg)
+            _check_truncation(prob.bar, n, worst, options)
+            return full, n, worst
         added = _mode_sums(prob, request, n, 2 * n, blocks)
         n *= 2
+
+
+def _check_truncation(bar, n: int, worst: float, options: SolverOptions) -> None:
+    """Raise :class:`TruncationError` if ``n`` modes miss ``options.tol`` and it is strict."""
+    if worst <= options.tol or not options.strict:
+        return
+    msg = (
+        f"exact solver ({bar.rheology}): {n} modes reach a relative accuracy of "
+        f"only {worst:.2e}, short of tol = {options.tol:.1e}; raise max_modes (now "
+        f"{options.max_modes}) or avoid output times very close to a step of the "
+        "stress"
+    )
+    raise TruncationError(msg)
+
+
+def _exact_start(bar, protocol: StressProtocol, t: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The rows set exactly (glass at 0+ from rest) and whether a series spring makes the
+    stress and the velocity exact there too (:attr:`_Problem.exact_start`)."""
+    if bar.scene == "glass" and protocol.starts_at_rest:
+        return t == 0.0, compliance(bar).j1 > 0.0
+    return np.zeros(t.size, dtype=bool), False
+
+
+def _solve_compiled(bar, protocol, request: Request, t: np.ndarray, options: SolverOptions):
+    """The observables of :func:`_converge` from the compiled kernel
+    (:func:`rhofit.solvers.kernel_rheology.rheology_solve`: the same rule and exact rows)."""
+    at0, spring = _exact_start(bar, protocol, t)
+    other = ~at0 if spring else np.ones(t.size, dtype=bool)
+    x, xp = request.x_um, request.profile_x_um
+    u, v, stress, W, n, worst, _, _ = rheology_solve(
+        bar, protocol, t, ~at0, other, np.abs(x), np.abs(xp), request.velocity,
+        request.strain_energy, options.tol, options.max_modes,
+    )  # fmt: skip
+    _check_truncation(bar, n, worst, options)
+    full = {}
+    if xp.size:
+        if at0.any() and spring:
+            s = np.full(xp.shape, protocol.sigma_out_Pa)  # sigma_0(0) = 0: pulses rise from 0
+            if bar.end == "free":
+                s = np.where(np.abs(xp) >= bar.L_um, 0.0, s)
+            stress[at0] = s
+        full["stress"] = stress
+    if x.size:
+        sign = np.where(x < 0, -1.0, 1.0)[None, :]
+        u[at0] = 0.0  # glass at 0+: no instantaneous displacement without springs
+        full["u"] = sign * u
+        if request.velocity:
+            if spring:
+                v[at0] = 0.0  # glass at 0+: Sigma = sigma_m is flat away from l0 and L
+            full["v"] = sign * v
+    if request.strain_energy:
+        full["W"] = W
+    return full, n, worst
 
 
 def solve_rheology(
@@ -327,8 +374,10 @@ def solve_rheology(
     t, inv = np.unique(request.t_s, return_inverse=True)
     t, shift = _with_start(protocol, t)
     inv = inv + shift
-    prob = _Problem(bar, protocol, t)
-    full, n, worst = _converge(prob, request, options)
+    if options.kernel:
+        full, n, worst = _solve_compiled(bar, protocol, request, t, options)
+    else:
+        full, n, worst = _converge(_Problem(bar, protocol, t), request, options)
     info = {
         "modes": n,
         "estimated_error": worst,
@@ -380,21 +429,31 @@ class RheologyField:
         check_rheology_history(bar, protocol)
         self.bar, self.protocol = bar, protocol
         t_all, self._shift = _with_start(protocol, self.t)
-        self._prob = _Problem(bar, protocol, t_all)
-        blocks: list = []
-        _, self.modes, self.estimated_error = _converge(self._prob, request, options, blocks)
-        eps = np.hstack([b["eps"] for b in blocks])[:, : self.modes]
-        self._k = np.concatenate([b["k"] for b in blocks])[: self.modes]
-        p = np.concatenate([b["p"] for b in blocks])[: self.modes]
-        q = np.concatenate([b["q"] for b in blocks])[: self.modes]
+        at0, _ = _exact_start(bar, protocol, t_all)  # rows set to 0 exactly (glass at 0+)
+        if options.kernel:
+            _, _, _, _, n, worst, eps, cr = rheology_solve(
+                bar, protocol, t_all, ~at0, ~at0, np.abs(request.x_um), np.empty(0), False,
+                False, options.tol, options.max_modes, keep=True,
+            )  # fmt: skip
+            _check_truncation(bar, n, worst, options)
+            self.modes, self.estimated_error = n, worst
+            self._k, p, q = wavenumbers(bar.L_um, bar.l0_um, bar.end, 0, n)
+        else:
+            prob = _Problem(bar, protocol, t_all)
+            blocks: list = []
+            _, self.modes, self.estimated_error = _converge(prob, request, options, blocks)
+            eps = np.hstack([b["eps"] for b in blocks])[:, : self.modes]
+            self._k = np.concatenate([b["k"] for b in blocks])[: self.modes]
+            p = np.concatenate([b["p"] for b in blocks])[: self.modes]
+            q = np.concatenate([b["q"] for b in blocks])[: self.modes]
+            cr = prob.creep
         # u = eps sk + cr_out (p sk - x) + cr_in (q sk - min(x, l0)) (the creep's tails, seed
         # eq. 1.5 with the compliance) = P sk - cr_out x - cr_in min(x, l0), P formed once;
         # the strain likewise: P ck - cr_out - cr_in H(l0 - x)
         keep = slice(self._shift, None)
-        cr = self._prob.creep
         self._P = (eps + cr[:, :1] * p[None, :] + cr[:, 1:] * q[None, :])[keep]
         self._cr_out, self._cr_in = cr[keep, :1], cr[keep, 1:]
-        at0 = self._prob.exact_start[keep]  # rows set to 0 exactly (glass at 0+ from rest)
+        at0 = at0[keep]
         self._at0 = at0 if at0.any() else None
 
     def _check_x(self, x_um) -> np.ndarray:
