@@ -143,7 +143,7 @@ def _walk(obj, n=12, seed=1):
 
 def test_the_profiled_f_is_f_at_the_solved_stresses_and_no_other_stresses_do_better():
     obj = _obj(_record())
-    assert obj.profiles_amplitudes
+    assert obj.solves_inside
     assert [obj.coords.names[i] for i in obj.amp_pos] == [
         "sigma_out_sq_over_E_Pa", "sigma_act_sq_over_E_Pa_1", "sigma_act_sq_over_E_Pa_2"
     ]  # fmt: skip
@@ -227,9 +227,9 @@ def test_a_held_stress_stays_at_its_table_value():
 def test_without_a_known_modulus_the_stresses_stay_simplex_coordinates():
     coords = EnergyCoords(TABLE["strain_energy"], ("sigma_out_Pa", 3000.0), 2)
     obj = EnergyObjective(_record(), coords, history_s=21600.0)
-    assert not obj.profiles_amplitudes
+    assert not obj.solves_inside
     coords = EnergyCoords(TABLE["strain_energy"], ("E_Pa", 2300.0), 2, lp="banerjee_marchetti")
-    assert not EnergyObjective(_record(), coords, history_s=21600.0).profiles_amplitudes
+    assert not EnergyObjective(_record(), coords, history_s=21600.0).solves_inside
 
 
 def _assert_nothing_lower_in_every_coordinate(record, fit, options):
@@ -278,7 +278,7 @@ VARIANTS = {
 def test_the_profiled_f_is_the_full_f_in_every_variant(variant):
     rec_kw, table, opt_kw = VARIANTS[variant]
     obj = _obj(_record(**rec_kw), table, **opt_kw)
-    assert obj.profiles_amplitudes
+    assert obj.solves_inside
     for x in _walk(obj, 6):
         f, theta = obj.profiled(x)
         assert abs(obj.evaluate(theta).f - f) < 1e-6

@@ -557,13 +557,13 @@ def test_the_variable_projection_jacobian_gives_the_gradient(case, rho):
 def test_profiles_with_the_jacobian_are_those_by_differences(monkeypatch):
     """The kymograph profiles take the objective's Jacobian; their intervals are those of
     profiles that difference the whole residual, to well under 1 % of their widths."""
-    import rhofit.fit.cell as cell_mod
+    from rhofit.fit.kymograph import KymographObjective
 
     rec = _kymograph_cell(np.random.default_rng(7), noise=0.05, n_paths=5, n_points=9)
     opts = FitOptions(n_starts=1)
-    with_jac = cell_mod.fit_cell(rec, TABLE, opts).parameters.set_index("parameter")
-    monkeypatch.setattr(cell_mod, "_jacobian_allowed", lambda obj: False)
-    by_diff = cell_mod.fit_cell(rec, TABLE, opts).parameters.set_index("parameter")
+    with_jac = fit_cell(rec, TABLE, opts).parameters.set_index("parameter")
+    monkeypatch.setattr(KymographObjective, "has_jacobian", False)  # the declared capability
+    by_diff = fit_cell(rec, TABLE, opts).parameters.set_index("parameter")
     closed = (
         (by_diff.ci_low > 0) & np.isfinite(by_diff.ci_high) & (by_diff.ci_high > by_diff.ci_low)
     )

@@ -14,6 +14,8 @@ import math
 import time
 from collections.abc import Callable
 
+from rhofit.fit.objective import Objective
+
 __all__ = ["FitTimeLimit", "Budget", "Budgeted"]
 
 
@@ -69,48 +71,83 @@ class Budget:
             raise FitTimeLimit(self.exceeded)
 
 
-class Budgeted:
+class Budgeted(Objective):
     """An objective whose evaluations are counted against a :class:`Budget`.
 
-    Every other attribute is the wrapped objective's.
+    The interface (:class:`~rhofit.fit.objective.Objective`) forwarded member by member:
+    the wrapped objective's data, its values with their run times recorded (one evaluation
+    each; a Jacobian one per non-linear column), and the reduced objectives of
+    :meth:`without` counted against the same budget.
     """
 
-    def __init__(self, objective, budget: Budget) -> None:
+    def __init__(self, objective: Objective, budget: Budget) -> None:
         self._objective = objective
         self.budget = budget
 
-    def __getattr__(self, name: str):
-        return getattr(self._objective, name)
-
     @property
-    def unwrapped(self):
+    def unwrapped(self) -> Objective:
         return self._objective
 
-    def evaluate(self, *args, **kwargs):
+    # --- the wrapped objective's data ------------------------------------------------------
+    record = property(lambda self: self._objective.record)
+    coords = property(lambda self: self._objective.coords)
+    n = property(lambda self: self._objective.n)
+    n_nuisance = property(lambda self: self._objective.n_nuisance)
+    noise = property(lambda self: self._objective.noise)
+    nonlinear = property(lambda self: self._objective.nonlinear)
+    nl_pos = property(lambda self: self._objective.nl_pos)
+    linear = property(lambda self: self._objective.linear)
+    lin_pos = property(lambda self: self._objective.lin_pos)
+    outer_pos = property(lambda self: self._objective.outer_pos)
+    terms = property(lambda self: self._objective.terms)
+    state = property(lambda self: self._objective.state)
+    has_jacobian = property(lambda self: self._objective.has_jacobian)
+    solves_inside = property(lambda self: self._objective.solves_inside)
+    unseen = property(lambda self: self._objective.unseen)
+
+    # --- values, counted -------------------------------------------------------------------
+    def evaluate(self, theta_nl, fixed=None):
         t0 = time.perf_counter()
-        ev = self._objective.evaluate(*args, **kwargs)
+        ev = self._objective.evaluate(theta_nl, fixed)
         self.budget.record(time.perf_counter() - t0, ev.f)
         return ev
 
-    def jacobian(self, *args, **kwargs):
+    def jacobian(self, theta_nl, fixed=None):
         """The objective's Jacobian (:meth:`KymographObjective.jacobian`), counted as one
         evaluation per non-linear column (each a solve of the unit fields, without the inner
         problem)."""
         t0 = time.perf_counter()
-        J, _ = out = self._objective.jacobian(*args, **kwargs)
+        J, _ = out = self._objective.jacobian(theta_nl, fixed)
         self.budget.record(time.perf_counter() - t0, count=J.shape[1])
         return out
 
-    def profiled(self, *args, **kwargs):
+    def profiled(self, theta_outer):
         """The strain-energy objective with its stresses solved inside
         (:meth:`EnergyObjective.profiled`), counted as one evaluation."""
         t0 = time.perf_counter()
-        f, theta = out = self._objective.profiled(*args, **kwargs)
+        f, theta = out = self._objective.profiled(theta_outer)
         self.budget.record(time.perf_counter() - t0, f)
         return out
 
-    def evaluate_physical(self, *args, **kwargs):
+    def evaluate_physical(self, phys):
         t0 = time.perf_counter()
-        res = self._objective.evaluate_physical(*args, **kwargs)
+        res = self._objective.evaluate_physical(phys)
         self.budget.record(time.perf_counter() - t0)
         return res
+
+    # --- not counted -----------------------------------------------------------------------
+    def null_rss(self):
+        return self._objective.null_rss()
+
+    def without(self, name: str) -> Budgeted:
+        """The wrapped objective's reduced objective, on the same budget."""
+        return Budgeted(self._objective.without(name), self.budget)
+
+    def model(self, phys):
+        return self._objective.model(phys)
+
+    def curves(self, ev):
+        return self._objective.curves(ev)
+
+    def residual_table(self, ev):
+        return self._objective.residual_table(ev)

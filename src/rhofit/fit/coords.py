@@ -30,6 +30,7 @@ stresses and the time constants.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -116,7 +117,8 @@ def _spec_log(spec: ParameterSpec) -> tuple[float, float, float]:
 class LagCoordinate:
     """The optional light-to-stress lag ``lag_s`` (a delay of the protocol behind the light):
     a log10 coordinate where the table fits it, else its nominal value (0 if the table has no
-    row). ``lag_off``: the fit without a lag (its likelihood-ratio test) sets it to 0."""
+    row). :meth:`without_lag`: the same coordinates for the model without a lag (its
+    likelihood-ratio test), where the lag is 0 whatever its coordinate says."""
 
     def _set_up_lag(self, specs: dict[str, ParameterSpec], coords: list[Coordinate]) -> None:
         spec = specs.get("lag_s")
@@ -126,6 +128,12 @@ class LagCoordinate:
         self.lag_off = False
         if self.lag_fitted:
             coords.append(Coordinate("lag_s", "s", *_spec_log(spec)))
+
+    def without_lag(self):
+        """A copy of these coordinates in which the lag is 0 (``lag_off``)."""
+        reduced = copy.copy(self)
+        reduced.lag_off = True
+        return reduced
 
     def lag_value(self, v: dict[str, float]) -> float:
         """The lag of the coordinates' values ``v`` (linear units): fitted, nominal or 0."""

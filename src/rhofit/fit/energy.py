@@ -27,9 +27,10 @@ import pandas as pd
 from rhofit.fit.coords import EnergyCoords, energy_name
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.fit.noise import AR1
+from rhofit.fit.objective import EvaluationState, Objective, Term, lag_term
 from rhofit.fit.record import CellRecord
 from rhofit.models.bar import BanerjeeMarchetti, MaxwellBar
-from rhofit.models.parameters import build_model
+from rhofit.models.parameters import TERM_NAMES, build_model
 from rhofit.models.protocol import StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
 from rhofit.solvers.exact import EnergyGram
@@ -38,10 +39,18 @@ __all__ = ["EnergyObjective", "OBSERVABLES"]
 
 #: what a strain-energy trace measures: the whole coupling spring, or the substrate's share
 OBSERVABLES = ("coupling", "substrate")
+#: the optional linear baseline drift b t (pJ/h), a nuisance solved inside
+DRIFT = "drift_pJ_per_h"
 
 
-class EnergyObjective:
-    """A strain-energy trace of one cell against the substrate scene."""
+def _drop_drift(objective: EnergyObjective) -> None:
+    objective.drift, objective.n_nuisance = False, 0
+
+
+class EnergyObjective(Objective):
+    """A strain-energy trace of one cell against the substrate scene (an
+    :class:`~rhofit.fit.objective.Objective`; its stresses solved inside by :meth:`profiled`
+    where :attr:`solves_inside`)."""
 
     def __init__(
         self,
@@ -60,9 +69,8 @@ class EnergyObjective:
         self.observable = observable
         self.share = BanerjeeMarchetti().substrate_share() if observable == "substrate" else 1.0
         # optional nuisance: a linear baseline drift b t (pJ/h), solved inside (linear)
-        spec = coords.specs.get("drift_pJ_per_h")
+        spec = coords.specs.get(DRIFT)
         self.drift = bool(spec is not None and spec.estimate)
-        self.fixed_drift: float | None = None  # held at this value instead (its profile)
         self.t = trace["t_s"].to_numpy()
         self.w = trace["strain_energy_pJ"].to_numpy()
         self._hours = self.t / 3600.0
@@ -76,16 +84,23 @@ class EnergyObjective:
         self.linear: list[str] = []
         self.nl_pos = list(range(len(coords.names)))
         self.lin_pos: list[int] = []
-        self.nevals = 0
+        self.state = EvaluationState()
+        # the optional terms, in the order they are tested: the drift (its profile walks in
+        # units of the trace's spread per hour), then the lag
+        unit = max(float(np.std(self.w)), 1e-12)
+        drift = Term(DRIFT, TERM_NAMES[DRIFT], _drop_drift, self._hours, unit)
+        self.terms = ({DRIFT: drift} if self.drift else {}) | lag_term(coords)
         # the stresses' coordinates q = sigma^2/E, solved inside by the multistart
         # (:meth:`profiled`): with l_p fixed and E not set by sigma_out, E is known from the
         # other coordinates and W is a quadratic form in the stresses
         self.amp_ids = [sid for sid in coords.stress_ids if energy_name(sid) in coords.names]
         self.amp_pos = [coords.names.index(energy_name(sid)) for sid in self.amp_ids]
         self.outer_pos = [i for i in range(len(coords.names)) if i not in self.amp_pos]
-        self.profiles_amplitudes = bool(
+        self.solves_inside = bool(
             self.amp_pos and coords.lp_mode == "fixed" and coords.scale_id != "sigma_out_Pa"
         )
+        if not self.solves_inside:
+            self.outer_pos = self.nl_pos
         # the Gram matrix's times: the record's, sorted, and t = 0 after a history, as
         # solve_exact takes them (its truncation rule sees that row too)
         self._times, self._order = np.unique(self.t, return_inverse=True)
@@ -98,12 +113,22 @@ class EnergyObjective:
             np.array([c.lower for c in amp]),
             np.array([c.upper for c in amp]),
         )
-        self._amp_warm = np.array([c.nominal for c in amp])
+        self._amp_warm = np.array([c.nominal for c in amp])  # the previous inner solution
         # the Gram matrix's sources: sigma_out, then the protocol's pulses, which
         # StressProtocol sorts by their start; and where the solved stresses are among them
         order = sorted(range(len(record.pulses)), key=lambda i: record.pulses[i][0])
         self._source_ids = ["sigma_out_Pa"] + [f"sigma_act_Pa_{i + 1}" for i in order]
         self._free = np.array([self._source_ids.index(sid) for sid in self.amp_ids], dtype=int)
+
+    @property
+    def _amp_warm(self) -> np.ndarray:
+        """The stresses' coordinates of the previous :meth:`profiled` (the fit's
+        :class:`~rhofit.fit.objective.EvaluationState`)."""
+        return self.state.warm
+
+    @_amp_warm.setter
+    def _amp_warm(self, value: np.ndarray) -> None:
+        self.state.warm = value
 
     def model(self, phys: dict[str, float]) -> tuple[MaxwellBar, StressProtocol]:
         r = self.record
@@ -117,14 +142,21 @@ class EnergyObjective:
         sol = simulate(bar, prot, request, "exact", self._solver_options)
         return self.share * sol.strain_energy_pJ
 
-    def evaluate(self, theta: np.ndarray, fixed: dict | None = None) -> Evaluation:
+    def evaluate(self, theta: np.ndarray, fixed: dict[str, float] | None = None) -> Evaluation:
+        """f at every coordinate; the drift, if fitted, solved inside or held at
+        ``fixed[DRIFT]``."""
+        held = dict(fixed or {})
+        b = held.pop(DRIFT, None) if self.drift else None
+        if held:
+            msg = f"cell {self.record.cell_id}: nothing to hold of {', '.join(held)}"
+            raise ValueError(msg)
         self.nevals += 1
         theta = np.asarray(theta, dtype=float)
         phys = self.coords.to_physical(theta)
         raw = self.w - self.predict(phys)
         extra = {}
         if self.drift:
-            raw, extra = self._remove_drift(raw)
+            raw, extra = self._remove_drift(raw, b)
         res = self.noise.whiten(raw)
         rss = float(res @ res)
         check_finite(rss, self.record.cell_id, phys)
@@ -149,7 +181,7 @@ class EnergyObjective:
         problem (quartic in c), solved by projected Gauss–Newton from the previous solution
         (:meth:`_solve_amplitudes`). The truncation rule of the exact solver is applied to W
         at the solved amplitudes; N modes are doubled and the amplitudes solved again when it
-        fails. Only for :attr:`profiles_amplitudes`; the multistart walks ``theta_outer``.
+        fails. Only for :attr:`solves_inside`; the multistart walks ``theta_outer``.
         """
         self.nevals += 1
         theta = np.empty(len(self.coords.names))
@@ -187,9 +219,8 @@ class EnergyObjective:
         """
         k = free.size
         h = self._hours
-        fit_drift = self.drift and self.fixed_drift is None
-        b_fixed = self.fixed_drift if self.drift and self.fixed_drift is not None else 0.0
-        base = self.w - b_fixed * h
+        fit_drift = self.drift
+        base = self.w
         hw = self.noise.whiten(h) if fit_drift else None
 
         S = G.shape[0]
@@ -249,8 +280,9 @@ class EnergyObjective:
                 break
         return c, rss
 
-    def _remove_drift(self, raw: np.ndarray) -> tuple[np.ndarray, dict]:
-        r"""The residuals less the best drift :math:`b\,t` (generalised least squares in b).
+    def _remove_drift(self, raw: np.ndarray, held: float | None = None) -> tuple[np.ndarray, dict]:
+        r"""The residuals less the best drift :math:`b\,t` (generalised least squares in b;
+        ``held``: b given instead).
 
         :math:`b = (A h)\cdot(A r) / \lVert A h\rVert^2` with h the time in hours and A the
         error model's whitening; its standard error, conditional on the other parameters, is
@@ -258,12 +290,12 @@ class EnergyObjective:
         """
         aw, rw = self.noise.whiten(self._hours), self.noise.whiten(raw)
         norm2 = float(aw @ aw)
-        b = float(aw @ rw) / norm2 if self.fixed_drift is None else self.fixed_drift
+        b = float(aw @ rw) / norm2 if held is None else held
         rest = raw - b * self._hours
         rw = rw - b * aw
         dof = max(self.n - len(self.coords.names) - 1, 1)
         se = math.sqrt(float(rw @ rw) / dof / norm2)
-        return rest, {"drift_pJ_per_h": b, "drift_se": se}
+        return rest, {DRIFT: b, f"{DRIFT}_se": se}
 
     def residual_table(self, ev: Evaluation) -> pd.DataFrame:
         """Per sample: the measured and the fitted energy, the residual and its whitened value."""
@@ -296,5 +328,5 @@ class EnergyObjective:
     def curves(self, ev: Evaluation, dt: float = 5.0) -> pd.DataFrame:
         phys = self.coords.to_physical(ev.theta)
         t = np.arange(dt, self.t.max() + dt / 2, dt)
-        w = self.predict(phys, t) + ev.extra.get("drift_pJ_per_h", 0.0) * t / 3600.0
+        w = self.predict(phys, t) + ev.extra.get(DRIFT, 0.0) * t / 3600.0
         return pd.DataFrame({"t_s": t, "strain_energy_pJ": w})

@@ -36,6 +36,7 @@ import pandas as pd
 from rhofit.fit.coords import STRESSES, KymographCoords, friction_name
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.fit.noise import AR1
+from rhofit.fit.objective import EvaluationState, Objective, lag_term
 from rhofit.fit.record import CellRecord
 from rhofit.models.bar import MaxwellBar
 from rhofit.models.parameters import build_model
@@ -48,8 +49,12 @@ __all__ = ["KymographObjective", "LINEAR"]
 LINEAR = tuple(friction_name(s) for s in STRESSES)
 
 
-class KymographObjective:
-    """Marked paths of one kymograph cell against the glass scene."""
+class KymographObjective(Objective):
+    """Marked paths of one kymograph cell against the glass scene (an
+    :class:`~rhofit.fit.objective.Objective` with the exact Jacobian of its variable
+    projection, :meth:`jacobian`)."""
+
+    has_jacobian = True
 
     def __init__(
         self,
@@ -80,10 +85,11 @@ class KymographObjective:
         self.nonlinear = [n for n in names if n not in LINEAR]
         self.lin_pos = [names.index(n) for n in self.linear]
         self.nl_pos = [names.index(n) for n in self.nonlinear]
-        lo = np.array([c.lower for c in coords.coords])
-        hi = np.array([c.upper for c in coords.coords])
+        self.outer_pos = self.nl_pos  # the multistart walks what evaluate takes
+        self.terms = lag_term(coords)
+        self.state = EvaluationState()
+        lo, hi, _ = self.bounds()
         self.lin_lo, self.lin_hi = 10.0 ** lo[self.lin_pos], 10.0 ** hi[self.lin_pos]
-        self.nevals = 0
         #: stresses fixed at 0 (sigma_rel by default): they add nothing, their fields are skipped
         self.zero = {
             friction_name(s)
@@ -92,7 +98,23 @@ class KymographObjective:
         }
         # warm start of the inner Gauss-Newton: the X and s of the previous evaluation (the
         # sequence of evaluations of a fit is deterministic, and so are its results)
-        self._warm: dict[str, np.ndarray] = {}
+        self._warm = {}
+        # the inner optimum of the last evaluation, for the Jacobian (:meth:`jacobian`)
+        self._inner: tuple | None = None
+
+    @property
+    def _warm(self) -> dict:
+        """The X and s of the previous evaluation (the fit's :class:`EvaluationState`)."""
+        return self.state.warm
+
+    @_warm.setter
+    def _warm(self, value: dict) -> None:
+        self.state.warm = value
+
+    def _copy(self) -> KymographObjective:
+        reduced = super()._copy()
+        reduced._inner = None  # the last evaluation's, of the other model
+        return reduced
 
     # --- the model of unit stresses --------------------------------------------------------
     def _nonlinear_values(self, theta_nl: np.ndarray) -> dict[str, float]:
@@ -382,7 +404,7 @@ class KymographObjective:
         """
         asked, held = fixed or {}, self._held(fixed)
         theta_nl = np.asarray(theta_nl, dtype=float)
-        if getattr(self, "_inner", (None,))[0] != self._key(theta_nl, held):
+        if self._inner is None or self._inner[0] != self._key(theta_nl, held):
             self.evaluate(theta_nl, fixed)
         _, X, solved, held, U0, model0, Jin = self._inner
         free = list(solved)

@@ -38,6 +38,7 @@ __all__ = [
     "PULSE_IDS",
     "NUISANCE_IDS",
     "OPTIONAL_IDS",
+    "TERM_NAMES",
     "quantity",
     "base_id",
     "pulse_number",
@@ -164,6 +165,10 @@ PARAMETER_IDS = {
 PULSE_IDS = ("sigma_act_Pa", "tau_act_s", "tau_rel_s", "sigma_rel_Pa")
 #: optional parameters (both scenes): a table without them fits without them (a lag of 0)
 OPTIONAL_IDS = ("lag_s",)
+#: the optional terms a fit tests against the fit without them (rhofit.fit.nuisance), by id:
+#: their short name in the status notes and the pooled columns (``<name>_p``,
+#: ``<name>_delta_aicc`` of results/fits.parquet)
+TERM_NAMES = {"drift_pJ_per_h": "drift", "lag_s": "lag"}
 #: optional nuisance terms per scene (a linear baseline drift of the strain energy, pJ/h)
 NUISANCE_IDS = {
     s: tuple(q.id for q in QUANTITIES.values() if q.kind == "nuisance" and s in q.scenes)

@@ -24,7 +24,7 @@ from pathlib import Path
 import pandas as pd
 
 from rhofit.io.tables import read_metadata
-from rhofit.models.parameters import rescaled
+from rhofit.models.parameters import TERM_NAMES, rescaled
 
 __all__ = [
     "pool_parameters",
@@ -100,8 +100,8 @@ def in_condition_order(df: pd.DataFrame, conditions: Iterable[str], *then: str) 
     return df.assign(_o=keys).sort_values(["_o", *then], kind="stable").drop(columns="_o")
 
 
-#: the nuisance terms' tests in the pooled table: (metadata key, column prefix)
-_NUISANCE_TESTS = (("drift_pJ_per_h", "drift"), ("lag_s", "lag"))
+#: the optional terms' tests in the pooled table: (metadata key, column prefix)
+_NUISANCE_TESTS = tuple(TERM_NAMES.items())
 
 
 def _nuisance_columns(tests: dict) -> dict:
