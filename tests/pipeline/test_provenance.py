@@ -48,4 +48,6 @@ def test_every_code_part_names_a_file_or_folder_of_the_package():
 def test_the_fit_part_holds_every_module_of_the_fit_but_the_comparison():
     fit = {p.name for p in (PACKAGE / "fit").glob("*.py")}
     listed = {Path(p).name for p in CODE_PARTS["fit"] if p.startswith("fit/")}
-    assert fit - listed == {"compare.py"}
+    assert fit - listed == {"compare.py", "rheologies.py", "model_tables.py"}
+    compare = {Path(p).name for p in CODE_PARTS["compare"] if p.startswith("fit/")}
+    assert compare == fit  # the comparison runs every module of the fit

@@ -44,8 +44,8 @@ _BAR = (
     "solvers/rheology.py",
     "solvers/transfer.py",
 )
-#: the fit of one cell (the rheology comparison, fit/compare.py, is its own part: changing
-#: it reruns the comparisons, not the fits)
+#: the fit of one cell (the rheology comparison, _COMPARE, is its own part: changing it
+#: reruns the comparisons, not the fits)
 _FIT = tuple(
     f"fit/{m}.py"
     for m in (
@@ -54,20 +54,25 @@ _FIT = tuple(
         "cell",
         "coords",
         "energy",
+        "estimate",
         "evaluation",
+        "intervals",
         "kymograph",
         "noise",
+        "nuisance",
+        "objective",
         "optimize",
         "profiles",
         "record",
     )
 )
+_COMPARE = ("fit/compare.py", "fit/rheologies.py", "fit/model_tables.py")
 _TWOD = ("models/halfcell.py", "solvers/twod.py")
 _NETWORK = ("models/network", "solvers/network.py")
 CODE_PARTS = {
     "inputs": _BASE,
     "fit": (*_BASE, *_BAR, *_FIT),
-    "compare": (*_BASE, *_BAR, *_FIT, "fit/compare.py"),
+    "compare": (*_BASE, *_BAR, *_FIT, *_COMPARE),
     "pool": (*_BASE, "fit/optimize.py", "studies/pool.py", "studies/report_text.py"),
     "comparison": (*_BASE, "fit/optimize.py", "studies/compare.py", "studies/pool.py", "plots"),
     "figures": (*_BASE, *_BAR, *_FIT, "plots", "studies/flow.py", "studies/stiffening.py",
