@@ -46,17 +46,17 @@ def test_no_loose_modules_but_the_cli_and_the_package_face():
     assert loose == {"__init__.py", "cli.py"}
 
 
-#: the largest module of rhofit.fit (lines); docs/architecture.md
-MAX_FIT_MODULE_LINES = 600
+#: the largest module of rhofit (lines); docs/architecture.md
+MAX_MODULE_LINES = 600
 
 
-def test_the_fit_modules_are_small():
+def test_the_modules_are_small():
     big = {
-        p.name: n
-        for p in sorted((PACKAGE / "fit").glob("*.py"))
-        if (n := len(p.read_text().splitlines())) > MAX_FIT_MODULE_LINES
+        str(p.relative_to(PACKAGE)): n
+        for p in sorted(PACKAGE.rglob("*.py"))
+        if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES
     }
-    assert not big, f"modules of rhofit.fit over {MAX_FIT_MODULE_LINES} lines: {big}"
+    assert not big, f"modules of rhofit over {MAX_MODULE_LINES} lines: {big}"
 
 
 def test_the_fit_never_asks_an_objective_what_it_is():

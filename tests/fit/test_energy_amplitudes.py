@@ -16,7 +16,7 @@ from rhofit.fit.optimize import FitOptions, nelder_mead
 from rhofit.fit.record import CellRecord
 from rhofit.io.parameter_table import ParameterSpec, read_parameter_table
 from rhofit.solvers import Request, SolverOptions, simulate
-from rhofit.solvers.exact import EnergyGram
+from rhofit.solvers.gram import EnergyGram
 from rhofit.solvers.modal import Modes
 from rhofit.studies.synth import ar1_errors
 

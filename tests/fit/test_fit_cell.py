@@ -404,7 +404,7 @@ def test_after_an_infinite_history_the_background_field_is_the_closed_form_stead
     flow (no modes), and the objective is the one the modal series gives."""
     import rhofit.fit.kymograph as kym
     from rhofit.fit.cell import _objective
-    from rhofit.solvers.exact import ModalField, SteadyFlowField
+    from rhofit.solvers.fields import ModalField, SteadyFlowField
 
     cell = _kymograph_cell(np.random.default_rng(5), n_paths=4, n_points=8)
     opts = FitOptions(history_s={"kymograph": np.inf, "strain_energy": 100.0}, solver_tol=1e-10)

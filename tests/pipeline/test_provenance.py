@@ -51,3 +51,31 @@ def test_the_fit_part_holds_every_module_of_the_fit_but_the_comparison():
     assert fit - listed == {"compare.py", "rheologies.py", "model_tables.py"}
     compare = {Path(p).name for p in CODE_PARTS["compare"] if p.startswith("fit/")}
     assert compare == fit  # the comparison runs every module of the fit
+
+
+def test_the_bar_solvers_part_holds_every_solver_module_they_import():
+    """The exact solvers call the compiled kernels: a change to any module that the exact
+    solvers, their fields or the Gram matrix import (transitively, within the package's
+    solvers) reruns the jobs that solve."""
+    import ast
+
+    seen, todo = set(), ["exact", "rheology", "fields", "gram"]
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        tree = ast.parse((PACKAGE / "solvers" / f"{name}.py").read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                if node.module.startswith("rhofit.solvers."):
+                    todo.append(node.module.split(".")[2])
+                elif node.module == "rhofit.solvers":
+                    todo += [
+                        a.name
+                        for a in node.names
+                        if (PACKAGE / "solvers" / f"{a.name}.py").exists()
+                    ]
+    listed = {Path(p).stem for p in CODE_PARTS["fit"] if p.startswith("solvers/")}
+    assert {"kernel", "kernel_gram", "kernel_rheology"} <= seen
+    assert seen <= listed, seen - listed

@@ -112,7 +112,7 @@ def test_modal_field_counts_displacements_from_the_record_start(scene, end, hist
     """ModalField (the kymograph fit's field) against simulate: on glass and on springs (its
     closed-form elastic part), both ends, from rest or after a history (the t = 0 row added
     as the reference when the record starts later), and its strain against a difference."""
-    from rhofit.solvers.exact import ModalField
+    from rhofit.solvers.fields import ModalField
 
     b = dataclasses.replace(bar(scene), end=end)
     prot = dataclasses.replace(protocol(), history_s=history)
@@ -141,7 +141,7 @@ def _unit_glass_bar(ell: float, tau: float = 300.0, L: float = 25.0):
 def test_steady_flow_field_is_the_modal_field_summed_in_closed_form(ell):
     """SteadyFlowField (closed form) against ModalField's series to 1e-10, at signed points,
     the ends and the centre; its strain against a central difference of its displacement."""
-    from rhofit.solvers.exact import ModalField, SteadyFlowField
+    from rhofit.solvers.fields import ModalField, SteadyFlowField
 
     b = _unit_glass_bar(ell)
     prot = StressProtocol(1.0, history_s=np.inf)
@@ -165,7 +165,7 @@ def test_steady_flow_field_is_the_modal_field_summed_in_closed_form(ell):
 
 def test_steady_flow_field_stays_finite_far_beyond_cosh_overflow():
     """L/ell = 2500: cosh(L/ell) overflows, sinh(x/ell)/cosh(L/ell) is exp((|x| - L)/ell)."""
-    from rhofit.solvers.exact import SteadyFlowField
+    from rhofit.solvers.fields import SteadyFlowField
 
     ell = 0.01
     field = SteadyFlowField(_unit_glass_bar(ell), StressProtocol(1.0, history_s=np.inf),
@@ -186,7 +186,7 @@ def test_steady_flow_field_stays_finite_far_beyond_cosh_overflow():
     ],
 )
 def test_steady_flow_field_refuses_what_is_no_steady_flow(change):
-    from rhofit.solvers.exact import SteadyFlowField
+    from rhofit.solvers.fields import SteadyFlowField
 
     prot = dataclasses.replace(StressProtocol(1.0, history_s=np.inf), **change)
     b = _unit_glass_bar(5.0)

@@ -8,7 +8,8 @@ import pytest
 from params import bar, protocol
 from rhofit import Pulse, StressProtocol
 from rhofit.solvers import Request, SolverOptions, TruncationError, simulate
-from rhofit.solvers.exact import EnergyGram, ModalField
+from rhofit.solvers.fields import ModalField
+from rhofit.solvers.gram import EnergyGram
 from rhofit.solvers.transfer import wavenumbers
 from rhofit.verification.bar import stiff_cases, strain_energy_problem
 

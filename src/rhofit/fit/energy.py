@@ -33,7 +33,7 @@ from rhofit.models.bar import BanerjeeMarchetti, MaxwellBar
 from rhofit.models.parameters import TERM_NAMES, build_model
 from rhofit.models.protocol import StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
-from rhofit.solvers.exact import EnergyGram
+from rhofit.solvers.gram import EnergyGram
 
 __all__ = ["EnergyObjective", "OBSERVABLES"]
 
@@ -168,7 +168,7 @@ class EnergyObjective(Objective):
 
         Variable projection of the amplitudes: with :math:`c` the stresses (σ_out, then each
         pulse's σ_act) and :math:`G(t)` the energy's Gram matrix of their unit responses
-        (:class:`rhofit.solvers.exact.EnergyGram`), the model is
+        (:class:`rhofit.solvers.gram.EnergyGram`), the model is
         :math:`W(t) = c^\top G(t)\, c` (times :attr:`share`), and
 
         .. math::

@@ -14,7 +14,7 @@ On glass u is linear in the stresses divided by the friction,
 :math:`s_j = \sigma_j/\gamma` (µm²/s), :math:`u = \sum_j s_j U_j(X, t; \tau, \ell,
 \tau_{act}, \tau_{rel})`, where :math:`U_j` is the response to a unit :math:`s_j` (after
 an infinite history, that of :math:`s_{out}` is the steady flow in closed form,
-:class:`~rhofit.solvers.exact.SteadyFlowField`). The
+:class:`~rhofit.solvers.fields.SteadyFlowField`). The
 objective takes the non-linear coordinates (log10 of τ, ℓ, τ_act, τ_rel: Nelder–Mead's
 dimensions) and solves, for them, the reference positions :math:`X_p` and the
 :math:`s_j` by Gauss–Newton on the joint least-squares problem (variable projection;
@@ -42,7 +42,7 @@ from rhofit.models.bar import MaxwellBar
 from rhofit.models.parameters import build_model
 from rhofit.models.protocol import Pulse, StressProtocol, delayed
 from rhofit.solvers import Request, SolverOptions, simulate
-from rhofit.solvers.exact import ModalField, SteadyFlowField
+from rhofit.solvers.fields import ModalField, SteadyFlowField
 
 __all__ = ["KymographObjective", "LINEAR"]
 

@@ -180,7 +180,7 @@ def pulse_curves(t, t_on, t_off, sa, ta, tr, sr, s_off, left: bool) -> tuple:
     """Stress, its integral and its rate of pulses given by their parameters (arrays that
     broadcast against ``t[None]``; ``s_off`` is :attr:`Pulse.sigma_off_Pa`): the
     expressions of :class:`Pulse` (:func:`_pulse_samples`; the unit pulses of
-    :class:`~rhofit.solvers.exact.EnergyGram`, whose parameters are arrays)."""
+    :class:`~rhofit.solvers.gram.EnergyGram`, whose parameters are arrays)."""
     t = t[None, ...]
     drop = s_off - sr
     a = np.clip(t - t_on, 0.0, t_off - t_on)

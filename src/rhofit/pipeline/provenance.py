@@ -34,7 +34,13 @@ _BAR = (
     "solvers/__init__.py",
     "solvers/base.py",
     "solvers/exact.py",
+    "solvers/fields.py",
+    "solvers/gram.py",
     "solvers/modal.py",
+    # the compiled kernels the exact solvers call (SolverOptions.kernel)
+    "solvers/kernel.py",
+    "solvers/kernel_gram.py",
+    "solvers/kernel_rheology.py",
     "solvers/elastic.py",
     "solvers/fe.py",
     "solvers/seed.py",

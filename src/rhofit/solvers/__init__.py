@@ -73,7 +73,7 @@ def simulate(
 def modal_field(bar, protocol: StressProtocol, t_s, probe_x_um, options=None):
     """The exact solution at fixed times as a field of material points, any rheology.
 
-    :class:`~rhofit.solvers.exact.ModalField` for the Maxwell bar,
+    :class:`~rhofit.solvers.fields.ModalField` for the Maxwell bar,
     :class:`~rhofit.solvers.rheology.RheologyField` otherwise (the same interface), or
     :class:`~rhofit.solvers.rheology.AtRestField` (0 exactly) for a solid under a constant
     stress borne for ever (:func:`~rhofit.solvers.rheology.at_rest`). The
@@ -81,7 +81,7 @@ def modal_field(bar, protocol: StressProtocol, t_s, probe_x_um, options=None):
     unit response to sigma_out, one with unit pulses that to sigma_act (as the kymograph fit
     builds them), for every rheology.
     """
-    from rhofit.solvers.exact import ModalField
+    from rhofit.solvers.fields import ModalField
 
     if getattr(bar, "rheology", "maxwell") == "maxwell":
         return ModalField(bar, protocol, t_s, probe_x_um, options)

@@ -32,7 +32,7 @@ and the series hold the remainder. Observables and the truncation rule are those
 :func:`rhofit.solvers.exact.solve_exact`: the series with N modes against its first N/2,
 N doubled from 64 (16 with springs) until they agree to ``tol`` relative to each
 observable's largest magnitude (only the new modes are added). :mod:`rhofit.solvers.kernel_gram`
-forms the strain energy's quadratic form of :class:`rhofit.solvers.exact.EnergyGram`
+forms the strain energy's quadratic form of :class:`rhofit.solvers.gram.EnergyGram`
 likewise, :mod:`rhofit.solvers.kernel_rheology` the other rheologies' fields.
 
 numba compiles the functions on their first call and caches the machine code in
@@ -512,11 +512,13 @@ def jit(namespace: dict, functions: dict) -> None:
 @cache
 def compiled():
     """The compiled kernels (numba, cached on disk; compiled on first use): a namespace
-    with ``bar_solve`` and ``layout``."""
+    with ``bar_solve``. Only entry points are called from Python: a helper compiled as a
+    callee and loaded from the disk cache cannot box arrays back to Python (numba's
+    'NRT_adapt_ndarray_to_python: descr is NULL')."""
     import types
 
     jit(globals(), _PY)
-    return types.SimpleNamespace(bar_solve=globals()["_bar_solve"], layout=globals()["_layout"])
+    return types.SimpleNamespace(bar_solve=globals()["_bar_solve"])
 
 
 def pulse_rows(protocol) -> np.ndarray:

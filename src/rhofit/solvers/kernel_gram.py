@@ -1,6 +1,6 @@
 r"""Compiled quadratic form of the strain energy in the protocol's stresses (numba).
 
-:class:`rhofit.solvers.exact.EnergyGram` from the kernel of :mod:`rhofit.solvers.kernel`:
+:class:`rhofit.solvers.gram.EnergyGram` from the kernel of :mod:`rhofit.solvers.kernel`:
 with :math:`a^i_n = r^i_n + e^i_n` the coefficients of unit source i (:math:`\sigma_{out}
 = 1` after the history, then each pulse with :math:`\sigma_{act} = 1` alone) and their
 closed-form part,
@@ -23,7 +23,7 @@ import numpy as np
 
 from rhofit.solvers import kernel as _k
 
-__all__ = ["gram_layout", "gram_sources", "gram_add"]
+__all__ = ["gram_sources", "gram_add"]
 
 
 def _sources(P):
@@ -38,9 +38,10 @@ def _sources(P):
     return s_out, wgt
 
 
-def _gram_sources(g, lay, pulses, t):
+def _gram_sources(g, pulses, t):
     """The closed-form part g (S, 2, n_t) of each unit source (EnergyGram.g)."""
     P, nt = pulses.shape[0], t.size
+    lay = _k._layout(t, pulses)
     s_out, wgt = _sources(P)
     gs = np.zeros((P + 1, 2, nt))
     for i in range(P + 1):
@@ -52,13 +53,14 @@ def _gram_sources(g, lay, pulses, t):
     return gs
 
 
-def _gram_add(g, lay, t, gs, n0, n1, out):
+def _gram_add(g, pulses, t, gs, n0, n1, out):
     r"""Add the modes n0 <= n < n1 to the quadratic form ``out`` (S, S, n_t) of the unit
     sources: :math:`\frac{wh}{kN}\sum_n \frac{L k_n^2}{2}(r^i r^j + r^i e^j + e^i r^j)`
-    (EnergyGram._modal), with the closed-form parts ``gs`` of :func:`_gram_sources` and the
-    layout ``lay`` of the unit pulses (:func:`_layout`)."""
+    (EnergyGram._modal), with the closed-form parts ``gs`` of :func:`_gram_sources`."""
     L, l0, free_end, tau, ell, lp, history = g[0], g[1], g[2] > 0, g[3], g[4], g[5], g[7]
     wfac = g[10]
+    lay = _k._layout(t, pulses)  # formed here: a layout handed back to Python and in again
+    # would cross numba's boxing, which its disk cache does not restore for a callee
     P, nt = lay[3].shape[1], t.size
     S = gs.shape[0]
     s_out, wgt = _sources(S - 1)
@@ -91,16 +93,11 @@ def _compiled():
     return globals()["_gram_sources"], globals()["_gram_add"]
 
 
-def gram_layout(pulses: np.ndarray, t: np.ndarray) -> tuple:
-    """The time layout that :func:`gram_add` takes (:func:`rhofit.solvers.kernel._layout`)."""
-    return _k.compiled().layout(t, pulses)
-
-
-def gram_sources(g: np.ndarray, lay: tuple, pulses: np.ndarray, t: np.ndarray) -> np.ndarray:
+def gram_sources(g: np.ndarray, pulses: np.ndarray, t: np.ndarray) -> np.ndarray:
     """:func:`_gram_sources`, compiled."""
-    return _compiled()[0](g, lay, pulses, t)
+    return _compiled()[0](g, pulses, t)
 
 
-def gram_add(g, lay, t, gs, n0: int, n1: int, out: np.ndarray) -> None:
+def gram_add(g, pulses, t, gs, n0: int, n1: int, out: np.ndarray) -> None:
     """:func:`_gram_add`, compiled."""
-    _compiled()[1](g, lay, t, gs, n0, n1, out)
+    _compiled()[1](g, pulses, t, gs, n0, n1, out)

@@ -400,7 +400,7 @@ def solve_rheology(
 class RheologyField:
     """One modal solution at fixed times, evaluated at any material points, any rheology.
 
-    The interface of :class:`rhofit.solvers.exact.ModalField` (``displacement``, ``strain``,
+    The interface of :class:`rhofit.solvers.fields.ModalField` (``displacement``, ``strain``,
     ``trig``, ``displacement_and_strain``, ``modes``, ``estimated_error``): the mode
     coefficients depend on the parameters and the times only; new points cost a small
     matrix product. The strain is
