@@ -102,3 +102,17 @@ def test_shared_geometry_is_read_only_and_built_once():
         with pytest.raises(ValueError, match="read-only"):
             a[0, 0] = 1.0
     np.testing.assert_array_equal(shared.gradient_gram, fresh.gradient_gram)
+
+
+@pytest.mark.parametrize("scene", ["glass", "substrate"])
+def test_times_in_any_order_and_repeated_give_the_rows_of_the_sorted_solve(scene):
+    """The solvers take distinct sorted times (sorted_times: np.unique's result, without its
+    sort when the times already increase) and hand each requested row back in its place."""
+    b = bar(scene)
+    shuffled = np.array([700.0, 50.0, 2400.0, 50.0, 1250.0, 700.0])
+    sorted_req = Request(t_s=np.sort(np.unique(shuffled)), x_um=X, strain_energy=b.has_springs)
+    ref = simulate(b, protocol(), sorted_req, "exact", SolverOptions(tol=1e-9))
+    sol = simulate(b, protocol(), Request(t_s=shuffled, x_um=X, strain_energy=b.has_springs),
+                   "exact", SolverOptions(tol=1e-9))  # fmt: skip
+    rows = np.searchsorted(sorted_req.t_s, shuffled)
+    np.testing.assert_array_equal(sol.displacement_um, ref.displacement_um[rows])

@@ -248,6 +248,14 @@ def _stress_at_rest_start(bar: MaxwellBar, protocol: StressProtocol, x: np.ndarr
     return s
 
 
+def sorted_times(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct times in increasing order and where each of ``t`` is among them
+    (``np.unique(t, return_inverse=True)``, without its sort when t already increases)."""
+    if t.size and (t[1:] > t[:-1]).all():
+        return t, np.arange(t.size)
+    return np.unique(t, return_inverse=True)
+
+
 def _with_start(protocol: StressProtocol, t: np.ndarray) -> tuple[np.ndarray, int]:
     """The sorted times with t = 0 added after a history (the displacements' reference)."""
     if protocol.starts_at_rest or (t.size and t[0] == 0.0):
@@ -338,7 +346,7 @@ def solve_exact(
     options = options or SolverOptions()
     request.check_against(bar)
     check_history(bar, protocol)
-    t, inv = np.unique(request.t_s, return_inverse=True)
+    t, inv = sorted_times(request.t_s)
     t, shift = _with_start(protocol, t)
     inv = inv + shift
     if options.kernel:

@@ -207,19 +207,33 @@ def _initial(lam, beta, p, s_out, history):
     return beta * p * s_out * phi
 
 
+def _workspace(S, P):
+    """Scratch of :func:`_coef_into` for S sources and P pulses: (9, S) and (2, P)."""
+    return np.empty((9, S)), np.empty((2, max(P, 1)))
+
+
 def _coef(lam, beta, B, taus, A, p, q, s_out, z0, wgt, lay, need_int, a, ia, da):
+    """:func:`_coef_into` with its own scratch (for a call or two per solve)."""
+    work, pw = _workspace(s_out.size, lay[3].shape[1])
+    _coef_into(lam, beta, B, taus, A, p, q, s_out, z0, wgt, lay, need_int, a, ia, da, work, pw)
+
+
+def _coef_into(lam, beta, B, taus, A, p, q, s_out, z_start, wgt, lay, need_int, a, ia, da, work,
+               pw):  # fmt: skip
     """a(t), its integral and its left rate at the output times of one mode (rate lam,
     beta, B, own time constant taus, A; projections p, q) for S sources at once, source i
-    being s_out[i] and the pulses weighted by wgt[i], from z(0) = z0[i]
+    being s_out[i] and the pulses weighted by wgt[i], from z(0) = z_start[i]
     (modal.coefficients_general, scalar); a, ia, da: (S, n_t). The exponentials of the
-    mode and its convolutions with each pulse are formed once for every source."""
+    mode and its convolutions with each pulse are formed once for every source. ``work``,
+    ``pw``: scratch from :func:`_workspace`, allocated once by a caller that loops over
+    modes."""
     starts, C0, MU, AM, first, T_out, T_end, EMU, FF, EMU_end, FF_end = lay
     nseg, P, S = starts.size, AM.shape[1], s_out.size
-    z0 = z0.copy()
-    Is0, Iz0 = np.zeros(S), np.zeros(S)
-    z, s, ds, Is, Iz = np.empty(S), np.empty(S), np.empty(S), np.empty(S), np.empty(S)
-    const = np.empty(S)
-    phi, conv2 = np.empty(P), np.empty(P)
+    z0, Is0, Iz0, z, s, ds, Is, Iz, const = (work[0], work[1], work[2], work[3], work[4],
+                                             work[5], work[6], work[7], work[8])  # fmt: skip
+    phi, conv2 = pw[0], pw[1]
+    for i in range(S):
+        z0[i], Is0[i], Iz0[i] = z_start[i], 0.0, 0.0
     for sgi in range(nseg):
         for i in range(S):
             c0 = 0.0
@@ -331,10 +345,11 @@ def _add_modes(n0, n1, g, lay, cl, t, x, xp, want_v, want_w, sums, keep, ka, kia
     sk, ck = np.empty(x.size), np.empty(xp.size)
     wgt = np.ones((1, lay[3].shape[1]))
     sv, z0 = np.full(1, s_out), np.empty(1)
+    work, pw = _workspace(1, lay[3].shape[1])
     for n in range(n0, n1):
         k, p, q, A, B, lam, beta = _mode(n, L, l0, free_end, tau, ell, lp)
         z0[0] = _initial(lam, beta, p, s_out, history)
-        _coef(lam, beta, B, tau, A, p, q, sv, z0, wgt, lay, want_u, a2, ia2, da2)
+        _coef_into(lam, beta, B, tau, A, p, q, sv, z0, wgt, lay, want_u, a2, ia2, da2, work, pw)
         w = k * k * (L / 2)  # int_0^L sin^2(k x) dx = L/2 for k > 0
         for r in range(nt):
             e = 0.0
@@ -488,7 +503,9 @@ _PY = {
     "_pulse_samples": _pulse_samples,
     "_layout": _layout,
     "_initial": _initial,
+    "_workspace": _workspace,
     "_coef": _coef,
+    "_coef_into": _coef_into,
     "_mode": _mode,
     "_closed": _closed,
     "_add_modes": _add_modes,

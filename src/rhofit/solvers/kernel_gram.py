@@ -67,12 +67,14 @@ def _gram_add(g, pulses, t, gs, n0, n1, out):
     R, E = np.empty((S, nt)), np.empty((S, nt))
     a, ia, da = np.empty((S, nt)), np.empty((S, nt)), np.empty((S, nt))
     z0 = np.empty(S)
+    work, pw = _k._workspace(S, P)
     for n in range(n0, n1):
         k, p, q, A, B, lam, beta = _k._mode(n, L, l0, free_end, tau, ell, lp)
         w = wfac * k * k * (L / 2)
         for i in range(S):
             z0[i] = _k._initial(lam, beta, p, s_out[i], history)
-        _k._coef(lam, beta, B, tau, A, p, q, s_out, z0, wgt[:, :P], lay, False, a, ia, da)
+        _k._coef_into(lam, beta, B, tau, A, p, q, s_out, z0, wgt[:, :P], lay, False, a, ia, da,
+                      work, pw)  # fmt: skip
         for i in range(S):
             for r in range(nt):
                 E[i, r] = (tau / B) * (gs[i, 0, r] * p + gs[i, 1, r] * q)

@@ -117,6 +117,7 @@ def _add_modes(n0, n1, r, lay, t, x, xp, want_v, want_w, sig0, isig0, dsig0, sum
     Z = np.empty((2, nt))
     wgt = np.ones((1, lay[3].shape[1]))
     sv, z0 = np.full(1, s_out), np.empty(1)
+    work, pw = _k._workspace(1, lay[3].shape[1])
     a, eps, deps = np.empty(nt), np.empty(nt), np.empty(nt)
     sk, ck = np.empty(x.size), np.empty(xp.size)
     for n in range(n0, n1):
@@ -125,8 +126,8 @@ def _add_modes(n0, n1, r, lay, t, x, xp, want_v, want_w, sig0, isig0, dsig0, sum
         for j in range(2):
             if lam[j] > 0.0:
                 z0[0] = _k._initial(lam[j], 1.0, p, s_out, history)
-                _k._coef(lam[j], 1.0, 1.0, 0.0, 0.0, p, q, sv, z0, wgt, lay, False, zz, dummy,
-                         dummy)  # fmt: skip
+                _k._coef_into(lam[j], 1.0, 1.0, 0.0, 0.0, p, q, sv, z0, wgt, lay, False, zz,
+                              dummy, dummy, work, pw)  # fmt: skip
                 Z[j] = zz[0]
             else:
                 Z[j] = 0.0

@@ -45,7 +45,7 @@ from rhofit.models.bar import PJ_PER_PA_UM3
 from rhofit.models.protocol import StressProtocol
 from rhofit.models.rheology import compliance
 from rhofit.solvers.base import Request, Solution, SolverOptions
-from rhofit.solvers.exact import TruncationError, _with_start
+from rhofit.solvers.exact import TruncationError, _with_start, sorted_times
 from rhofit.solvers.kernel_rheology import rheology_solve
 from rhofit.solvers.modal import Modes, Timeline, coefficients, sin_over_k
 from rhofit.solvers.transfer import mode_transfer, wavenumbers
@@ -371,7 +371,7 @@ def solve_rheology(
     options = options or SolverOptions()
     request.check_against(bar)
     check_rheology_history(bar, protocol)
-    t, inv = np.unique(request.t_s, return_inverse=True)
+    t, inv = sorted_times(request.t_s)
     t, shift = _with_start(protocol, t)
     inv = inv + shift
     if options.kernel:
