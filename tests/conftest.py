@@ -13,3 +13,14 @@ np.seterr(all="raise", under="ignore")
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20170619)
+
+
+def pytest_configure(config):
+    """Compile (or load) the numba kernels once, in the controlling process, before pytest's
+    workers start: two workers compiling at once may each compile, and numba's cache index
+    is updated without a lock (docs/verification.md)."""
+    if hasattr(config, "workerinput"):  # an xdist worker: the controller has done it
+        return
+    from rhofit.solvers import warm_kernels
+
+    warm_kernels()

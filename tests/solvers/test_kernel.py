@@ -54,8 +54,8 @@ def test_kernel_matches_numpy_path_on_the_verification_matrix(problem):
     tol, tol_v = 1e-10, 1e-10
     if problem.name.endswith("ell>>L"):
         # a_n' = (beta s - lambda z + tau s')/B cancels to (ell k)^2 ~ 1e8 of its terms;
-        # both paths are 1.2-1.3e-9 from a reference of 16x the modes at tol 1e-12
-        tol_v = 3e-9
+        # 5.7e-10 between the paths, both 1.2-1.3e-9 from a reference of 16x the modes
+        tol_v = 1e-9
     if problem.name.endswith("strain_energy/viscous"):
         # tau = 0.3 s, 8192 modes: W differs by 2.1e-10; both paths are 1.3-1.5e-10 from
         # the independent Laplace reference (tests/laplace_reference.py)
@@ -167,9 +167,10 @@ def test_rheology_kernel_matches_numpy_path(rheology, problem):
     """The other rheologies' kernel (solvers/kernel_rheology.py) on the verification matrix:
     the same modes, displacements, stress profiles and strain energies to 1e-10. The
     velocity series (terms falling like k^-2) cancels where the bar is stiff against its
-    drag (viscous, ell >> L: 5e-10 between the paths, as the Maxwell bar's 1.3e-9 from a
-    finer reference); where the NumPy path itself says its series has not converged
-    (estimated error > 1e-6 at max_modes), only that verdict is compared."""
+    drag (ell >> L, and the viscous elastic bar: 5-6e-10 between the paths, as the Maxwell
+    bar's, which are 1.3e-9 from a finer reference); where the NumPy path itself says its
+    series has not converged (estimated error > 1e-6 at max_modes), only that verdict is
+    compared."""
     b, req = problem.bar, problem.request
     x = req.x_um if req.x_um.size else np.array([3.0, 10.0, b.L_um])
     full = Request(t_s=req.t_s, x_um=x, profile_x_um=np.abs(x), velocity=True,
@@ -183,8 +184,10 @@ def test_rheology_kernel_matches_numpy_path(rheology, problem):
     if old.info["estimated_error"] > 1e-6:  # not converged at max_modes: no solution
         assert new.info["estimated_error"] > 1e-6
         return
-    stiff = problem.name.endswith(("ell>>L", "viscous"))
-    assert _rel(new.velocity_um_per_s, old.velocity_um_per_s) <= (3e-9 if stiff else 1e-10)
+    stiff = problem.name.endswith("ell>>L") or (
+        rheology == "elastic" and problem.name.endswith("viscous")
+    )
+    assert _rel(new.velocity_um_per_s, old.velocity_um_per_s) <= (1e-9 if stiff else 1e-10)
 
 
 @pytest.mark.parametrize("rheology", ["elastic", "kelvin_voigt", "sls", "burgers"])
@@ -206,3 +209,35 @@ def test_rheology_field_from_the_kernel(rheology):
             (u1, e1), (u0, e0) = (f.displacement_and_strain(pts) for f in fields)
             assert _rel(u1, u0) <= 1e-10
             assert _rel(e1, e0) <= 1e-10
+
+
+@pytest.mark.parametrize("scene", ["glass", "substrate"])
+@pytest.mark.parametrize("history", [0.0, 600.0])
+def test_a_pulse_from_t0_has_its_left_rate_there(scene, history):
+    """A pulse that starts at t = 0: at the row t = 0 the velocity takes the left rate (the
+    pulse has not risen yet, as Pulse.rate(left=True) and the motor term have it), in the
+    kernel and in the NumPy path's general branch; the series converge as without it."""
+    from rhofit.solvers.modal import Modes, Timeline, coefficients_fast, coefficients_general
+
+    b = bar(scene)
+    prot = StressProtocol(500.0, (Pulse(0.0, 100.0, 1000.0, 20.0, 30.0),), history_s=history)
+    t = np.array([0.0, 100.0, 300.0])
+    req = Request(t_s=t, x_um=[3.0, 10.0, 20.0], velocity=True, strain_energy=b.has_springs)
+    new, old = _both(b, prot, req, tol=1e-8)
+    _assert_same(new, old, tol=1e-8, tol_velocity=1e-8)
+    assert new.info["modes"] <= 1024
+    modes, tl = Modes(b, 0, 8), Timeline(prot, t)
+    fast, general = coefficients_fast(modes, tl, True), coefficients_general(modes, tl, True)
+    np.testing.assert_allclose(general["da"], fast["da"], rtol=1e-9, atol=1e-12)
+
+
+def test_a_field_needs_probe_points():
+    """Without probe points the truncation rule has nothing to judge the field by."""
+    from rhofit.solvers.rheology import RheologyField
+    from rhofit.verification.bar import as_rheology
+
+    t = np.linspace(0.0, 600.0, 5)
+    with pytest.raises(ValueError, match="probe point"):
+        ModalField(bar("glass"), protocol(), t, np.empty(0))
+    with pytest.raises(ValueError, match="probe point"):
+        RheologyField(as_rheology(bar("glass"), "sls"), protocol(), t, np.empty(0))

@@ -38,6 +38,7 @@ _BAR = (
     "solvers/gram.py",
     "solvers/modal.py",
     # the compiled kernels the exact solvers call (SolverOptions.kernel)
+    "solvers/compile.py",
     "solvers/kernel.py",
     "solvers/kernel_gram.py",
     "solvers/kernel_rheology.py",

@@ -39,6 +39,7 @@ __all__ = [
     "TruncationError",
     "modal_field",
     "simulate",
+    "warm_kernels",
 ]
 
 SOLVERS = ("exact", "fe-bdf1", "fe-bdf2", "seed")
@@ -88,3 +89,34 @@ def modal_field(bar, protocol: StressProtocol, t_s, probe_x_um, options=None):
     if at_rest(bar, protocol):  # a solid after an infinite history of a constant stress
         return AtRestField(bar, protocol, t_s)
     return RheologyField(bar, protocol, t_s, probe_x_um, options)
+
+
+def warm_kernels() -> None:
+    """Compile the numba kernels of ``exact`` (or load them from their disk cache): one tiny
+    solve of each entry point, so that later processes, run in parallel, load them."""
+    import numpy as np
+
+    from rhofit.models.protocol import Pulse
+    from rhofit.models.rheology import make_bar
+    from rhofit.solvers.fields import ModalField
+    from rhofit.solvers.gram import EnergyGram
+    from rhofit.solvers.rheology import RheologyField
+
+    prot = StressProtocol(100.0, (Pulse(10.0, 20.0, 100.0, 5.0, 5.0),))
+    t = np.array([5.0, 30.0])
+    glass = MaxwellBar("glass", E_Pa=1e3, eta_Pa_s=1e5, gamma_Pa_s_per_um2=1e3, L_um=20.0,
+                       l0_um=2.0)  # fmt: skip
+    springs = MaxwellBar("substrate", E_Pa=1e3, eta_Pa_s=1e5, kN_Pa_per_um2=1e2, L_um=20.0,
+                         l0_um=2.0, width_um=10.0)  # fmt: skip
+    fast = SolverOptions(tol=1e-3, strict=False, max_modes=64)
+    for bar in (glass, springs):
+        req = Request(t_s=t, x_um=[3.0], profile_x_um=[1.0], velocity=True,
+                      strain_energy=bar.has_springs)  # fmt: skip
+        simulate(bar, prot, req, "exact", fast)
+        ModalField(bar, prot, t, np.array([3.0]), fast)
+    EnergyGram(springs, prot, t)
+    sls = make_bar("sls", "glass", E_Pa=1e3, eta_Pa_s=1e5, E_inf_Pa=1e2,
+                   gamma_Pa_s_per_um2=1e3, L_um=20.0, l0_um=2.0)  # fmt: skip
+    simulate(sls, prot, Request(t_s=t, x_um=[3.0], profile_x_um=[1.0], velocity=True),
+             "exact", fast)  # fmt: skip
+    RheologyField(sls, prot, t, np.array([3.0]), fast)

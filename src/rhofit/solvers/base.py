@@ -127,8 +127,9 @@ class SolverOptions:
     ``strict``: ``exact`` only; if the tolerance is not reached within ``max_modes``, raise
     (True) or return the result of ``max_modes`` modes with its estimated error in
     ``info["estimated_error"]`` (False; the fits use it at extreme trial parameters).
-    ``kernel``: ``exact`` only; solve the Maxwell bar on glass with the compiled kernel
-    (:mod:`rhofit.solvers.kernel`, True) or with the NumPy path, its test oracle (False).
+    ``kernel``: ``exact`` only; solve with the compiled kernels (:mod:`rhofit.solvers.kernel`,
+    every scene and rheology, the fits' fields and the strain energy's Gram matrix; True) or
+    with the NumPy path, their test oracle (False).
     """
 
     n_elements: int | None = None

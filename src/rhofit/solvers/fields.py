@@ -53,6 +53,9 @@ class ModalField:
             msg = "ModalField needs strictly increasing times"
             raise ValueError(msg)
         request = Request(t_s=self.t, x_um=probe_x_um)
+        if not request.x_um.size:
+            msg = "ModalField needs at least one probe point (the rule judges u there)"
+            raise ValueError(msg)
         request.check_against(bar)
         check_history(bar, protocol)
         self.bar, self.protocol = bar, protocol

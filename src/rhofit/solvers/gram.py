@@ -109,7 +109,7 @@ class EnergyGram:
 
     def _compiled_first_pass(self) -> None:
         """G and half of the first 16 modes, and g, from the compiled kernel
-        (:func:`rhofit.solvers.kernel.gram_add`: the same terms, every mode's coefficients
+        (:func:`rhofit.solvers.kernel_gram.gram_add`: the same terms, every mode's coefficients
         by the stable forms)."""
         g, pulses = self._kernel
         self.g = gram_sources(g, pulses, self.t)

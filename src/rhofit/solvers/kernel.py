@@ -50,9 +50,10 @@ from functools import cache
 import numpy as np
 
 from rhofit.models.bar import PJ_PER_PA_UM3
+from rhofit.solvers.compile import jit, plain
 from rhofit.solvers.elastic import ElasticShapes
 
-__all__ = ["bar_solve", "compiled", "jit", "parameters", "pulse_rows"]
+__all__ = ["bar_solve", "compiled", "parameters", "pulse_rows"]
 
 _SMALL = 0.1  # below this argument the direct formulas lose digits: use the stable ones
 
@@ -282,7 +283,10 @@ def _coef_into(lam, beta, B, taus, A, p, q, s_out, z_start, wgt, lay, need_int, 
                     z0[i], Is0[i], Iz0[i] = z[i], Is[i], Iz[i]
                 else:
                     a[i, r] = (taus * s[i] + z[i]) / B
-                    da[i, r] = (s[i] - A * a[i, r] + taus * ds[i]) / B
+                    # the left rate: at t = 0 (the one row with T = 0) a pulse that starts
+                    # there has not yet risen (Pulse.rate(left=True), as the motor term's)
+                    rate = ds[i] if T > 0.0 else 0.0
+                    da[i, r] = (s[i] - A * a[i, r] + taus * rate) / B
                     ia[i, r] = (taus * Is[i] + Iz[i]) / B
 
 
@@ -425,6 +429,8 @@ def _worst(full, part, later):
         if not later[r]:
             continue
         for j in range(full.shape[1]):
+            if not (math.isfinite(full[r, j]) and math.isfinite(part[r, j])):
+                return math.inf  # never converged (max would drop a NaN)
             scale = max(scale, abs(full[r, j]))
             diff = max(diff, abs(full[r, j] - part[r, j]))
     return diff / scale if scale > 0.0 else 0.0
@@ -515,17 +521,6 @@ _PY = {
 }
 
 
-def jit(namespace: dict, functions: dict) -> None:
-    """Bind each of ``functions`` in ``namespace`` (a module's globals) as compiled code
-    (numba, cached on disk), all of them before any is compiled, so that the callers call
-    machine code; the modules of the other kernels reach these helpers as attributes of
-    this module, after :func:`compiled`."""
-    import numba
-
-    for name, fn in functions.items():
-        namespace[name] = numba.njit(cache=True, error_model="numpy")(fn)
-
-
 @cache
 def compiled():
     """The compiled kernels (numba, cached on disk; compiled on first use): a namespace
@@ -566,9 +561,10 @@ def bar_solve(bar, protocol, t, later, x, xp, velocity: bool, energy: bool, tol:
     """Call the compiled :func:`_bar_solve` for a Maxwell ``bar`` and a ``protocol``; ``t``
     sorted and unique, ``x`` and ``xp`` >= 0."""
     g, pulses = parameters(bar, protocol)
+    t, later, x, xp = plain(t), plain(later, np.bool_), plain(x), plain(xp)
     if bar.has_springs:
         sh = ElasticShapes.of(bar.L_um, bar.l0_um, bar.penetration_length_um, bar.end)
-        shp = (sh.integral(x), sh.value(xp), np.ascontiguousarray(sh.gradient_gram))
+        shp = (plain(sh.integral(x)), plain(sh.value(xp)), plain(sh.gradient_gram))
     else:
         shp = (np.zeros((2, x.size)), np.zeros((2, xp.size)), np.zeros((2, 2)))
     return compiled().bar_solve(g, pulses, t, later, x, xp, shp, velocity, energy, tol,

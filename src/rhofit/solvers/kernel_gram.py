@@ -22,6 +22,7 @@ from functools import cache
 import numpy as np
 
 from rhofit.solvers import kernel as _k
+from rhofit.solvers.compile import jit, plain
 
 __all__ = ["gram_sources", "gram_add"]
 
@@ -91,15 +92,17 @@ _PY = {"_sources": _sources, "_gram_sources": _gram_sources, "_gram_add": _gram_
 @cache
 def _compiled():
     _k.compiled()  # the helpers first: these functions call them as _k attributes
-    _k.jit(globals(), _PY)
+    jit(globals(), _PY, depends=(_k.__file__,))
     return globals()["_gram_sources"], globals()["_gram_add"]
 
 
 def gram_sources(g: np.ndarray, pulses: np.ndarray, t: np.ndarray) -> np.ndarray:
     """:func:`_gram_sources`, compiled."""
-    return _compiled()[0](g, pulses, t)
+    return _compiled()[0](plain(g), plain(pulses), plain(t))
 
 
 def gram_add(g, pulses, t, gs, n0: int, n1: int, out: np.ndarray) -> None:
     """:func:`_gram_add`, compiled."""
-    _compiled()[1](g, pulses, t, gs, n0, n1, out)
+    if not (out.flags.c_contiguous and out.flags.writeable and out.dtype == np.float64):
+        raise ValueError("gram_add adds into a writable C-contiguous float64 array")
+    _compiled()[1](plain(g), plain(pulses), plain(t), plain(gs), n0, n1, out)

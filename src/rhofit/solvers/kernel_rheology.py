@@ -10,7 +10,7 @@ per mode, scalar):
     \varepsilon_n = g_\infty s_n + g_{int}\int_0^t s_n + \sum_j g_j z_j, \qquad
     z_j' = -\lambda_j z_j + s_n,
 
-each filter :math:`z_j` solved by :func:`rhofit.solvers.kernel._coef` (the stable forms of
+each filter :math:`z_j` solved by :func:`rhofit.solvers.kernel._coef_into` (the stable forms of
 the Maxwell kernel, from the state after the history). The displacement's slowly
 converging tail is the creep of the motor stress in closed form,
 :math:`u = \sum_{n<N}\varepsilon_n \sin(k_n x)/k_n + (J/c) * (M_N - M)` with
@@ -30,6 +30,7 @@ import numpy as np
 from rhofit.models.bar import PJ_PER_PA_UM3
 from rhofit.models.rheology import compliance
 from rhofit.solvers import kernel as _k
+from rhofit.solvers.compile import jit, plain
 
 __all__ = ["rheology_solve"]
 
@@ -236,7 +237,7 @@ _PY = {
 @cache
 def _compiled():
     _k.compiled()  # the helpers first: these functions call them as _k attributes
-    _k.jit(globals(), _PY)
+    jit(globals(), _PY, depends=(_k.__file__,))
     return globals()["_rheology_solve"]
 
 
@@ -269,5 +270,7 @@ def rheology_solve(bar, protocol, t, later_u, later_o, x, xp, velocity: bool, en
     and unique (with t = 0 after a history), ``x`` and ``xp`` >= 0; ``later_u``,
     ``later_o``: the rows the rule compares for u and for the other observables."""
     r, pulses = parameters(bar, protocol), _k.pulse_rows(protocol)
+    flags = (plain(later_u, np.bool_), plain(later_o, np.bool_))
     run = _compiled()
-    return run(r, pulses, t, later_u, later_o, x, xp, velocity, energy, tol, max_modes, keep)
+    return run(r, pulses, plain(t), *flags, plain(x), plain(xp), velocity, energy, tol,
+               max_modes, keep)  # fmt: skip

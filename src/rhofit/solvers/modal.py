@@ -369,6 +369,8 @@ def coefficients_general(modes: Modes, tl: Timeline, need_integral: bool) -> dic
                 Iz = Iz + beta * amp * _conv2(lam, mu, T, F, phi)
         m = rows.size
         a[rows] = (taus * s[:m] + z[:m]) / B
+        # the left rate: at t = 0 (T = 0) a pulse that starts there has not yet risen
+        ds[:m][T[:m, 0] == 0.0] = 0.0
         da[rows] = (s[:m] - A * a[rows] + taus * ds[:m]) / B
         if need_integral:
             Ia[rows] = (taus * Is[:m] + Iz[:m]) / B

@@ -425,6 +425,11 @@ class RheologyField:
             msg = "RheologyField needs strictly increasing times"
             raise ValueError(msg)
         request = Request(t_s=self.t, x_um=probe_x_um)
+        if not request.x_um.size:
+            msg = (
+                "RheologyField needs at least one probe point (the truncation rule judges u there)"
+            )
+            raise ValueError(msg)
         request.check_against(bar)
         check_rheology_history(bar, protocol)
         self.bar, self.protocol = bar, protocol
