@@ -108,7 +108,7 @@ class ModalField:
         bar, protocol = self.bar, self.protocol
         later = ~_at_rest_start(bar, protocol, t_all)
         empty = np.empty(0)
-        _, _, _, _, n, worst, a, ia, g, ig = bar_solve(
+        _, _, _, _, n, worst, a, ia, g, ig, sig0, isig0 = bar_solve(
             bar, protocol, t_all, later, np.abs(x_um), empty, False, False, options.tol,
             options.max_modes, keep=True,
         )  # fmt: skip
@@ -118,7 +118,6 @@ class ModalField:
             shapes = ElasticShapes.of(bar.L_um, bar.l0_um, bar.penetration_length_um, bar.end)
             self._el = types.SimpleNamespace(g=g, ig=ig, shapes=shapes)
         self._k = wavenumbers(bar.L_um, bar.l0_um, bar.end, 0, n)[0]
-        sig0, isig0, _ = protocol.samples(t_all, left=True)
         return a, ia, sig0, isig0
 
     def _check_x(self, x_um) -> np.ndarray:

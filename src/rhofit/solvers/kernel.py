@@ -446,7 +446,8 @@ def _bar_solve(g, pulses, t, later, x, xp, shp, want_v, want_w, tol, max_modes, 
     ``xp`` >= 0; ``shp``: the elastic shapes' integrals at x, values at xp and gradient
     Gram matrix (with springs). Returns u, v, the stress, W (n_t, 1), the modes N, the
     estimated error, with ``keep`` the remainders' coefficients and their integrals of every
-    mode (n_t, N), and the closed-form part's g and its integral (n_t, 2).
+    mode (n_t, N), the closed-form part's g and its integral (n_t, 2), and sigma_0 with its
+    integral at t.
     """
     l0, s_out, springs = g[1], g[6], g[9] > 0
     lay = _layout(t, pulses)
@@ -487,7 +488,8 @@ def _bar_solve(g, pulses, t, later, x, xp, shp, want_v, want_w, tol, max_modes, 
         if want_w:
             worst = max(worst, _worst(full[3], part[3], later))
         if worst <= tol or 2 * n > max_modes:
-            return full[0], full[1], full[2], full[3][:, 0], n, worst, ka, kia, cl[0], cl[1]
+            return (full[0], full[1], full[2], full[3][:, 0], n, worst, ka, kia, cl[0], cl[1],
+                    sig0, isig0)  # fmt: skip
         for i in range(5):
             adds[i][:] = 0.0
         if keep:  # room for the new modes' coefficients
