@@ -42,6 +42,11 @@ doubling only adds the new modes, in chunks of bounded memory). The
 coefficients of S and W decay like :math:`k^{-4}` once t > 0, so their tails fall like
 :math:`N^{-3}` and the accepted error is about ``tol``/7. The rule fails loudly
 (:class:`TruncationError`) rather than return a result short of ``tol``.
+
+:func:`solve_exact` runs the compiled kernel of :mod:`rhofit.solvers.kernel` (the same
+series, rule and exact rows, in scalar loops) unless ``SolverOptions(kernel=False)`` asks
+for the NumPy path of this module, its test oracle. The fits' fields are in
+:mod:`rhofit.solvers.fields`, the strain energy's quadratic form in :mod:`rhofit.solvers.gram`.
 """
 
 from __future__ import annotations
