@@ -47,6 +47,7 @@ __all__ = [
     "NonFiniteSolutionError",
     "motor_stress_integrals",
     "check_history",
+    "field_request",
     "require_maxwell",
     "solution_from",
 ]
@@ -235,6 +236,22 @@ def motor_stress_integrals(
     im = s_out * t[:, None] * x[None, :] + isig0 * xin
     mt = dsig0 * xin
     return m, im, mt
+
+
+def field_request(kind: str, bar, t_s, probe_x_um) -> tuple[np.ndarray, Request]:
+    """The times and the request of probe points of a field (``kind``: its class's name),
+    refused naming it unless the times strictly increase and there is a probe point within
+    the bar (the truncation rule judges the field's u there)."""
+    t = np.asarray(t_s, dtype=float)
+    if (np.diff(t) <= 0).any():
+        msg = f"{kind} needs strictly increasing times"
+        raise ValueError(msg)
+    request = Request(t_s=t, x_um=probe_x_um)
+    if not request.x_um.size:
+        msg = f"{kind} needs at least one probe point (the truncation rule judges u there)"
+        raise ValueError(msg)
+    request.check_against(bar)
+    return t, request
 
 
 def check_history(bar: MaxwellBar, protocol: StressProtocol) -> None:

@@ -383,16 +383,27 @@ def _solve_compiled(bar, protocol, request: Request, t: np.ndarray, options):
         request.strain_energy, options.tol, options.max_modes,
     )  # fmt: skip
     _check_truncation(n, worst, options)
+    return compiled_observables(bar, protocol, request, at0, True, u, v, stress, W), n, worst
+
+
+def compiled_observables(bar, protocol, request: Request, at0, flat, u, v, stress, W) -> dict:
+    """The observables :func:`_observables` returns, from a kernel's arrays (at |x|): the
+    sign of u and v, and the rows glass at 0+ from rest has exactly (``at0``): u = 0 there,
+    and with ``flat`` (a series spring, as the Maxwell bar's) the stress sigma_m and v = 0."""
+    x, xp = request.x_um, request.profile_x_um
     full = {}
     if xp.size:
-        if at0.any():
+        if at0.any() and flat:
             stress[at0] = _stress_at_rest_start(bar, protocol, xp)
         full["stress"] = stress
     if x.size:
         sign = np.where(x < 0, -1.0, 1.0)[None, :]
-        for key, val in (("u", u), ("v", v)) if request.velocity else (("u", u),):
-            val[at0] = 0.0  # glass at 0+: no displacement, a flat stress away from l0 and L
-            full[key] = sign * val
+        u[at0] = 0.0  # glass at 0+: no instantaneous displacement without springs
+        full["u"] = sign * u
+        if request.velocity:
+            if flat:
+                v[at0] = 0.0  # glass at 0+: Sigma = sigma_m is flat away from l0 and L
+            full["v"] = sign * v
     if request.strain_energy:
         full["W"] = W
-    return full, n, worst
+    return full

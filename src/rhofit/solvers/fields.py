@@ -15,7 +15,7 @@ import numpy as np
 
 from rhofit.models.bar import MaxwellBar
 from rhofit.models.protocol import StressProtocol
-from rhofit.solvers.base import Request, SolverOptions, check_history
+from rhofit.solvers.base import Request, SolverOptions, check_history, field_request
 from rhofit.solvers.elastic import ElasticShapes
 from rhofit.solvers.exact import _at_rest_start, _check_truncation, _converge, _with_start
 from rhofit.solvers.kernel import bar_solve
@@ -48,15 +48,7 @@ class ModalField:
         options: SolverOptions | None = None,
     ) -> None:
         options = options or SolverOptions()
-        self.t = np.asarray(t_s, dtype=float)
-        if (np.diff(self.t) <= 0).any():
-            msg = "ModalField needs strictly increasing times"
-            raise ValueError(msg)
-        request = Request(t_s=self.t, x_um=probe_x_um)
-        if not request.x_um.size:
-            msg = "ModalField needs at least one probe point (the rule judges u there)"
-            raise ValueError(msg)
-        request.check_against(bar)
+        self.t, request = field_request("ModalField", bar, t_s, probe_x_um)
         check_history(bar, protocol)
         self.bar, self.protocol = bar, protocol
         t_all, self._shift = _with_start(protocol, self.t)

@@ -44,8 +44,14 @@ import numpy as np
 from rhofit.models.bar import PJ_PER_PA_UM3
 from rhofit.models.protocol import StressProtocol
 from rhofit.models.rheology import compliance
-from rhofit.solvers.base import Request, Solution, SolverOptions
-from rhofit.solvers.exact import TruncationError, _with_start, sorted_times
+from rhofit.solvers.base import Request, Solution, SolverOptions, field_request
+from rhofit.solvers.exact import (
+    TruncationError,
+    _stress_at_rest_start,
+    _with_start,
+    compiled_observables,
+    sorted_times,
+)
 from rhofit.solvers.kernel_rheology import rheology_solve
 from rhofit.solvers.modal import Modes, Timeline, coefficients, sin_over_k
 from rhofit.solvers.transfer import mode_transfer, wavenumbers
@@ -189,9 +195,7 @@ class _Problem:
     @property
     def exact_start(self) -> np.ndarray:
         """Rows known exactly: glass at 0+ from rest (the series converge only in L2 there)."""
-        if self.bar.scene == "glass" and self.rest:
-            return self.t == 0.0
-        return np.zeros(self.t.size, dtype=bool)
+        return _exact_start(self.bar, self.protocol, self.t)[0]
 
     @property
     def instant_spring(self) -> bool:
@@ -241,11 +245,7 @@ def _observables(prob: _Problem, request: Request, raw: dict) -> dict[str, np.nd
     if "stress" in raw:
         out["stress"] = raw["stress"].copy()
         if at0.any() and prob.instant_spring:
-            xp = np.abs(request.profile_x_um)
-            s = np.full(xp.shape, tl.sigma_out)  # sigma_0(0) = 0: pulses rise from 0
-            if bar.end == "free":
-                s = np.where(xp >= bar.L_um, 0.0, s)
-            out["stress"][at0] = s
+            out["stress"][at0] = _stress_at_rest_start(bar, tl.protocol, request.profile_x_um)
     if "S" in raw:
         xs = np.abs(request.x_um)
         sign = np.where(request.x_um < 0, -1.0, 1.0)[None, :]
@@ -323,7 +323,7 @@ def _check_truncation(bar, n: int, worst: float, options: SolverOptions) -> None
 
 def _exact_start(bar, protocol: StressProtocol, t: np.ndarray) -> tuple[np.ndarray, bool]:
     """The rows set exactly (glass at 0+ from rest) and whether a series spring makes the
-    stress and the velocity exact there too (:attr:`_Problem.exact_start`)."""
+    stress and the velocity exact there too."""
     if bar.scene == "glass" and protocol.starts_at_rest:
         return t == 0.0, compliance(bar).j1 > 0.0
     return np.zeros(t.size, dtype=bool), False
@@ -340,25 +340,7 @@ def _solve_compiled(bar, protocol, request: Request, t: np.ndarray, options: Sol
         request.strain_energy, options.tol, options.max_modes,
     )  # fmt: skip
     _check_truncation(bar, n, worst, options)
-    full = {}
-    if xp.size:
-        if at0.any() and spring:
-            s = np.full(xp.shape, protocol.sigma_out_Pa)  # sigma_0(0) = 0: pulses rise from 0
-            if bar.end == "free":
-                s = np.where(np.abs(xp) >= bar.L_um, 0.0, s)
-            stress[at0] = s
-        full["stress"] = stress
-    if x.size:
-        sign = np.where(x < 0, -1.0, 1.0)[None, :]
-        u[at0] = 0.0  # glass at 0+: no instantaneous displacement without springs
-        full["u"] = sign * u
-        if request.velocity:
-            if spring:
-                v[at0] = 0.0  # glass at 0+: Sigma = sigma_m is flat away from l0 and L
-            full["v"] = sign * v
-    if request.strain_energy:
-        full["W"] = W
-    return full, n, worst
+    return compiled_observables(bar, protocol, request, at0, spring, u, v, stress, W), n, worst
 
 
 def solve_rheology(
@@ -420,17 +402,7 @@ class RheologyField:
         options: SolverOptions | None = None,
     ) -> None:
         options = options or SolverOptions()
-        self.t = np.asarray(t_s, dtype=float)
-        if (np.diff(self.t) <= 0).any():
-            msg = "RheologyField needs strictly increasing times"
-            raise ValueError(msg)
-        request = Request(t_s=self.t, x_um=probe_x_um)
-        if not request.x_um.size:
-            msg = (
-                "RheologyField needs at least one probe point (the truncation rule judges u there)"
-            )
-            raise ValueError(msg)
-        request.check_against(bar)
+        self.t, request = field_request("RheologyField", bar, t_s, probe_x_um)
         check_rheology_history(bar, protocol)
         self.bar, self.protocol = bar, protocol
         t_all, self._shift = _with_start(protocol, self.t)
