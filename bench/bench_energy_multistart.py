@@ -2,6 +2,7 @@
 coordinate: evaluations, time and where the starts end, measured.
 
 Run by hand (not a test):  python bench/bench_energy_multistart.py [--cells 3T3_s01,3T3_s03]
+                           [--smoke]
 
 The fit's multistart walks tau, the time constants and the lag, and solves the four
 sigma^2/E inside each evaluation (``EnergyObjective.profiled``, docs/fitting.md). This
@@ -9,12 +10,14 @@ script runs, on shipped cells with the config's fit options and the cell's own s
 multistart and the one it replaced (Nelder–Mead in all 11 coordinates, ``evaluate``),
 interleaved, and prints per cell: the evaluations and the seconds of each, their ratio, the
 best f of each, and the spread of f over each one's starts (0: every start found the same
-optimum). The machine is shared and noisy: read the ratios.
+optimum). The machine is shared and noisy: read the ratios. ``--smoke`` runs both on
+3T3_s01 with 2 short starts (the test suite runs it, so the script cannot rot).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
@@ -48,8 +51,12 @@ def run(obj, which: str, options, seed) -> tuple[int, float, float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cells", default=DEFAULT)
+    ap.add_argument("--smoke", action="store_true", help="one cell, 2 short starts")
     args = ap.parse_args()
     table, options, cells = shipped()
+    if args.smoke:  # the code paths, not the cost
+        args.cells = "3T3_s01"
+        options = dataclasses.replace(options, n_starts=2, maxfev_per_dim=20)
     print("| cell | evaluations, 11-D | inside | ratio | s, 11-D | inside | ratio "
           "| best f, 11-D | inside | spread of starts, 11-D | inside |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|---|---|---|")

@@ -3,6 +3,7 @@
 Run by hand (not a test; about 13 s per cell and core):
 
     python bench/bench_interval_calibration.py --seed 777 --cells 16 --conditions 3T3 --jobs 2
+    python bench/bench_interval_calibration.py --smoke [--out DIR]
 
 Draws a cohort with the shipped cohort's design and truth distributions but another seed
 (``rhofit.studies.synth.CohortSpec``; written under ``--out``, default a temporary directory), fits
@@ -12,7 +13,9 @@ number, the median relative error and the coverage; then for all closed interval
 coverage and the median |z|, z = log(value/truth) / (half width / 1.96), which is 0.67 for
 calibrated intervals. The shipped 8 cells per condition are too few to tell an unlucky draw
 from intervals that are too narrow; this study is how the small-sample threshold of the
-profiles (``rhofit.fit.profiles.interval_threshold``) was checked.
+profiles (``rhofit.fit.profiles.interval_threshold``) was checked. ``--smoke`` fits 2 cells
+of each of two conditions with one short start and short profiles (the test suite runs it,
+so the script cannot rot).
 """
 
 from __future__ import annotations
@@ -54,7 +57,10 @@ def main() -> None:
     ap.add_argument("--marking-rho", type=float, default=0.0, help="AR(1) marking errors")
     ap.add_argument("--marking-offset-px", type=float, default=0.0, help="per-path offset sd")
     ap.add_argument("--error-model", choices=["ar1", "iid"], default=None, help="override")
+    ap.add_argument("--smoke", action="store_true", help="4 cells, short fits")
     args = ap.parse_args()
+    if args.smoke:
+        args.cells, args.conditions = 2, "3T3,zyxin_null"
     out = args.out or Path(tempfile.mkdtemp(prefix="rhofit-calibration-"))
     conditions = args.conditions.split(",")
     spec = CohortSpec(
@@ -70,6 +76,8 @@ def main() -> None:
     options = fit_options(cfg["fit"])
     if args.error_model:
         options = dataclasses.replace(options, error_model=args.error_model)
+    if args.smoke:  # the code paths, not the coverage
+        options = dataclasses.replace(options, n_starts=1, maxfev_per_dim=40, profile_max_steps=4)
     table = read_parameter_table(ROOT / "config" / "parameters.tsv")
     cells = read_cell_sheet(out / "cells.tsv", tuple(cfg["conditions"]), root="/")
     with Pool(args.jobs) as pool:

@@ -1,6 +1,6 @@
 """Can the seed's design tell the rheologies apart? A confusion table of the comparison.
 
-Run by hand (not a test):  python bench/bench_model_confusion.py [--cells 6] [--jobs 2]
+Run by hand (not a test):  python bench/bench_model_confusion.py [--cells 6] [--jobs 2] [--smoke]
 Synthetic kymograph cells are drawn from each rheology with the seed's design (10 marked
 paths x 13 points over 2700 s, light 600-1500 s, marking errors 0.1 um = 1 px, L 20-30 um,
 l0 2.5 um) and the seed's 3T3 values around which each cell's parameters scatter by 0.15
@@ -9,7 +9,9 @@ cell is fitted with every model (rhofit.fit.compare) with the config's fit optio
 no profiles) and that same history, and the winner by AICc is counted. Prints the confusion
 table (rows: the model drawn from; columns: the share of cells each model wins) and the
 median Akaike weight of the true model. ``--record-s``, ``--points`` and ``--history-s``
-change the design (a longer record, more marks per path, a finite history).
+change the design (a longer record, more marks per path, a finite history). ``--smoke`` draws
+one cell per rheology and fits it with one short start (the test suite runs it, so the
+script cannot rot).
 """
 
 from __future__ import annotations
@@ -85,12 +87,18 @@ def draw_cell_and_truth(
     return record, truth
 
 
+#: the fit options of ``one`` beyond the config's
+FIT = {"n_starts": 2, "profiles": False}
+#: those of ``--smoke``: the code paths, not the confusion
+SMOKE_FIT = {"n_starts": 1, "profiles": False, "maxfev_per_dim": 20}
+
+
 def one(args) -> pd.DataFrame:
-    rheology, i, seed, record_s, points, history_s = args
+    rheology, i, seed, record_s, points, history_s, fit = args
     specs = read_parameter_table(ROOT / "config" / "parameters.tsv")
     rec = draw_cell(rheology, i, seed, record_s, points, history_s)
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["fit"]
-    opts = replace(fit_options(cfg), n_starts=2, profiles=False)
+    opts = replace(fit_options(cfg), **fit)
     mx = fit_cell(rec, specs, opts)
     table = compare_cell(
         rec, specs, opts, mx.meta, mx.curves, MODELS, maxwell_parameters=mx.parameters
@@ -123,9 +131,13 @@ def main() -> None:
     ap.add_argument("--history-s", type=float, default=math.inf,
                     help="history of the background stress before the record (s)")  # fmt: skip
     ap.add_argument("--models", default=",".join(MODELS), help="rheologies drawn from")
+    ap.add_argument("--smoke", action="store_true", help="one cell per rheology, short fits")
     args = ap.parse_args()
+    fit = SMOKE_FIT if args.smoke else FIT
+    if args.smoke:
+        args.cells = 1
     tasks = [
-        (m, i, args.seed, args.record_s, args.points, args.history_s)
+        (m, i, args.seed, args.record_s, args.points, args.history_s, fit)
         for m in args.models.split(",") for i in range(args.cells)
     ]  # fmt: skip
     df = run_cells(one, tasks, args.jobs, args.out)

@@ -1,6 +1,6 @@
 """Do the other rheologies' intervals cover their truth? Wald against profile intervals.
 
-Run by hand (not a test):  python bench/bench_model_intervals.py [--cells 12] [--jobs 2]
+Run by hand (not a test):  python bench/bench_model_intervals.py [--cells 12] [--jobs 2] [--smoke]
 Synthetic kymograph cells are drawn from a rheology with the seed's design
 (:func:`bench_model_confusion.draw_cell_and_truth`: 10 paths x 13 marks over 2700 s, marking
 errors 0.1 um, AR(1) along a path with ``--rho``, parameters scattered by 0.15 decades
@@ -9,7 +9,9 @@ around the seed's 3T3 values) and fitted with that same rheology
 of ``comparison.intervals``. Prints, per method and reported quantity, the share of the
 cells whose interval covers the truth (the truth under the scale choice, computed by the
 same code as the table), the median width (decades) and the share classified identifiable;
-and the cost of the intervals (evaluations and seconds per cell).
+and the cost of the intervals (evaluations and seconds per cell). ``--smoke`` fits 2 cells
+with one short start and profiles of 6 steps a side (the test suite runs it, so the script
+cannot rot).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -32,11 +35,15 @@ from rhofit.io.parameter_table import read_parameter_table  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 
 
+#: the fit options of ``--smoke`` beyond the config's: the code paths, not the coverage
+SMOKE_FIT = {"n_starts": 1, "maxfev_per_dim": 40, "profile_max_steps": 6}
+
+
 def one(args) -> pd.DataFrame:
-    rheology, i, seed, methods, rho = args
+    rheology, i, seed, methods, rho, fit = args
     specs = read_parameter_table(ROOT / "config" / "parameters.tsv")
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["fit"]
-    opts = fit_options(cfg)
+    opts = replace(fit_options(cfg), **fit)
     rec, truth = draw_cell_and_truth(rheology, i, seed, rho=rho)
     out = []
     for method in methods:
@@ -63,9 +70,13 @@ def main() -> None:
     ap.add_argument("--rho", type=float, default=0.0,
                     help="AR(1) correlation of the marking errors along a path")  # fmt: skip
     ap.add_argument("--out", type=Path, default=None, help="parquet of every row")
+    ap.add_argument("--smoke", action="store_true", help="2 cells, short fits")
     args = ap.parse_args()
+    fit = SMOKE_FIT if args.smoke else {}
+    if args.smoke:
+        args.cells = 2
     methods = tuple(args.methods.split(","))
-    tasks = [(args.model, i, args.seed, methods, args.rho) for i in range(args.cells)]
+    tasks = [(args.model, i, args.seed, methods, args.rho, fit) for i in range(args.cells)]
     df = run_cells(one, tasks, args.jobs, args.out)
     rows = df[df.interval != ""].copy()
     rows["covers"] = (rows.ci_low <= rows.truth) & (rows.truth <= rows.ci_high)
