@@ -21,6 +21,8 @@ def pytest_configure(config):
     is updated without a lock (docs/verification.md)."""
     if hasattr(config, "workerinput"):  # an xdist worker: the controller has done it
         return
+    from rhofit.fit import kernel_kymograph
     from rhofit.solvers import warm_kernels
 
     warm_kernels()
+    kernel_kymograph.warm()

@@ -192,15 +192,30 @@ def test_too_few_points_for_the_fitted_values_is_a_status_with_open_intervals():
     assert "identifiable" not in set(fit.parameters.identifiability)
 
 
-def test_non_finite_objective_names_cell_and_parameters(monkeypatch):
+@pytest.mark.parametrize("kernel", [True, False], ids=["compiled", "numpy"])
+def test_non_finite_objective_names_cell_and_parameters(monkeypatch, kernel):
+    """A unit field that is not finite stops the fit with the cell and the parameters named,
+    in the compiled inner problem (its finite check) as in the NumPy one."""
     cell = _kymograph_cell(np.random.default_rng(6), n_paths=4, n_points=8)
     import rhofit.fit.kymograph as kym
+    import rhofit.fit.unit_fields as uf
 
-    def broken(self, x_um, strain=True, trig=None):
-        n = self.t.size
-        return np.full((n, len(x_um)), np.nan), np.full((n, len(x_um)), np.nan)
+    if kernel:
+        modal = uf.UnitFieldPlan._modal
 
-    monkeypatch.setattr(kym.ModalField, "displacement_and_strain", broken)
+        def broken_modal(self, *args):
+            arrays, err = modal(self, *args)
+            return (arrays[0], np.full_like(arrays[1], np.nan), *arrays[2:]), err
+
+        monkeypatch.setattr(uf.UnitFieldPlan, "_modal", broken_modal)
+    else:
+
+        def broken(self, x_um, strain=True, trig=None):
+            n = self.t.size
+            return np.full((n, len(x_um)), np.nan), np.full((n, len(x_um)), np.nan)
+
+        monkeypatch.setattr(kym.KymographObjective, "kernel", False)
+        monkeypatch.setattr(kym.ModalField, "displacement_and_strain", broken)
     with pytest.raises(
         NonFiniteObjectiveError,
         match=r"cell k1: the objective is not finite "

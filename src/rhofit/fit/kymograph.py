@@ -33,6 +33,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from rhofit.fit import kernel_kymograph, unit_fields
 from rhofit.fit.coords import STRESSES, KymographCoords, friction_name
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.fit.noise import AR1
@@ -42,11 +43,13 @@ from rhofit.models.bar import MaxwellBar
 from rhofit.models.parameters import build_model
 from rhofit.models.protocol import Pulse, StressProtocol, delayed
 from rhofit.solvers import Request, SolverOptions, simulate
+from rhofit.solvers.compile import plain
 from rhofit.solvers.fields import ModalField, SteadyFlowField
 
 __all__ = ["KymographObjective", "LINEAR"]
 
 LINEAR = tuple(friction_name(s) for s in STRESSES)
+_MAX_MODES = 4096  # of a unit field (the truncation rule is not strict)
 
 
 class KymographObjective(Objective):
@@ -55,6 +58,9 @@ class KymographObjective(Objective):
     projection, :meth:`jacobian`)."""
 
     has_jacobian = True
+    #: the inner problem compiled (fit.kernel_kymograph) or in NumPy, its test oracle
+    #: (``kernel=False``; the class's default, for a test that fits through fit_cell)
+    kernel = True
 
     def __init__(
         self,
@@ -62,16 +68,21 @@ class KymographObjective(Objective):
         coords: KymographCoords,
         tol: float = 1e-5,
         history_s: float = 0.0,
+        kernel: bool | None = None,
     ) -> None:
         self.record, self.coords, self.tol = record, coords, tol
+        if kernel is not None:
+            self.kernel = kernel
         paths = record.table
         self.history_s = history_s  # of the background stress before t = 0 (s, or inf)
         self.path_ids = list(dict.fromkeys(paths["path_id"]))
         self.t = np.unique(paths["t_s"].to_numpy())
         index = {pid: j for j, pid in enumerate(self.path_ids)}
-        self.p_idx = paths["path_id"].map(index).to_numpy()
-        self.t_idx = np.searchsorted(self.t, paths["t_s"].to_numpy())
-        self.x_obs = paths["x_um"].to_numpy()
+        # writable int64/float64 arrays (pandas may give read-only ones): the kernels'
+        # one compiled signature
+        self.p_idx = plain(paths["path_id"].map(index).to_numpy(), np.int64)
+        self.t_idx = plain(np.searchsorted(self.t, paths["t_s"].to_numpy()), np.int64)
+        self.x_obs = plain(paths["x_um"].to_numpy())
         self.n = self.x_obs.size
         first = paths.groupby("path_id", sort=False)["x_um"].first()
         self.X0 = first.reindex(self.path_ids).to_numpy()
@@ -96,6 +107,7 @@ class KymographObjective(Objective):
             for s in STRESSES
             if s not in coords.free_stresses and coords.specs[s].nominal == 0.0
         }
+        self._plan = self._unit_field_plan() if self.kernel else None
         # warm start of the inner Gauss-Newton: the X and s of the previous evaluation (the
         # sequence of evaluations of a fit is deterministic, and so are its results)
         self._warm = {}
@@ -124,12 +136,41 @@ class KymographObjective(Objective):
         v["lag_s"] = self.coords.lag_value(v)  # not fitted: the table's value, or none
         return v
 
+    def _unit_field_plan(self) -> unit_fields.UnitFieldPlan:
+        """What the unit fields of this fit share, for the compiled path."""
+        kinds = {"sigma_out_Pa": "out", "sigma_act_Pa": "act", "sigma_rel_Pa": "rel"}
+        c_bar = self._unit_bar({"ell_um": 1.0, "tau_s": 1.0}).c  # the bar's lambda + 2 mu
+        r = self.record
+        return unit_fields.UnitFieldPlan(
+            {friction_name(s): k for s, k in kinds.items() if friction_name(s) not in self.zero},
+            self.t, np.clip(np.abs(self.X0), 0.0, r.L_um), r.L_um, r.l0_um, self.coords.c,
+            c_bar, self.history_s, r.pulses, self.tol, _MAX_MODES,
+        )  # fmt: skip
+
+    def _fields(self, theta_nl: np.ndarray):
+        """The unit fields of an evaluation: as arrays for the compiled inner problem
+        (:class:`~rhofit.fit.unit_fields.UnitFields`), or the field objects of
+        :meth:`unit_fields` with ``kernel=False``."""
+        if not self.kernel:
+            return self.unit_fields(theta_nl)
+        v = self._nonlinear_values(theta_nl)
+        if not (0.0 < v["tau_s"] < math.inf and 0.0 < v["ell_um"] < math.inf):
+            self._unit_bar(v)  # MaxwellBar's own message
+        return self._plan.solve(v)
+
+    @staticmethod
+    def _truncation(fields) -> float:
+        """The largest estimated truncation error of an evaluation's unit fields."""
+        if isinstance(fields, unit_fields.UnitFields):
+            return fields.estimated_error
+        return max(fld.estimated_error for fld in fields.values())
+
     def unit_fields(self, theta_nl: np.ndarray) -> dict[str, ModalField]:
         """Responses to a unit s_j (gamma = 1: a unit stress) for every stress."""
         v = self._nonlinear_values(theta_nl)
         bar = self._unit_bar(v)
         probe = np.clip(np.abs(self.X0), 0.0, self.record.L_um)
-        opts = SolverOptions(tol=self.tol, max_modes=4096, strict=False)
+        opts = SolverOptions(tol=self.tol, max_modes=_MAX_MODES, strict=False)
         return {k: self._field(bar, p, probe, opts) for k, p in self._unit_protocols(v).items()}
 
     def _unit_bar(self, v: dict[str, float]) -> MaxwellBar:
@@ -234,16 +275,19 @@ class KymographObjective(Objective):
         r"""The reference positions :math:`X_p` and the free :math:`s_j` by Gauss–Newton on
         the whitened joint least squares (module docstring: :math:`\partial r/\partial X_p
         = -(1 + \partial_X u)`, :math:`\partial r/\partial s_j = -U_j`), warm-started from
-        the previous evaluation, the s_j kept within their bounds; X, s, the iterations and
-        the last Jacobian of the raw residuals in (X, s) (for the error model's estimate)."""
-        widest = max(fields.values(), key=lambda fld: fld.modes)
+        the previous evaluation, the s_j kept within their bounds; X, s, the iterations,
+        the last Jacobian of the raw residuals in (X, s) (for the error model's estimate) and
+        each unit field at the marks for the solution's X. Compiled
+        (:mod:`rhofit.fit.kernel_kymograph`) unless ``kernel=False``."""
         lo, hi = self._bounds(free)
         L = self.record.L_um
         X = np.clip(self._warm.get("X", self.X0).copy(), -L, L)
-        p, ti, m, n = self.p_idx, self.t_idx, X.size, self.n
         warm_s = self._warm.get("s", {})
         s = np.clip([warm_s.get(name, 0.1) for name in free], lo, hi) if free else np.empty(0)
-        rows = np.arange(n)
+        if self.kernel:
+            return self._gauss_newton_compiled(theta_nl, fields, fixed, prop, const, free, X, s)
+        widest = max(fields.values(), key=lambda fld: fld.modes)
+        p, ti, n = self.p_idx, self.t_idx, self.n
         iterations = 0
         for _ in range(30):
             iterations += 1
@@ -270,10 +314,29 @@ class KymographObjective(Objective):
             X, s = X_new, s_new
             if done:
                 break
-        J = np.zeros((n, m + len(free)))
-        J[rows, p] = dudx
+        return X, s, iterations, self._inner_jacobian(dudx, A), self._displacements(fields, X)
+
+    def _inner_jacobian(self, dudx: np.ndarray, A: np.ndarray) -> np.ndarray:
+        """The Jacobian of the raw residuals in (X, the free s_j)."""
+        m = self.X0.size
+        J = np.zeros((self.n, m + A.shape[1]))
+        J[np.arange(self.n), self.p_idx] = dudx
         J[:, m:] = A
-        return X, s, iterations, -J
+        return -J
+
+    def _gauss_newton_compiled(self, theta_nl, fields, fixed, prop, const, free, X, s):
+        """:meth:`_gauss_newton` by the compiled kernel, from X and s."""
+        w0, Wf = unit_fields.weights(fields.names, free, fixed, const, prop)
+        w = self.noise
+        X, s, iterations, dudx, A, U = kernel_kymograph.compiled().gauss_newton(
+            *fields.arrays, self.record.L_um, self.record.l0_um, self.t_idx, self.p_idx, self.x_obs,
+            X, np.asarray(s, dtype=float), *self._bounds(free), w0, Wf, float(w.rho), w.prev,
+            w.first,
+        )  # fmt: skip
+        if iterations < 0:  # a residual or a strain that is not finite
+            check_finite(math.nan, self.record.cell_id, self._nonlinear_values(theta_nl))
+        units = dict(zip(fields.names, U, strict=True))
+        return X, s, iterations, self._inner_jacobian(dudx, A), units
 
     def _bounded(self, dudx, A, r, s, ds, lo, hi, dX) -> tuple:
         """The step with every s_j that it would take past a bound held there: the other
@@ -331,12 +394,11 @@ class KymographObjective(Objective):
         """f at the non-linear coordinates, X and the free s_j solved; ``fixed``: s_j held."""
         self.nevals += 1
         fixed = self._held(fixed)
-        fields = self.unit_fields(theta_nl)
+        fields = self._fields(theta_nl)
         prop, const = self._fixed_stress_weights(theta_nl)
         free = [n for n in self.linear if n not in fixed]
-        X, s, iterations, J = self._gauss_newton(theta_nl, fields, fixed, prop, const, free)
+        X, s, iterations, J, U = self._gauss_newton(theta_nl, fields, fixed, prop, const, free)
         p, n = self.p_idx, self.n
-        U = self._displacements(fields, X)
         self._warm = {"X": X.copy(), "s": dict(zip(free, s.tolist(), strict=True))}
         solved = dict(zip(free, s.tolist(), strict=True))
         svals = self._all_stresses(solved, fixed, prop, const)
@@ -353,7 +415,7 @@ class KymographObjective(Objective):
         values = dict(zip(self.coords.names, 10.0**theta, strict=True))
         check_finite(rss, self.record.cell_id, values)
         f = n * math.log(max(rss, 1e-300) / n)
-        trunc = max(fld.estimated_error for fld in fields.values())
+        trunc = self._truncation(fields)
         return Evaluation(
             f,
             rss,
@@ -371,6 +433,11 @@ class KymographObjective(Objective):
     def _displacements(self, fields: dict, X: np.ndarray) -> dict[str, np.ndarray]:
         """Each unit field's displacement at the marks, for the reference positions X."""
         p, ti = self.p_idx, self.t_idx
+        if self.kernel:
+            U = kernel_kymograph.compiled().fields_at(
+                *fields.arrays, self.record.L_um, self.record.l0_um, X, ti, p
+            )
+            return dict(zip(fields.names, U, strict=True))
         trig = max(fields.values(), key=lambda fld: fld.modes).trig(X)
         return {
             name: fld.displacement_and_strain(X, strain=False, trig=trig)[0][ti, p]
@@ -420,7 +487,7 @@ class KymographObjective(Objective):
             th = theta_nl.copy()
             th[k] += step
             prop, const = self._fixed_stress_weights(th)
-            U = self._displacements(self.unit_fields(th), X)
+            U = self._displacements(self._fields(th), X)
             svals = self._all_stresses(solved, held, prop, const)
             cols.append((sum(svals[nm] * U[nm] for nm in U) - model0) / (th[k] - theta_nl[k]))
         prop, const = self._fixed_stress_weights(theta_nl)

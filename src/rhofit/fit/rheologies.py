@@ -104,7 +104,10 @@ class _Coords(LagCoordinate):
 
 class _Kymograph(KymographObjective):
     """The Maxwell kymograph objective (paths, X and the stresses solved inside) with the
-    unit responses of another rheology."""
+    unit responses of another rheology (as field objects: the compiled inner problem takes
+    the Maxwell bar's unit fields only)."""
+
+    kernel = False
 
     def __init__(self, record, rheology, coords, tol, history_s):
         self.rheology = rheology

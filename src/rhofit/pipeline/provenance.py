@@ -64,6 +64,7 @@ _FIT = tuple(
         "estimate",
         "evaluation",
         "intervals",
+        "kernel_kymograph",
         "kymograph",
         "noise",
         "nuisance",
@@ -71,6 +72,7 @@ _FIT = tuple(
         "optimize",
         "profiles",
         "record",
+        "unit_fields",
     )
 )
 _COMPARE = ("fit/compare.py", "fit/rheologies.py", "fit/model_tables.py")

@@ -112,6 +112,20 @@ class ModalField:
         self._k = wavenumbers(bar.L_um, bar.l0_um, bar.end, 0, n)[0]
         return a, ia, sig0, isig0
 
+    def kernel_arrays(self) -> tuple:
+        r"""The field as the compiled kymograph kernel takes it
+        (:mod:`rhofit.fit.kernel_kymograph`): the wave numbers k (N,), and over the times P
+        (n_t, N), alpha, beta, the steady flow's weight w (0 here) and the rows at rest at
+        t = 0, with the steady flow's ell and :math:`1 + e^{-2L/\ell}` (unused here):
+        :math:`u = P\,\sin(kX)/k - \alpha X - \beta\min(X, l_0)` for X >= 0 (the form
+        :meth:`displacement_and_strain` evaluates). Bars without substrate springs only."""
+        if self._G is not None:
+            raise ValueError("kernel_arrays: a bar with substrate springs has a closed-form part")
+        nt = self._P.shape[0]
+        at0 = self._at0 if self._at0 is not None else np.zeros(nt, dtype=bool)
+        return (self._k, self._P, self._alpha[:, 0], self._beta[:, 0], np.zeros(nt), at0,
+                1.0, 1.0)  # fmt: skip
+
     def _check_x(self, x_um) -> np.ndarray:
         x_um = np.asarray(x_um, dtype=float)
         if x_um.size and np.abs(x_um).max() > self.bar.L_um * (1 + 1e-12):
@@ -223,6 +237,14 @@ class SteadyFlowField:
         )
 
     _check_x = ModalField._check_x  # points within the bar
+
+    def kernel_arrays(self) -> tuple:
+        """The field as :meth:`ModalField.kernel_arrays` gives it: no modes, the steady
+        flow's weight :math:`t v` at each time, its ell and :math:`1 + e^{-2L/\\ell}`."""
+        nt = self.t.size
+        zero = np.zeros(nt)
+        return (np.zeros(0), np.zeros((nt, 0)), zero, zero, self.t * self._v,
+                np.zeros(nt, dtype=bool), self._ell, float(self._cosh_L))  # fmt: skip
 
     def trig(self, x_um: np.ndarray, n_modes: int | None = None) -> tuple:
         """No modes: the points alone (the interface of :meth:`ModalField.trig`)."""

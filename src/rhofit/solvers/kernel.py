@@ -79,11 +79,13 @@ def _simplex(a, b):
     return (_h(m) - math.exp(-m) * _h(big - m)) / big
 
 
-def _psi0(lam, T, phi0):
-    r""":math:`\int_0^T \Phi_0 = \int_0^T (1 - e^{-\lambda r})/\lambda\,dr`."""
+def _psi0(lam, inv_lam, T, phi0):
+    r""":math:`\int_0^T \Phi_0 = \int_0^T (1 - e^{-\lambda r})/\lambda\,dr`; ``inv_lam``
+    = 1/lam (the kernels form reciprocals once per mode: a product is a few cycles, a
+    division a dozen, in a chain per output time)."""
     x = lam * T
     if x > _SMALL:
-        return (T - phi0) / lam
+        return (T - phi0) * inv_lam
     # T^2 sum_j (-x)^j / (j + 2)!, to rounding for x <= 0.1
     acc, term = 0.0, 0.5
     for j in range(12):
@@ -92,18 +94,20 @@ def _psi0(lam, T, phi0):
     return T * T * acc
 
 
-def _conv(lam, mu, T, E, emu):
-    r""":math:`\Phi(\lambda, \mu, T)`; ``E`` = :math:`e^{-\lambda T}`, ``emu`` likewise of mu."""
+def _conv(lam, mu, inv_d, T, E, emu):
+    r""":math:`\Phi(\lambda, \mu, T)`; ``E`` = :math:`e^{-\lambda T}`, ``emu`` likewise of mu,
+    ``inv_d`` = 1/(lam - mu) (inf where they are equal: not used there)."""
     d = lam - mu
     if abs(d) * T > _SMALL:
-        return (emu - E) / d
+        return (emu - E) * inv_d
     return T * math.exp(-min(lam, mu) * T) * _h(abs(d) * T)
 
 
-def _conv2(lam, mu, T, F, phi):
-    r""":math:`\Psi = \int_0^T \Phi`; ``F`` = :math:`\int_0^T e^{-\mu r} dr`."""
+def _conv2(lam, inv_lam, mu, T, F, phi):
+    r""":math:`\Psi = \int_0^T \Phi`; ``F`` = :math:`\int_0^T e^{-\mu r} dr`,
+    ``inv_lam`` = 1/lam."""
     if lam * T > _SMALL:
-        return (F - phi) / lam
+        return (F - phi) * inv_lam
     return T * T * _simplex(mu * T, lam * T)
 
 
@@ -209,8 +213,8 @@ def _initial(lam, beta, p, s_out, history):
 
 
 def _workspace(S, P):
-    """Scratch of :func:`_coef_into` for S sources and P pulses: (9, S) and (2, P)."""
-    return np.empty((9, S)), np.empty((2, max(P, 1)))
+    """Scratch of :func:`_coef_into` for S sources and P pulses: (9, S) and (3, P)."""
+    return np.empty((9, S)), np.empty((3, max(P, 1)))
 
 
 def _coef(lam, beta, B, taus, A, p, q, s_out, z0, wgt, lay, need_int, a, ia, da):
@@ -232,7 +236,9 @@ def _coef_into(lam, beta, B, taus, A, p, q, s_out, z_start, wgt, lay, need_int, 
     nseg, P, S = starts.size, AM.shape[1], s_out.size
     z0, Is0, Iz0, z, s, ds, Is, Iz, const = (work[0], work[1], work[2], work[3], work[4],
                                              work[5], work[6], work[7], work[8])  # fmt: skip
-    phi, conv2 = pw[0], pw[1]
+    phi, conv2, inv_d = pw[0], pw[1], pw[2]
+    inv_lam = 1.0 / lam if lam > 0 else 0.0  # lam = 0: the branches that take it are not taken
+    inv_b = 1.0 / B
     for i in range(S):
         z0[i], Is0[i], Iz0[i] = z_start[i], 0.0, 0.0
     for sgi in range(nseg):
@@ -241,6 +247,9 @@ def _coef_into(lam, beta, B, taus, A, p, q, s_out, z_start, wgt, lay, need_int, 
             for m in range(P):
                 c0 += wgt[i, m] * C0[sgi, m]
             const[i] = p * s_out[i] + q * c0
+        for m in range(P):
+            d = lam - MU[sgi, m]
+            inv_d[m] = 1.0 / d if d != 0.0 else math.inf
         last = sgi == nseg - 1
         lo, hi = first[sgi], first[sgi + 1]
         for r in range(lo, hi + (0 if last else 1)):
@@ -248,16 +257,16 @@ def _coef_into(lam, beta, B, taus, A, p, q, s_out, z_start, wgt, lay, need_int, 
             T = T_end[sgi] if at_end else T_out[r]
             em = math.expm1(-lam * T)
             E = 1.0 + em
-            phi0 = -em / lam if lam > 0 else T
-            psi0 = _psi0(lam, T, phi0) if need_int else 0.0
+            phi0 = -em * inv_lam if lam > 0 else T
+            psi0 = _psi0(lam, inv_lam, T, phi0) if need_int else 0.0
             for m in range(P):  # the convolutions of the pulses that have started
                 if AM[sgi, m] == 0.0:
                     continue
                 emu = EMU_end[sgi, m] if at_end else EMU[r, m]
                 F = FF_end[sgi, m] if at_end else FF[r, m]
-                phi[m] = _conv(lam, MU[sgi, m], T, E, emu)
+                phi[m] = _conv(lam, MU[sgi, m], inv_d[m], T, E, emu)
                 if need_int:
-                    conv2[m] = _conv2(lam, MU[sgi, m], T, F, phi[m])
+                    conv2[m] = _conv2(lam, inv_lam, MU[sgi, m], T, F, phi[m])
             for i in range(S):
                 z[i] = E * z0[i] + beta * const[i] * phi0
                 s[i] = const[i]
@@ -282,12 +291,12 @@ def _coef_into(lam, beta, B, taus, A, p, q, s_out, z_start, wgt, lay, need_int, 
                 if at_end:
                     z0[i], Is0[i], Iz0[i] = z[i], Is[i], Iz[i]
                 else:
-                    a[i, r] = (taus * s[i] + z[i]) / B
+                    a[i, r] = (taus * s[i] + z[i]) * inv_b
                     # the left rate: at t = 0 (the one row with T = 0) a pulse that starts
                     # there has not yet risen (Pulse.rate(left=True), as the motor term's)
                     rate = ds[i] if T > 0.0 else 0.0
-                    da[i, r] = (s[i] - A * a[i, r] + taus * rate) / B
-                    ia[i, r] = (taus * Is[i] + Iz[i]) / B
+                    da[i, r] = (s[i] - A * a[i, r] + taus * rate) * inv_b
+                    ia[i, r] = (taus * Is[i] + Iz[i]) * inv_b
 
 
 def _mode(n, L, l0, free_end, tau, ell, lp):
