@@ -21,8 +21,9 @@ def pytest_configure(config):
     is updated without a lock (docs/verification.md)."""
     if hasattr(config, "workerinput"):  # an xdist worker: the controller has done it
         return
-    from rhofit.fit import kernel_kymograph
+    from rhofit.fit import kernel_energy, kernel_kymograph
     from rhofit.solvers import warm_kernels
 
     warm_kernels()
     kernel_kymograph.warm()
+    kernel_energy.warm()

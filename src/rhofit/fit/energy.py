@@ -24,6 +24,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from rhofit.fit import kernel_energy
 from rhofit.fit.coords import EnergyCoords, energy_name
 from rhofit.fit.evaluation import Evaluation, check_finite
 from rhofit.fit.noise import AR1
@@ -33,6 +34,7 @@ from rhofit.models.bar import BanerjeeMarchetti, MaxwellBar
 from rhofit.models.parameters import TERM_NAMES, build_model
 from rhofit.models.protocol import StressProtocol
 from rhofit.solvers import Request, SolverOptions, simulate
+from rhofit.solvers.compile import plain
 from rhofit.solvers.gram import EnergyGram
 
 __all__ = ["EnergyObjective", "OBSERVABLES"]
@@ -51,6 +53,9 @@ class EnergyObjective(Objective):
     """A strain-energy trace of one cell against the substrate scene (an
     :class:`~rhofit.fit.objective.Objective`; its stresses solved inside by :meth:`profiled`
     where :attr:`solves_inside`)."""
+
+    #: the stresses' inner problem compiled (fit.kernel_energy) or in NumPy, its test oracle
+    kernel = True
 
     def __init__(
         self,
@@ -72,7 +77,7 @@ class EnergyObjective(Objective):
         spec = coords.specs.get(DRIFT)
         self.drift = bool(spec is not None and spec.estimate)
         self.t = trace["t_s"].to_numpy()
-        self.w = trace["strain_energy_pJ"].to_numpy()
+        self.w = plain(trace["strain_energy_pJ"].to_numpy())  # writable: the kernel's type
         self._hours = self.t / 3600.0
         # what every evaluation asks of the solver (the record's times are fixed)
         self._request = Request(t_s=self.t, strain_energy=True)
@@ -215,8 +220,15 @@ class EnergyObjective(Objective):
         ``c0``: every source's amplitude, of which those at the indices ``free`` are solved
         within [c_lo, c_hi] (the others are held). A step that does not lower the RSS is
         halved; an amplitude at a bound whose step points out is held there and the step
-        solved again without it. A fitted drift is solved exactly at every step.
+        solved again without it. A fitted drift is solved exactly at every step. Compiled
+        (:mod:`rhofit.fit.kernel_energy`, the same steps) unless ``kernel=False``.
         """
+        if self.kernel:
+            w = self.noise
+            return kernel_energy.compiled().solve_amplitudes(
+                G, np.asarray(c0, dtype=float), free, c_lo, c_hi, self.w, self._hours,
+                self.drift, float(w.rho), w.prev, w.first,
+            )  # fmt: skip
         k = free.size
         h = self._hours
         fit_drift = self.drift

@@ -64,6 +64,7 @@ _FIT = tuple(
         "estimate",
         "evaluation",
         "intervals",
+        "kernel_energy",
         "kernel_kymograph",
         "kymograph",
         "noise",

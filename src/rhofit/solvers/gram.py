@@ -62,7 +62,10 @@ class EnergyGram:
         check_history(bar, protocol)
         self.bar = bar
         self.t = np.asarray(t, dtype=float)
-        self.sources = _UnitSources(protocol, self.t)
+        t = self.t
+        if not t.size or (t[1:] <= t[:-1]).any() or t[0] < 0:
+            msg = "EnergyGram needs strictly increasing times >= 0"
+            raise ValueError(msg)
         self.factor = bar.energy_factor() * PJ_PER_PA_UM3
         #: the compiled kernel's parameters and the unit pulses (None: the NumPy path)
         self._kernel = None
@@ -73,6 +76,7 @@ class EnergyGram:
             )
             self._compiled_first_pass()
             return
+        self.sources = _UnitSources(protocol, self.t)  # the NumPy path's segments
         springs = bar.has_springs
         n = _N0 // 4 if springs else _N0
         modes = Modes(bar, 0, n, extra=_ElasticPart.rate(bar) if springs else None)

@@ -80,10 +80,13 @@ def _gram_add(g, pulses, t, gs, n0, n1, out):
             for r in range(nt):
                 E[i, r] = (tau / B) * (gs[i, 0, r] * p + gs[i, 1, r] * q)
                 R[i, r] = a[i, r] - E[i, r]
-        for i in range(S):
-            for j in range(S):
+        for i in range(S):  # the terms are symmetric in i and j: formed once per pair
+            for j in range(i, S):
                 for r in range(nt):
-                    out[i, j, r] += w * (R[i, r] * (R[j, r] + E[j, r]) + E[i, r] * R[j, r])
+                    v = w * (R[i, r] * (R[j, r] + E[j, r]) + E[i, r] * R[j, r])
+                    out[i, j, r] += v
+                    if j != i:
+                        out[j, i, r] += v
 
 
 _PY = {"_sources": _sources, "_gram_sources": _gram_sources, "_gram_add": _gram_add}
