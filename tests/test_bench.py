@@ -223,3 +223,15 @@ def test_bench_solvers_smoke():
             assert "modes" in resolution
         if resolution != "not reached in the sweep":
             assert float(err) <= float(target) and _number(med) >= _number(low) > 0
+
+
+@pytest.mark.slow
+def test_bench_inputs_smoke():
+    """Both sizes read, every row of the file's paths; the larger file about ten times the
+    rows; the numbers finite and positive."""
+    out = _run("bench_inputs.py", "--smoke")
+    rows = _table(out)
+    assert [int(r[0]) for r in rows] == [2000, 20000]
+    assert [int(r[1]) for r in rows] == [6000, 60000]
+    for r in rows:
+        assert all(math.isfinite(_number(v)) and _number(v) > 0 for v in r[2:5])

@@ -22,11 +22,15 @@ from rhofit.io.image import TIFF_SUFFIXES, ImageCalibration, read_calibration
 from rhofit.io.imagej import Conversion
 from rhofit.io.paths import read_paths
 from rhofit.io.sheet import Cell
+from rhofit.io.tables import check_size
 
 __all__ = ["CellData", "read_cell_data", "describe", "cell_warnings"]
 
 #: relative tolerance of a calibration cross-check (ImageJ stores 1/step as a rational)
 CALIBRATION_RTOL = 1e-3
+#: the sheet's pixel size or frame interval within this of the image's: rounded by hand
+#: (noted, the sheet's used); farther, one of the two is wrong (an error)
+ROUNDING_RTOL = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,9 +89,14 @@ def read_cell_data(cell: Cell) -> CellData:
     if dialect is not None and (dialect.sep != "," or dialect.decimal != "."):
         notes.append(f"{cell.data.name}: read as {dialect.describe()}")
     conv = _conversion(cell)
+    _check_spread(cell, table, conv)
     _check_pulses(cell, table, conv)
-    if cell.image is not None and cell.image.suffix.lower() in TIFF_SUFFIXES:
-        _check_image(cell, table, conv, notes)
+    if cell.image is not None:
+        _image_file(cell)
+        if cell.image.suffix.lower() in TIFF_SUFFIXES:
+            _check_image(cell, table, conv, notes)
+        else:
+            notes.append(f"{cell.image.name}: not a TIFF, its calibration is not cross-checked")
     data = CellData(cell, table, tuple(notes))
     return CellData(cell, table, tuple(notes), tuple(cell_warnings(data)))
 
@@ -117,16 +126,37 @@ def _check_pulses(cell: Cell, table: pd.DataFrame, conv: Conversion | None) -> N
             )
 
 
-def _close(a: float, b: float) -> bool:
-    return abs(a - b) <= CALIBRATION_RTOL * max(abs(a), abs(b))
+def _close(a: float, b: float, rtol: float = CALIBRATION_RTOL) -> bool:
+    return abs(a - b) <= rtol * max(abs(a), abs(b))
+
+
+def _agree(cell: Cell, column: str, sheet: float, image: float, what: str, notes: list) -> None:
+    """The sheet's value against the image's: the same (to CALIBRATION_RTOL) is fine, within
+    ROUNDING_RTOL a value rounded by hand (said in the notes; the sheet's is used), farther
+    an error naming the sheet's row."""
+    if _close(sheet, image):
+        return
+    if _close(sheet, image, ROUNDING_RTOL):
+        off = abs(sheet - image) / max(abs(sheet), abs(image))
+        notes.append(f"{column}: {what}, {off:.1%} apart (rounded?): the sheet's is used")
+        return
+    raise InputError(cell.sheet, f"column {column}: {what}", cell.line)
+
+
+def _image_file(cell: Cell) -> None:
+    """The sheet's image exists and is a regular file (whatever its format)."""
+    if not cell.image.exists():
+        raise InputError(cell.sheet, f"column image: {cell.image} not found", cell.line)
+    try:
+        check_size(cell.image, max_bytes=None)
+    except InputError as exc:
+        raise InputError(cell.sheet, f"column image: {cell.image} {exc.what}", cell.line) from None
 
 
 def _check_image(
     cell: Cell, table: pd.DataFrame, conv: Conversion | None, notes: list[str]
 ) -> None:
     """The sheet's calibration and orientation against the TIFF's own; coordinates inside."""
-    if not cell.image.is_file():
-        raise InputError(cell.sheet, f"column image: {cell.image} not found", cell.line)
     cal = read_calibration(cell.image)
     name = cell.image.name
     t_axis = cell.time_axis
@@ -135,6 +165,20 @@ def _check_image(
         return
     p_axis = "x" if t_axis == "y" else "y"
     pos, tim = cal.axis(p_axis), cal.axis(t_axis)
+    if (
+        tim is not None
+        and tim.kind == "length"
+        and cell.frame_interval_s is not None
+        and (pos is None or pos.kind == "length")
+    ):
+        # a reslice keeps the stack's spatial calibration on both axes: the sheet, which
+        # gives the frame interval, says which axis is time
+        notes.append(
+            f"{name}: its {t_axis} axis is calibrated in {tim.unit} (a reslice keeps the "
+            f"spatial calibration), taken as time with the sheet's frame_interval_s "
+            f"{cell.frame_interval_s:g} s"
+        )
+        tim = None
     if (pos is not None and pos.kind == "time") or (tim is not None and tim.kind == "length"):
         shown = ", ".join(
             f"{a} in {c.unit}" for a, c in (("x", cal.x), ("y", cal.y)) if c is not None
@@ -147,30 +191,18 @@ def _check_image(
         )
     if pos is None and tim is None and cal.frame_interval_s is None:
         notes.append(f"{name}: the image has no calibration, nothing to cross-check")
-    if (
-        pos is not None
-        and cell.pixel_size_um is not None
-        and not _close(pos.step, cell.pixel_size_um)
-    ):
-        raise InputError(
-            cell.sheet,
-            f"column pixel_size_um: {cell.pixel_size_um:g} um, but the image {name} is "
-            f"calibrated at {pos.step:.6g} um per pixel along {p_axis} (unit {pos.unit!r})",
-            cell.line,
+    if pos is not None and cell.pixel_size_um is not None:
+        what = (
+            f"{cell.pixel_size_um:g} um, but the image {name} is calibrated at "
+            f"{pos.step:.6g} um per pixel along {p_axis} (unit {pos.unit!r})"
         )
+        _agree(cell, "pixel_size_um", cell.pixel_size_um, pos.step, what, notes)
     step, how = (tim.step, f"{tim.step:.6g} s per pixel along {t_axis}") if tim else (None, "")
     if step is None and cal.frame_interval_s is not None:
         step, how = cal.frame_interval_s, f"a frame interval of {cal.frame_interval_s:.6g} s"
-    if (
-        step is not None
-        and cell.frame_interval_s is not None
-        and not _close(step, cell.frame_interval_s)
-    ):
-        raise InputError(
-            cell.sheet,
-            f"column frame_interval_s: {cell.frame_interval_s:g} s, but the image {name} has {how}",
-            cell.line,
-        )
+    if step is not None and cell.frame_interval_s is not None:
+        what = f"{cell.frame_interval_s:g} s, but the image {name} has {how}"
+        _agree(cell, "frame_interval_s", cell.frame_interval_s, step, what, notes)
     if conv is not None:
         _check_inside(cell, table, conv, cal)
 
@@ -264,7 +296,51 @@ def cell_warnings(data: CellData) -> list[str]:
                 f"{len(short)} path(s) shorter than a third of the record ({t0:g}-{t1:g} s): "
                 f"{listed}{more}"
             )
-    return out + _split_paths(data)
+    return out + _split_paths(data) + _unusual_energy(data)
+
+
+#: a cell's strain energy is about 0.01-10 pJ: a trace whose largest value lies outside
+#: these is unusual for pJ (a warning; far outside, energy.PLAUSIBLE_PJ, an error)
+USUAL_PJ = (1e-2, 1e2)
+
+
+def _unusual_energy(data: CellData) -> list[str]:
+    """A strain-energy trace whose size is unusual for pJ: saved in nJ or fJ?"""
+    if data.cell.scene != "strain_energy":
+        return []
+    top = float(data.table["strain_energy_pJ"].abs().max())
+    low, high = USUAL_PJ
+    if top < low:
+        return [
+            f"the largest strain energy is {top:.3g} pJ, unusually small for a cell "
+            f"({low:g}-{high:g} pJ): saved in nJ (x 1000 to pJ)?"
+        ]
+    if top > high:
+        return [
+            f"the largest strain energy is {top:.3g} pJ, unusually large for a cell "
+            f"({low:g}-{high:g} pJ): saved in fJ (/ 1000 to pJ)?"
+        ]
+    return []
+
+
+#: marks whose positions all lie this close to the centre cannot be µm on a bar of L_um
+#: >= 1 (less than a pixel of spread): another unit (mm?)
+MIN_SPREAD_UM = 0.1
+
+
+def _check_spread(cell: Cell, table: pd.DataFrame, conv: Conversion | None) -> None:
+    """InputError if every mark lies within MIN_SPREAD_UM of the centre of a long bar."""
+    if cell.scene != "kymograph" or cell.L_um < 1.0:
+        return
+    x = table["x_um"].abs()
+    if float(x.max()) < MIN_SPREAD_UM:
+        raise InputError(
+            cell.data,
+            f"every position lies within {float(x.max()):.3g} um of the centre, on a bar of "
+            f"L_um = {cell.L_um:g} um: are the positions in another unit (millimetres? "
+            f"x 1000 to um){_unit_hint(conv)}",
+            table["line"].iloc[int(np.argmax(x.to_numpy()))],
+        )
 
 
 def _pulses_text(c: Cell, t0: float, t1: float) -> str:

@@ -22,11 +22,13 @@ from __future__ import annotations
 
 import csv
 import difflib
+import io
 import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from rhofit.io.errors import InputError
@@ -246,15 +248,59 @@ def _fit_fields(path: Path, n: int, row: list[str], width: int, sep: str, line: 
     )
 
 
+#: units a comment may name, by the unit suffix of a column: a comment naming another unit
+#: of the same kind, and not the column's, contradicts it
+_UNIT_WORDS = {
+    "_pJ": ("pJ", ("aJ", "fJ", "nJ", "uJ", "µJ", "mJ", "J", "joule", "joules")),
+    "_um": ("um", ("nm", "mm", "px", "pixel", "pixels", "cm", "m")),
+}
+
+
+def _check_comment_units(path: Path, comments, columns: tuple[str, ...]) -> None:
+    """InputError if a comment above the header names a unit that a column's name
+    contradicts (``# energy in fJ`` above ``strain_energy_pJ``): one of the two is wrong,
+    and reading the numbers as the column says could be off by a factor of 1000."""
+    for n, text in comments:
+        words = set(re.findall(r"[A-Za-zµ]+", text))
+        for col in columns:
+            for suffix, (own, others) in _UNIT_WORDS.items():
+                if not col.endswith(suffix):
+                    continue
+                said = [w for w in others if w in words]
+                if said and own not in words and "µm" not in text:
+                    raise InputError(
+                        path,
+                        f"a comment says {said[0]!r} ({text.strip()!r}), but the column "
+                        f"{col} is in {own}: convert the numbers to {own}, or correct the "
+                        "comment",
+                        n,
+                    )
+
+
 def _header_of(path: Path, lines: list[tuple[int, str]], columns: tuple[str, ...]):
     """(line number, separator, column names, data lines) of a CSV with a header."""
     body = list(lines)
+    comments = []
     while body and body[0][1].lstrip().startswith("#"):
-        body.pop(0)
+        comments.append(body.pop(0))
+    _check_comment_units(path, comments, columns)
     if not body:
         raise InputError(path, f"empty file: expected a header with {', '.join(columns)}")
     n, line = body[0]
+    said = _EXCEL_SEP.fullmatch(line.strip())
+    if said is not None:  # Excel's first line naming the separator ("sep=;")
+        body.pop(0)
+        if not body:
+            raise InputError(path, f"empty file: expected a header with {', '.join(columns)}")
+        n, line = body[0]
     sep = header_separator(path, n, line, columns)
+    if said is not None and sep != said.group(1) and all(c in line for c in columns):
+        raise InputError(
+            path,
+            f"the first line says the separator is {said.group(1)!r}, but the header is "
+            f"{SEPARATOR_NAMES.get(sep, sep)}-separated",
+            n,
+        )
     names = check_header(path, n, split_fields(path, line, sep, n), sep, unnamed_first=True)
     return n, sep, names, body[1:]
 
@@ -288,7 +334,11 @@ def read_table(path: str | Path, columns: dict[str, type]) -> pd.DataFrame:
     is the :class:`Dialect` read.
     """
     path = Path(path)
-    lines = numbered_lines(read_text_checked(path))
+    text = read_text_checked(path)
+    fast = _read_plain(path, text, columns)
+    if fast is not None:
+        return fast
+    lines = numbered_lines(text)
     wanted = tuple(columns)
     n_head, sep, names, body = _header_of(path, lines, wanted)
     for col in wanted:
@@ -313,6 +363,98 @@ def read_table(path: str | Path, columns: dict[str, type]) -> pd.DataFrame:
     df["line"] = [n for n, _ in rows]
     df.attrs["dialect"] = Dialect(sep, decimal)
     return df
+
+
+#: Excel's first line of a CSV that names its separator
+_EXCEL_SEP = re.compile(r"sep=([,;\t|])")
+
+#: line breaks that str.splitlines takes and a CSV parser does not: a text with any of them
+#: is read line by line
+_ODD_BREAKS = re.compile("[\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]")
+
+
+def _read_plain(path: Path, text: str, columns: dict[str, type]) -> pd.DataFrame | None:
+    """The table of :func:`read_table` by pandas' C parser, for the plain case: a header
+    within the first lines, then one row per line with no blank or comment lines, no
+    quotes, exactly the header's fields, no missing values, numbers that ``float`` reads
+    (decimal points) and that are finite (pandas' own parser of numbers: on 2.7 million
+    numbers of every magnitude and length the same doubles as ``float``'s; it is not
+    promised correctly rounded, so a value may at most be one unit in its last place off,
+    far below any measurement's error). None for anything else: the line-by-line reader
+    then reads the file (or names the line that is wrong), so both accept and refuse the
+    same files; this one makes a large valid table cost seconds and a few times its size
+    in memory (bench/bench_inputs.py)."""
+    if "\r" in text:
+        text = text.replace("\r\n", "\n")
+    if '"' in text or _ODD_BREAKS.search(text):
+        return None
+    found = _plain_header(text)
+    if found is None:
+        return None
+    n_head, line, offset, comments = found
+    wanted = tuple(columns)
+    _check_comment_units(path, comments, wanted)
+    try:
+        sep = header_separator(Path("-"), n_head, line, wanted)
+        names = check_header(Path("-"), n_head, split_fields(Path("-"), line, sep, n_head), sep,
+                             unnamed_first=True)  # fmt: skip
+    except InputError:
+        return None
+    if sep == " " or any(c not in names for c in wanted):
+        return None
+    data = text[offset:].encode("utf-8")  # bytes: the parser's buffer holds no wider copy
+    blank = re.search(rb"(^|\n)[ \t]*\n", data)
+    if blank is not None and data[blank.end() :].strip():
+        return None  # a blank line between rows: line numbers the parser would not keep
+    if not data.strip():
+        return None
+    index = {col: names.index(col) for col in wanted}
+    dtype = {i: "string[pyarrow]" for i in range(len(names))}
+    dtype |= {index[c]: float for c, k in columns.items() if k is float}
+    try:
+        raw = pd.read_csv(
+            io.BytesIO(data), sep=sep, header=None, names=list(range(len(names))), dtype=dtype,
+            quoting=csv.QUOTE_NONE, na_filter=False, skip_blank_lines=True, engine="c",
+        )  # fmt: skip
+    except (ValueError, pd.errors.ParserError):
+        return None
+    del data
+    out = {}
+    for col, kind in columns.items():
+        cells = raw[index[col]]
+        if kind is float:
+            values = cells.to_numpy(dtype=float)
+            if not np.isfinite(values).all():
+                return None
+            out[col] = values
+            continue
+        codes, uniques = pd.factorize(cells)
+        stripped = pd.Index(np.asarray(uniques, dtype=object)).str.strip()
+        if stripped.str.lower().isin(MISSING).any() or stripped.str.startswith("#").any():
+            return None  # a missing value, or a comment line below the header
+        out[col] = np.asarray(stripped, dtype=object)[codes]
+    df = pd.DataFrame(out)
+    df["line"] = np.arange(n_head + 1, n_head + 1 + len(df))
+    df.attrs["dialect"] = Dialect(sep, ".")
+    return df
+
+
+def _plain_header(text: str, limit: int = 1000) -> tuple[int, str, int, list] | None:
+    """(line number, text, offset of the next line, the comments above) of the first line
+    that is neither blank nor a comment, within the first ``limit`` lines; None if there is
+    none or nothing follows it."""
+    pos, comments = 0, []
+    for n in range(1, limit + 1):
+        end = text.find("\n", pos)
+        if end < 0:
+            return None
+        line = text[pos:end]
+        if line.strip() and not line.lstrip().startswith("#"):
+            return n, line, end + 1, comments
+        if line.strip():
+            comments.append((n, line))
+        pos = end + 1
+    return None
 
 
 def _cell(path: Path, n: int, col: str, text: str, kind: type, decimal: str):

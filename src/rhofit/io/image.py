@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rhofit.io.errors import InputError
+from rhofit.io.tables import check_size
 
 __all__ = ["ImageCalibration", "read_calibration", "TIFF_SUFFIXES"]
 
@@ -98,8 +99,9 @@ def read_calibration(path: str | Path) -> ImageCalibration:
     import tifffile
 
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise InputError(path, "file not found (the sheet's image column)")
+    check_size(path, max_bytes=None)  # a regular file (tifffile reads the pages it needs)
     try:
         with tifffile.TiffFile(path) as tif:
             page = tif.pages.first

@@ -46,24 +46,47 @@ MIN_POINTS = 3
 def check_paths(
     df: pd.DataFrame, source: Path, L_um: float | None = None, hint: str = ""
 ) -> pd.DataFrame:
-    """Validate a tidy path table: >= 3 points, increasing time, t >= 0, |x| <= L."""
-    for pid, grp in df.groupby("path_id", sort=False):
-        if len(grp) < MIN_POINTS:
-            raise InputError(
-                source,
-                f"path {pid!r} has {len(grp)} point(s); at least {MIN_POINTS} are needed",
-                grp["line"].iloc[0],
-            )
-        dt = np.diff(grp["t_s"].to_numpy())
-        if np.any(dt <= 0):
-            i = int(np.argmax(dt <= 0)) + 1
-            raise InputError(
-                source,
-                f"path {pid!r}: time does not increase "
-                f"(t_s = {grp['t_s'].iloc[i]:g} after {grp['t_s'].iloc[i - 1]:g}){hint}",
-                grp["line"].iloc[i],
-            )
-    if (df["t_s"] < 0).any():
+    """Validate a tidy path table: >= 3 points, increasing time, t >= 0, |x| <= L; each
+    path's points in one block of rows.
+
+    Vectorised over the paths (a table of 600,000 paths is checked in seconds); the first
+    path, in the order of the file, with a problem is the one named.
+    """
+    if df.empty:
+        return df
+    codes, uniques = pd.factorize(df["path_id"], sort=False)  # in order of first appearance
+    t = df["t_s"].to_numpy(dtype=float)
+    lines = df["line"].to_numpy()
+    n_paths = uniques.size
+    sizes = np.bincount(codes, minlength=n_paths)
+    first_row = np.full(n_paths, df.shape[0])
+    np.minimum.at(first_row, codes, np.arange(codes.size))
+    _one_block(source, codes, uniques, lines)
+    order = np.argsort(codes, kind="stable")  # each path's rows, in file order
+    same = codes[order][1:] == codes[order][:-1]
+    back = np.flatnonzero(same & (np.diff(t[order]) <= 0))
+    # the first path, in the file's order, that is too short or goes back in time (a
+    # path's own size first, as it is checked first)
+    short = np.flatnonzero(sizes < MIN_POINTS)
+    k_short = short[0] if short.size else n_paths
+    k_back = codes[order][back + 1].min() if back.size else n_paths
+    if k_short < n_paths and k_short <= k_back:
+        raise InputError(
+            source,
+            f"path {uniques[k_short]!r} has {sizes[k_short]} point(s); at least {MIN_POINTS} "
+            "are needed",
+            lines[first_row[k_short]],
+        )
+    if k_back < n_paths:
+        i = back[np.argmax(codes[order][back + 1] == k_back)] + 1  # its first such row
+        r_now, r_before = order[i], order[i - 1]
+        raise InputError(
+            source,
+            f"path {uniques[k_back]!r}: time does not increase "
+            f"(t_s = {t[r_now]:g} after {t[r_before]:g}){hint}",
+            lines[r_now],
+        )
+    if (t < 0).any():
         row = df[df["t_s"] < 0].iloc[0]
         raise InputError(
             source,
@@ -71,15 +94,37 @@ def check_paths(
             row.line,
         )
     if L_um is not None:
-        bad = df[df["x_um"].abs() > L_um]
-        if len(bad):
-            row = bad.iloc[0]
+        bad_x = df[df["x_um"].abs() > L_um]
+        if len(bad_x):
+            row = bad_x.iloc[0]
             raise InputError(
                 source,
                 f"path {row.path_id!r}: x_um = {row.x_um:g} lies outside +-L_um = +-{L_um:g}{hint}",
                 row.line,
             )
     return df
+
+
+def _one_block(source: Path, codes: np.ndarray, uniques, lines: np.ndarray) -> None:
+    """InputError if a path's rows come in two or more blocks of several rows each, with
+    other paths between them: an id used again for another path (the two would be merged
+    into one). Rows of all paths interleaved one by one (a table sorted by time) are fine."""
+    starts = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])  # first row of each run
+    run_len = np.diff(np.r_[starts, codes.size])
+    run_code = codes[starts]
+    runs_per_path = np.bincount(run_code, minlength=uniques.size)
+    long_runs = np.bincount(run_code, weights=run_len > 1, minlength=uniques.size)
+    again = np.flatnonzero((runs_per_path > 1) & (long_runs == runs_per_path))
+    if again.size:
+        k = again[0]
+        first, second = starts[run_code == k][:2]
+        raise InputError(
+            source,
+            f"path {uniques[k]!r} has points on lines {lines[first]}... and again from line "
+            f"{lines[second]}, with other paths between: one id for two paths? Give each "
+            "path its own path_id (or keep a path's points together)",
+            lines[second],
+        )
 
 
 def read_paths(

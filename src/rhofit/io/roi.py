@@ -17,7 +17,7 @@ import pandas as pd
 
 from rhofit.io.errors import InputError
 from rhofit.io.imagej import conversion
-from rhofit.io.tables import MAX_INPUT_BYTES, check_size
+from rhofit.io.tables import MAX_INPUT_BYTES, check_size, read_bytes_checked
 
 __all__ = ["read_roi_paths", "roi_entries"]
 
@@ -48,9 +48,9 @@ def roi_entries(path: Path, notes: list[str] | None = None) -> list[tuple[str, b
     metadata macOS adds when it zips (``__MACOSX/``, ``._*``, ``.DS_Store``); what was
     skipped is said in ``notes`` (``rhofit check-inputs`` prints it).
     """
-    check_size(path)
     if path.suffix.lower() == ".roi":
-        return [(path.name, path.read_bytes())]
+        return [(path.name, read_bytes_checked(path))]
+    check_size(path)
     try:
         zf = zipfile.ZipFile(path)
     except Exception as exc:  # noqa: BLE001 - BadZipFile, NotImplementedError, ...: bad input
@@ -158,6 +158,12 @@ def read_roi_paths(
             raise InputError(
                 path, f"unreadable coordinates ({exc})", f"ROI {name} (entry {i})"
             ) from None
+        if not len(xy):  # it would vanish from the table without a word
+            raise InputError(
+                path,
+                "has no points (an empty ROI): delete it in the ROI Manager or mark its path",
+                f"ROI {name} (entry {i})",
+            )
         if not np.all(np.isfinite(xy)):
             raise InputError(path, "coordinates are not finite", f"ROI {name} (entry {i})")
         xu, ts = conv(xy[:, 0], xy[:, 1])

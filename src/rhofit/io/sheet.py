@@ -267,7 +267,45 @@ def read_cell_sheet(
             if errors is None:
                 raise
             errors.append(exc)
+    if not lines[1:]:
+        fail("the cell sheet has a header and no rows: no cell to fit (one row per cell)")
+    for err in _collisions(path, cells):
+        fail(err.what, err.line)
     return cells
+
+
+def _collisions(path: Path, cells: list[Cell]) -> list[InputError]:
+    """Cell ids whose results would share a file: ids equal but for case (one file on a
+    case-insensitive disk, macOS and Windows by default), or one id another's plus a dot
+    and more (cell ``c1.curves`` writes ``results/fits/c1.curves.parquet``, which is cell
+    ``c1``'s curves). The normal form is the case-folded id; each error names both rows."""
+    first: dict[str, Cell] = {}
+    out = []
+    for c in cells:
+        key = c.cell_id.casefold()
+        if key in first:
+            other = first[key]
+            out.append(InputError(path, f"cell_id {c.cell_id!r} differs from {other.cell_id!r} "
+                                  f"(line {other.line}) only by case: their results would be "
+                                  "one file on a case-insensitive disk", c.line))  # fmt: skip
+            continue
+        first[key] = c
+    for key, c in first.items():
+        stem = key
+        while "." in stem:
+            stem = stem.rsplit(".", 1)[0]
+            other = first.get(stem)
+            if other is not None:
+                out.append(InputError(
+                    path,
+                    f"cell_id {c.cell_id!r} is {other.cell_id!r} (line {other.line}) plus "
+                    f"{c.cell_id[len(stem):]!r}: its results (results/fits/{c.cell_id}.parquet) "
+                    f"would be named as those of {other.cell_id!r} (e.g. "
+                    f"results/fits/{other.cell_id}{c.cell_id[len(stem):]}.parquet); rename one",
+                    c.line,
+                ))  # fmt: skip
+                break
+    return out
 
 
 def _history(path: Path, line: int, text: str) -> float:

@@ -6,6 +6,7 @@ import contextlib
 import csv
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from rhofit.io.errors import InputError
 __all__ = [
     "MAX_INPUT_BYTES",
     "check_size",
+    "read_bytes_checked",
     "read_text_checked",
     "csv_rows",
     "OutputError",
@@ -35,32 +37,63 @@ _KEY = b"rhofit"
 MAX_INPUT_BYTES = 64 * 2**20
 
 
-def check_size(path: Path) -> None:
-    """InputError if ``path`` is missing, a directory or larger than MAX_INPUT_BYTES."""
+_SPECIAL = (
+    (stat.S_ISFIFO, "a named pipe (FIFO)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def check_size(path: Path, max_bytes: int | None = MAX_INPUT_BYTES) -> None:
+    """InputError unless ``path`` is a regular file of at most ``max_bytes`` (None: any size).
+
+    Special files are refused before they are opened: a named pipe would block the reader
+    for ever and a device such as /dev/zero never ends."""
     try:
-        size = path.stat().st_size
+        st = path.stat()
     except FileNotFoundError:
         raise InputError(path, "file not found") from None
     except OSError as exc:
         raise InputError(path, f"cannot be read: {exc.strerror}") from None
-    if path.is_dir():
+    if stat.S_ISDIR(st.st_mode):
         raise InputError(path, "is a directory, not a file")
-    if size > MAX_INPUT_BYTES:
-        raise InputError(
-            path,
-            f"the file is {size / 2**20:.0f} MB, larger than the {MAX_INPUT_BYTES // 2**20} MB "
-            "an input of rhofit can be (the wrong file?)",
-        )
+    for test, kind in _SPECIAL:
+        if test(st.st_mode):
+            raise InputError(path, f"is {kind}, not a regular file: rhofit reads files only")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(path, "is not a regular file: rhofit reads files only")
+    if max_bytes is not None and st.st_size > max_bytes:
+        raise InputError(path, _too_big(st.st_size, max_bytes))
+
+
+def _too_big(size: int, max_bytes: int) -> str:
+    return (
+        f"the file is {size / 2**20:.0f} MB, larger than the {max_bytes // 2**20} MB "
+        "an input of rhofit can be (the wrong file?)"
+    )
+
+
+def read_bytes_checked(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``max_bytes``, read in one bounded read (a
+    file that says it is small and is not, as under /proc, is refused once it passes the
+    bound); every failure an InputError."""
+    path = Path(path)
+    check_size(path, max_bytes)
+    try:
+        with path.open("rb") as fh:
+            raw = fh.read(max_bytes + 1)
+    except OSError as exc:
+        raise InputError(path, f"cannot be read: {exc.strerror}") from None
+    if len(raw) > max_bytes:
+        raise InputError(path, _too_big(len(raw), max_bytes))
+    return raw
 
 
 def read_text_checked(path: str | Path) -> str:
     """The text of a UTF-8 input file (a BOM is dropped); every failure an InputError."""
     path = Path(path)
-    check_size(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError(path, f"cannot be read: {exc.strerror}") from None
+    raw = read_bytes_checked(path)
     if b"\x00" in raw:
         line = raw[: raw.index(b"\x00")].count(b"\n") + 1
         raise InputError(path, "contains NUL bytes: a binary file, or text not in UTF-8", line)

@@ -1,9 +1,11 @@
 """ImageJ "XY Coordinates" text and Fiji Results tables (X, Y columns) as marked paths.
 
 Two numbers per line, X and Y, or a header naming X and Y (a Results table's first column,
-the row number, has no name); blank lines separate paths; separator (tab, comma, semicolon,
-blanks) and decimal mark (point, or comma where the separator is not a comma) detected;
-comments only at the top.
+the row number, has no name); blank lines separate paths, and so does the multi-point
+tool's ``Counter`` column (its point types: one path per counter, named
+``<file>_counter<k>``); points on several slices, frames or channels of a stack are
+refused; separator (tab, comma, semicolon, blanks) and decimal mark (point, or comma where
+the separator is not a comma) detected; comments only at the top.
 """
 
 from __future__ import annotations
@@ -61,13 +63,29 @@ def _xy_columns(path: Path, n: int, fields: list[str], sep: str) -> tuple[int, i
     return upper.index("X"), upper.index("Y"), len(names)
 
 
+#: a multi-point Results table's columns that say which points belong together: the
+#: counter (Fiji's multi-point tool numbers its point types 0, 1, ...: one path each) and
+#: the image of a stack a point was placed on (one kymograph is one image)
+_COUNTER = "COUNTER"
+_PLANES = ("SLICE", "FRAME", "CH")
+
+
+def _group_columns(path: Path, n: int, fields: list[str], sep: str) -> dict[str, int]:
+    """Where the header has the multi-point tool's Counter, Slice, Frame or Ch columns."""
+    names = [h.strip().upper() for h in check_header(path, n, fields, sep, unnamed_first=True)]
+    return {h: i for i, h in enumerate(names) if h == _COUNTER or h in _PLANES}
+
+
 def _xy_layout(path: Path, lines: list[tuple[int, str]]):
     """Separator, (X, Y, width) and the data lines of an XY file."""
     first_n, first = lines[0]
     sep = data_separator([ln for _, ln in lines])
     fields = split_fields(path, first, sep, first_n)
+    while len(fields) > 1 and not fields[-1].strip():  # trailing separators (tabs)
+        fields.pop()
     if not all(_is_number(f) for f in fields if f.strip()) or not fields[0].strip():
-        return sep, _xy_columns(path, first_n, fields, sep), lines[1:]
+        groups = _group_columns(path, first_n, fields, sep)
+        return sep, (*_xy_columns(path, first_n, fields, sep), groups), lines[1:]
     width = len(fields)
     if width != 2:
         where = f"{width} {SEPARATOR_NAMES[sep]}-separated fields"
@@ -81,20 +99,21 @@ def _xy_layout(path: Path, lines: list[tuple[int, str]]):
         else:
             why = "expected two numbers X Y per line"
         raise InputError(path, f"{where}: {why}", first_n)
-    return sep, (0, 1, 2), lines
+    return sep, (0, 1, 2, {}), lines
 
 
-def _xy_blocks(path: Path, text: str) -> tuple[list[list[tuple[int, str, str]]], str, str]:
-    """Blocks of (line, X, Y) text separated by blank lines, the separator and decimal mark."""
+def _xy_blocks(path: Path, text: str) -> tuple[list[tuple[str, list]], str, str]:
+    """The paths as (counter label, [(line, X text, Y text, grouping columns)]): blocks
+    separated by blank lines, each split by its counter; the separator and decimal mark."""
     raw = text.splitlines()
     numbered = numbered_lines(text)
     while numbered and numbered[0][1].lstrip().startswith("#"):  # comments at the top
         numbered.pop(0)
     if not numbered:
         raise InputError(path, "no coordinates in the file")
-    sep, (ix, iy, width), data = _xy_layout(path, numbered)
+    sep, (ix, iy, width, groups), data = _xy_layout(path, numbered)
     start = data[0][0] if data else len(raw) + 1
-    blocks: list[list[tuple[int, str, str]]] = [[]]
+    blocks: list[list] = [[]]
     for n in range(start, len(raw) + 1):
         line = raw[n - 1]
         if not line.strip():
@@ -118,13 +137,47 @@ def _xy_blocks(path: Path, text: str) -> tuple[list[list[tuple[int, str, str]]],
                 f"as on the file's first line: {line.strip()!r}",
                 n,
             )
-        blocks[-1].append((n, fields[ix], fields[iy]))
+        blocks[-1].append((n, fields[ix], fields[iy], {k: fields[i] for k, i in groups.items()}))
     blocks = [b for b in blocks if b]
     if not blocks:
         raise InputError(path, "no coordinates in the file")
-    cells = [(n, c) for b in blocks for n, x, y in b for c in (x, y)]
+    _one_image(path, blocks)
+    blocks = _by_counter(blocks)
+    cells = [(n, c) for _, b in blocks for n, x, y, _ in b for c in (x, y)]
     decimal = detect_decimal(path, sep, cells)
     return blocks, sep, decimal
+
+
+def _one_image(path: Path, blocks: list) -> None:
+    """InputError if the points lie on more than one slice, frame or channel of a stack."""
+    for col in _PLANES:
+        first: dict[str, int] = {}
+        for b in blocks:
+            for n, _, _, g in b:
+                if col in g:
+                    first.setdefault(g[col].strip(), n)
+        if len(first) > 1:
+            (v1, n1), (v2, n2) = list(first.items())[:2]
+            raise InputError(
+                path,
+                f"the points lie on {len(first)} {col.lower()}s of a stack ({col.title()} "
+                f"{v1} on line {n1}, {v2} on line {n2}): a kymograph is one image; mark "
+                "it on one, or export each path on its own",
+                n2,
+            )
+
+
+def _by_counter(blocks: list) -> list[tuple[str, list]]:
+    """(label, points) per path: each blank-line block split by the multi-point tool's
+    counter (its point types: one path each), in the order the paths first appear; the
+    label says which counter ('' without one)."""
+    out = []
+    for b in blocks:
+        parts: dict[str, list] = {}
+        for point in b:
+            parts.setdefault(point[3].get(_COUNTER, "").strip(), []).append(point)
+        out.extend(parts.items())
+    return out
 
 
 def _xy_number(path: Path, n: int, text: str, decimal: str) -> float:
@@ -154,12 +207,18 @@ def read_xy_text(
     conv = conversion(path, units, center_x, pixel_size_um, frame_interval_s, time_axis)
     blocks, sep, decimal = _xy_blocks(path, read_text_checked(path))
     frames = []
-    for i, block in enumerate(blocks, start=1):
-        ln = np.array([n for n, _, _ in block])
-        x = np.array([_xy_number(path, n, v, decimal) for n, v, _ in block])
-        y = np.array([_xy_number(path, n, v, decimal) for n, _, v in block])
+    counters = {label for label, _ in blocks}
+    for i, (label, block) in enumerate(blocks, start=1):
+        ln = np.array([n for n, _, _, _ in block])
+        x = np.array([_xy_number(path, n, v, decimal) for n, v, _, _ in block])
+        y = np.array([_xy_number(path, n, v, decimal) for n, _, v, _ in block])
         xu, ts = conv(x, y)
-        pid = path.stem if len(blocks) == 1 else f"{path.stem}_{i}"
+        if len(blocks) == 1:
+            pid = path.stem
+        elif len(counters) == len(blocks):  # one path per counter
+            pid = f"{path.stem}_counter{label}"
+        else:
+            pid = f"{path.stem}_{i}"
         frames.append(pd.DataFrame({"path_id": pid, "t_s": ts, "x_um": xu, "line": ln}))
     if notes is not None:
         if decimal == "," or sep != "\t":
