@@ -132,3 +132,21 @@ def test_a_stress_the_energy_cannot_see_takes_the_least_squares_step(rng):
     cb, rb = slow._solve_amplitudes(G, c, fast._free, lo, hi)
     assert ra == pytest.approx(rb, rel=1e-9)
     np.testing.assert_allclose(ca, cb, rtol=1e-7)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_gram_matrix_that_is_not_finite_ends_the_solve_as_the_numpy_loop_does(rng, bad):
+    """A non-finite G: both loops return an RSS that is not finite (profiled then names the
+    cell and its parameters), none raises from inside."""
+    record = _cell(rng)
+    fast = _objective(record, TABLE, FitOptions())
+    slow = _objective(record, TABLE, FitOptions())
+    slow.kernel = False
+    S, n = len(fast._source_ids), fast.n
+    G = np.ones((S, S, n))
+    G[0, 0, 1] = bad
+    c = np.ones(S)
+    lo, hi = np.full(fast._free.size, 0.1), np.full(fast._free.size, 10.0)
+    _, ra = fast._solve_amplitudes(G, c, fast._free, lo, hi)
+    _, rb = slow._solve_amplitudes(G, c, fast._free, lo, hi)
+    assert not np.isfinite(ra) and not np.isfinite(rb)

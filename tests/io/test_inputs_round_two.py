@@ -238,6 +238,7 @@ def _sheet(tmp_path: Path, ids: list[str]) -> Path:
         (["c1", "c1.curves"], 3, "plus '.curves'"),
         (["c1.LR", "c1"], 2, "plus '.LR'"),
         (["a", "b", "a.parameters.x"], 4, "plus '.parameters.x'"),
+        (["a.b", "a.b.residuals"], 3, "plus '.residuals'"),
     ],
 )
 def test_cell_ids_whose_results_would_collide_are_refused_naming_both_rows(
@@ -251,15 +252,28 @@ def test_cell_ids_whose_results_would_collide_are_refused_naming_both_rows(
 
 
 def test_ids_that_only_look_alike_are_fine(tmp_path):
-    sheet = _sheet(tmp_path, ["c1", "c10", "c1_a", "c1-b", "c.1", "c2"])
-    assert [c.cell_id for c in read_cell_sheet(sheet, root=tmp_path)] == [
-        "c1", "c10", "c1_a", "c1-b", "c.1", "c2",
-    ]  # fmt: skip
+    ids = ["c1", "c10", "c1_a", "c1-b", "c.1", "c2", "c1.2", "c1.curve", "c1.x.lr"]
+    sheet = _sheet(tmp_path, ids)
+    assert [c.cell_id for c in read_cell_sheet(sheet, root=tmp_path)] == ids
 
 
-_ID = st.text(string.ascii_letters[:4] + string.digits[:3] + "._", min_size=1, max_size=6).filter(
-    lambda s: s[0].isalnum()
-)
+def test_the_result_tags_are_those_of_the_workflow():
+    """Every word the rules put between {cell} (or {kcell}, {ecell}) and a result's suffix
+    is in RESULT_TAGS, so that the collision rule sees every file name a cell can take."""
+    import re
+
+    from rhofit.io.sheet import RESULT_TAGS
+
+    rules = Path(__file__).resolve().parents[2] / "workflow" / "rules"
+    text = "".join(p.read_text() for p in rules.glob("*.smk"))
+    tags = set(re.findall(r"\{(?:cell|kcell|ecell)\}\.([a-z_]+)\.[a-z]+", text))
+    assert tags and tags <= set(RESULT_TAGS), tags - set(RESULT_TAGS)
+
+
+_ID = st.one_of(
+    st.text(string.ascii_letters[:4] + string.digits[:3] + "._", min_size=1, max_size=6),
+    st.sampled_from(["a.lr", "A.curves", "a.starts.x", "ab.residuals", "b.LR"]),
+).filter(lambda s: s[0].isalnum())
 
 
 @settings(
@@ -269,9 +283,13 @@ _ID = st.text(string.ascii_letters[:4] + string.digits[:3] + "._", min_size=1, m
 def test_any_set_of_ids_is_refused_exactly_when_two_results_share_a_name(tmp_path_factory, ids):
     """The rule as a property: refused if and only if two ids are equal case-folded, or one
     case-folded is another's plus a dot and more; else every row is read."""
+    from rhofit.io.sheet import RESULT_TAGS
+
     keys = [i.casefold() for i in ids]
     clash = len(set(keys)) < len(keys) or any(
-        a != b and a.startswith(b + ".") for a in keys for b in keys
+        a != b and a.startswith(b + ".") and a[len(b) + 1 :].split(".")[0] in RESULT_TAGS
+        for a in keys
+        for b in keys
     )
     sheet = _sheet(tmp_path_factory.mktemp("ids"), ids)
     if clash:
@@ -320,6 +338,21 @@ VARIANTS = {
         t.replace("x_um\n", "x_um,note\n").replace("\np", ",\np")[:-1] + ",z\n"
     ),
     "ids of a comment sign": lambda t: t.replace("\np5,", "\n#p5,"),
+    # a first data row with one field more: the parser alone would take it for an index
+    "an extra field on every row": lambda t: t.replace("\np", "\n0,p"),
+    "an unnamed index without its header": lambda t: (
+        "\n".join([ln if i == 0 else f"{i},{ln}" for i, ln in enumerate(t.splitlines())]) + "\n"
+    ),
+    "a row short of an unread column": lambda t: (
+        t.replace("x_um\n", "x_um,note\n")
+        .replace("\np", ",a\np")
+        .replace(",a\np0,0,", "\np0,0,", 1)
+    ),
+    "a commented row behind a label column": lambda t: (
+        t.replace("path_id", "label,path_id")
+        .replace("\np", "\nA,p")
+        .replace("\nA,p3,", "\n#B,p3,", 1)
+    ),
 }
 
 
@@ -533,3 +566,58 @@ def test_a_trace_of_unusual_size_for_pj_is_warned_of(tmp_path, scale, warned):
         assert not found
     else:
         assert len(found) == 1 and f"saved in {warned}" in found[0]
+
+
+def test_a_comment_that_only_mentions_a_unit_is_read(tmp_path):
+    """Comments labs write that name units without saying the numbers are in them."""
+    path = tmp_path / "p.csv"
+    for comment in ("# m = 3", "# 488 nm laser, 60x oil", "# 35 mm glass-bottom dish",
+                    "# x in μm", "# positions converted from pixels to microns",
+                    "# Acquired with 60x objective, 0.1 um/px"):  # fmt: skip
+        path.write_text(comment + "\n" + _paths_text(2))
+        assert read_paths(path).path_id.nunique() == 2, comment
+    w = tmp_path / "w.csv"
+    rows = ["# analysed by J. Smith", "t_s,strain_energy_pJ"]
+    w.write_text("\n".join(rows + [f"{t},{0.5 + 1e-4 * t:.5f}" for t in range(10, 400, 10)]))
+    assert len(read_strain_energy(w)) == 39
+
+
+def test_the_first_problem_in_the_files_order_is_named_whatever_its_kind(tmp_path):
+    """A short path before a reused id: the short one is named (as the per-path loop did);
+    a table sorted by time, where a path's rows are apart, is read."""
+    path = tmp_path / "p.csv"
+    rows = [
+        "A,0,1",
+        "A,1,1",
+        "B,0,2",
+        "B,1,2",
+        "B,2,2",
+        "C,0,3",
+        "C,1,3",
+        "C,2,3",
+        "B,5,2",
+        "B,6,2",
+    ]
+    path.write_text("path_id,t_s,x_um\n" + "\n".join(rows) + "\n")
+    with pytest.raises(InputError, match=r"p.csv:2: path 'A' has 2 point"):
+        read_paths(path)
+    rows = ["p1,0,1", "p1,10,1", "p2,20,2", "p2,30,2", "p1,40,1", "p1,50,1", "p2,60,2"]
+    path.write_text("path_id,t_s,x_um\n" + "\n".join(rows) + "\n")
+    assert read_paths(path).groupby("path_id").size().to_dict() == {"p1": 4, "p2": 3}
+
+
+def test_a_sheet_note_with_a_line_break_or_of_200_kb_is_read(tmp_path):
+    """A spreadsheet's quoted note over two lines, and a note longer than csv's default
+    field limit (128 kB): both rows read, the lines after them numbered as in the file."""
+    (tmp_path / "p.csv").write_text(_paths_text())
+    head = "cell_id\tcondition\tscene\tdata\tL_um\tl0_um\tpulses\tnotes"
+    row = "\t3T3\tkymograph\tp.csv\t25\t2.5\t600:1500\t"
+    rows = [f'k1{row}"bleached at the end\nof the record"', f"k2{row}{'x' * 200_000}", f"k3{row}"]
+    sheet = tmp_path / "cells.tsv"
+    sheet.write_text("\n".join([head, *rows, "k4\t3T3\tkymograph\tp.csv\t25\t2.5\tnope\t"]) + "\n")
+    with pytest.raises(InputError, match=r"cells.tsv:6: column pulses"):
+        read_cell_sheet(sheet, root=tmp_path)  # the row after them, on its own line
+    sheet.write_text("\n".join([head, *rows]) + "\n")
+    cells = read_cell_sheet(sheet, root=tmp_path)
+    assert [(c.cell_id, c.line) for c in cells] == [("k1", 2), ("k2", 4), ("k3", 5)]
+    assert cells[0].notes == "bleached at the end\nof the record" and len(cells[1].notes) == 200_000

@@ -226,7 +226,7 @@ class EnergyObjective(Objective):
         if self.kernel:
             w = self.noise
             return kernel_energy.compiled().solve_amplitudes(
-                G, np.asarray(c0, dtype=float), free, c_lo, c_hi, self.w, self._hours,
+                plain(G), plain(c0), free, c_lo, c_hi, self.w, self._hours,
                 self.drift, float(w.rho), w.prev, w.first,
             )  # fmt: skip
         k = free.size

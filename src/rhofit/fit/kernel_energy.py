@@ -19,6 +19,7 @@ with ``kernel=False``), step for step.
 
 from __future__ import annotations
 
+import math
 from functools import cache
 
 import numpy as np
@@ -100,6 +101,8 @@ def _solve_amplitudes(G, c0, free, c_lo, c_hi, base, h, drift, rho, prev, first)
                 for b in range(m):
                     A[:, b] = Jw[:, idx[b]]
                 AtA, Atr = A.T @ A, A.T @ rw
+                if not (np.isfinite(AtA).all() and np.isfinite(Atr).all()):
+                    return c, math.nan  # as the NumPy loop ends: the caller names the cell
                 try:  # normal equations: a handful of columns, solved at every step
                     sol = np.linalg.solve(AtA, Atr)
                 except Exception:  # singular: the least-squares solution of least norm

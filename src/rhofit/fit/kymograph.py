@@ -329,9 +329,9 @@ class KymographObjective(Objective):
         w0, Wf = unit_fields.weights(fields.names, free, fixed, const, prop)
         w = self.noise
         X, s, iterations, dudx, A, U = kernel_kymograph.compiled().gauss_newton(
-            *fields.arrays, self.record.L_um, self.record.l0_um, self.t_idx, self.p_idx, self.x_obs,
-            X, np.asarray(s, dtype=float), *self._bounds(free), w0, Wf, float(w.rho), w.prev,
-            w.first,
+            *fields.arrays, float(self.record.L_um), float(self.record.l0_um), self.t_idx,
+            self.p_idx, self.x_obs, plain(X), plain(s), *self._bounds(free), w0, Wf,
+            float(w.rho), w.prev, w.first,
         )  # fmt: skip
         if iterations < 0:  # a residual or a strain that is not finite
             check_finite(math.nan, self.record.cell_id, self._nonlinear_values(theta_nl))
@@ -435,7 +435,7 @@ class KymographObjective(Objective):
         p, ti = self.p_idx, self.t_idx
         if self.kernel:
             U = kernel_kymograph.compiled().fields_at(
-                *fields.arrays, self.record.L_um, self.record.l0_um, X, ti, p
+                *fields.arrays, float(self.record.L_um), float(self.record.l0_um), X, ti, p
             )
             return dict(zip(fields.names, U, strict=True))
         trig = max(fields.values(), key=lambda fld: fld.modes).trig(X)

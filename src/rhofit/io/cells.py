@@ -169,7 +169,8 @@ def _check_image(
         tim is not None
         and tim.kind == "length"
         and cell.frame_interval_s is not None
-        and (pos is None or pos.kind == "length")
+        and pos is not None
+        and pos.kind == "length"
     ):
         # a reslice keeps the stack's spatial calibration on both axes: the sheet, which
         # gives the frame interval, says which axis is time

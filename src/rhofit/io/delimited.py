@@ -69,6 +69,11 @@ class Dialect:
         return f"{SEPARATOR_NAMES[self.sep]}-separated, {mark}"
 
 
+# a cell may be as long as an input may be (a note pasted into the sheet): csv's default
+# limit of 128 kB would refuse a valid file
+csv.field_size_limit(64 * 2**20)
+
+
 def split_fields(path: Path, line: str, sep: str, n: int) -> list[str]:
     """The fields of one line (quotes as a spreadsheet writes them; blanks: runs of spaces)."""
     if sep == " ":
@@ -84,6 +89,27 @@ def split_fields(path: Path, line: str, sep: str, n: int) -> list[str]:
 def numbered_lines(text: str) -> list[tuple[int, str]]:
     """Non-blank lines with their 1-based numbers."""
     return [(n, ln) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()]
+
+
+def logical_lines(text: str) -> list[tuple[int, str]]:
+    """Non-blank records with the number of their first line: a line whose quotes are
+    open (an odd number of ``\"``, a spreadsheet's quoted cell with a line break in it)
+    goes on with the next lines until they close."""
+    out: list[tuple[int, str]] = []
+    start, parts, quotes = 0, [], 0
+    for n, ln in enumerate(text.splitlines(), start=1):
+        if not parts:
+            start = n
+        parts.append(ln)
+        quotes += ln.count('"')
+        if quotes % 2 == 0:
+            record = "\n".join(parts)
+            if record.strip():
+                out.append((start, record))
+            parts, quotes = [], 0
+    if parts:  # a quote never closed: the lines as they are (split_fields names it)
+        out.extend((start + i, ln) for i, ln in enumerate(parts) if ln.strip())
+    return out
 
 
 def _candidates(line: str) -> list[str]:
@@ -248,31 +274,41 @@ def _fit_fields(path: Path, n: int, row: list[str], width: int, sep: str, line: 
     )
 
 
-#: units a comment may name, by the unit suffix of a column: a comment naming another unit
-#: of the same kind, and not the column's, contradicts it
+#: units a comment may name, by the unit suffix of a column: its own names, and the other
+#: units of the same kind
 _UNIT_WORDS = {
-    "_pJ": ("pJ", ("aJ", "fJ", "nJ", "uJ", "µJ", "mJ", "J", "joule", "joules")),
-    "_um": ("um", ("nm", "mm", "px", "pixel", "pixels", "cm", "m")),
-}
+    "_pJ": (("pJ", "picojoule", "picojoules"),
+            ("aJ", "fJ", "nJ", "uJ", "µJ", "μJ", "mJ", "J", "joule", "joules")),
+    "_um": (("um", "µm", "μm", "micron", "microns", "micrometre", "micrometres",
+             "micrometer", "micrometers"),
+            ("nm", "mm", "cm", "m", "px", "pixel", "pixels", "metre", "metres", "meter",
+             "meters")),
+}  # fmt: skip
+#: where a comment says what unit the numbers are in: "in fJ", "(nJ)", "[mm]", "unit: px"
+_UNIT_SAID = re.compile(r"(?:\bin|\bunits?\s*[:=]?|[(\[])\s*([A-Za-zµμ]+)\b")
 
 
 def _check_comment_units(path: Path, comments, columns: tuple[str, ...]) -> None:
-    """InputError if a comment above the header names a unit that a column's name
-    contradicts (``# energy in fJ`` above ``strain_energy_pJ``): one of the two is wrong,
-    and reading the numbers as the column says could be off by a factor of 1000."""
+    """InputError if a comment above the header says the numbers are in a unit that a
+    column's name contradicts (``# energy in fJ`` above ``strain_energy_pJ``): one of the
+    two is wrong, and reading the numbers as the column says would be off by a factor of
+    1000 or so. Only a unit the comment gives for the numbers counts ("in ...", "(...)",
+    "[...]", "unit: ..."), not every word (``# 488 nm laser``, ``# 35 mm dish``), and not
+    where the comment names the column's own unit too."""
     for n, text in comments:
-        words = set(re.findall(r"[A-Za-zµ]+", text))
+        said = _UNIT_SAID.findall(text)
+        words = set(re.findall(r"[A-Za-zµμ]+", text))
         for col in columns:
             for suffix, (own, others) in _UNIT_WORDS.items():
-                if not col.endswith(suffix):
+                if not col.endswith(suffix) or words & set(own):
                     continue
-                said = [w for w in others if w in words]
-                if said and own not in words and "µm" not in text:
+                wrong = [w for w in said if w in others]
+                if wrong:
                     raise InputError(
                         path,
-                        f"a comment says {said[0]!r} ({text.strip()!r}), but the column "
-                        f"{col} is in {own}: convert the numbers to {own}, or correct the "
-                        "comment",
+                        f"a comment says {wrong[0]!r} ({text.strip()!r}), but the column "
+                        f"{col} is in {own[0]}: convert the numbers to {own[0]}, or "
+                        "correct the comment",
                         n,
                     )
 
@@ -402,11 +438,10 @@ def _read_plain(path: Path, text: str, columns: dict[str, type]) -> pd.DataFrame
         return None
     if sep == " " or any(c not in names for c in wanted):
         return None
-    data = text[offset:].encode("utf-8")  # bytes: the parser's buffer holds no wider copy
-    blank = re.search(rb"(^|\n)[ \t]*\n", data)
-    if blank is not None and data[blank.end() :].strip():
-        return None  # a blank line between rows: line numbers the parser would not keep
-    if not data.strip():
+    data = text[offset:].encode("utf-8").rstrip()  # bytes: no wider copy in the parser
+    if not data or re.search(rb"(^|\n)[ \t]*(\n|#)", data):
+        return None  # a blank line between rows, or a comment: read line by line
+    if not _fields_everywhere(data, sep, len(names)):
         return None
     index = {col: names.index(col) for col in wanted}
     dtype = {i: "string[pyarrow]" for i in range(len(names))}
@@ -437,6 +472,17 @@ def _read_plain(path: Path, text: str, columns: dict[str, type]) -> pd.DataFrame
     df["line"] = np.arange(n_head + 1, n_head + 1 + len(df))
     df.attrs["dialect"] = Dialect(sep, ".")
     return df
+
+
+def _fields_everywhere(data: bytes, sep: str, width: int) -> bool:
+    """Does every line of ``data`` (no quotes) hold exactly ``width`` fields? Counted in
+    vectorised steps: the parser alone would take a row with one field more for an index
+    and fill a short one, where the line-by-line reader refuses both."""
+    buf = np.frombuffer(data, dtype=np.uint8)
+    breaks = np.flatnonzero(buf == ord("\n"))
+    seps = np.flatnonzero(buf == ord(sep))
+    per_line = np.bincount(np.searchsorted(breaks, seps), minlength=breaks.size + 1)
+    return bool((per_line == width - 1).all())
 
 
 def _plain_header(text: str, limit: int = 1000) -> tuple[int, str, int, list] | None:

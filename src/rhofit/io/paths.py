@@ -61,7 +61,8 @@ def check_paths(
     sizes = np.bincount(codes, minlength=n_paths)
     first_row = np.full(n_paths, df.shape[0])
     np.minimum.at(first_row, codes, np.arange(codes.size))
-    _one_block(source, codes, uniques, lines)
+    if (codes < 0).any():  # pragma: no cover - the readers give every row an id
+        raise InputError(source, "a point has no path_id", lines[int(np.argmax(codes < 0))])
     order = np.argsort(codes, kind="stable")  # each path's rows, in file order
     same = codes[order][1:] == codes[order][:-1]
     back = np.flatnonzero(same & (np.diff(t[order]) <= 0))
@@ -70,6 +71,9 @@ def check_paths(
     short = np.flatnonzero(sizes < MIN_POINTS)
     k_short = short[0] if short.size else n_paths
     k_back = codes[order][back + 1].min() if back.size else n_paths
+    k_again = _used_again(codes, t, n_paths)
+    if k_again < min(k_short, k_back):  # a path of two that a reused id merged
+        _raise_used_again(source, codes, uniques, lines, k_again)
     if k_short < n_paths and k_short <= k_back:
         raise InputError(
             source,
@@ -105,26 +109,37 @@ def check_paths(
     return df
 
 
-def _one_block(source: Path, codes: np.ndarray, uniques, lines: np.ndarray) -> None:
-    """InputError if a path's rows come in two or more blocks of several rows each, with
-    other paths between them: an id used again for another path (the two would be merged
-    into one). Rows of all paths interleaved one by one (a table sorted by time) are fine."""
-    starts = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])  # first row of each run
-    run_len = np.diff(np.r_[starts, codes.size])
-    run_code = codes[starts]
-    runs_per_path = np.bincount(run_code, minlength=uniques.size)
-    long_runs = np.bincount(run_code, weights=run_len > 1, minlength=uniques.size)
-    again = np.flatnonzero((runs_per_path > 1) & (long_runs == runs_per_path))
-    if again.size:
-        k = again[0]
-        first, second = starts[run_code == k][:2]
-        raise InputError(
-            source,
-            f"path {uniques[k]!r} has points on lines {lines[first]}... and again from line "
-            f"{lines[second]}, with other paths between: one id for two paths? Give each "
-            "path its own path_id (or keep a path's points together)",
-            lines[second],
-        )
+def _runs(codes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The runs of equal ids: first row, length and id of each."""
+    starts = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])
+    return starts, np.diff(np.r_[starts, codes.size]), codes[starts]
+
+
+def _used_again(codes: np.ndarray, t: np.ndarray, n_paths: int) -> int:
+    """The first path (in file order) whose rows come in two or more blocks of several rows
+    each, with other paths between, in a table not sorted by time: an id used again for
+    another path, which would merge the two (n_paths if none). A table whose times never
+    decrease from row to row is one sorted by time, where a path's rows are apart as its
+    marks are; a single row marked again under an old id cannot be told from either."""
+    if codes.size < 2 or (np.diff(t) >= 0).all():
+        return n_paths
+    _, run_len, run_code = _runs(codes)
+    runs = np.bincount(run_code, minlength=n_paths)
+    long_runs = np.bincount(run_code, weights=run_len > 1, minlength=n_paths)
+    again = np.flatnonzero((runs > 1) & (long_runs == runs))
+    return int(again[0]) if again.size else n_paths
+
+
+def _raise_used_again(source: Path, codes, uniques, lines, k: int) -> None:
+    starts, _, run_code = _runs(codes)
+    first, second = starts[run_code == k][:2]
+    raise InputError(
+        source,
+        f"path {uniques[k]!r} has points on lines {lines[first]}... and again from line "
+        f"{lines[second]}, with other paths between: one id for two paths? Give each path "
+        "its own path_id (or keep a path's points together)",
+        lines[second],
+    )
 
 
 def read_paths(

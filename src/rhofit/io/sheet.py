@@ -20,7 +20,7 @@ import re
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-from rhofit.io.delimited import SEPARATOR_NAMES, check_header, numbered_lines, split_fields
+from rhofit.io.delimited import SEPARATOR_NAMES, check_header, logical_lines, split_fields
 from rhofit.io.errors import InputError
 from rhofit.io.tables import read_text_checked
 from rhofit.models.protocol import parse_history
@@ -253,7 +253,7 @@ def read_cell_sheet(
         errors.append(err)
 
     text = read_text_checked(path)
-    lines = [(n, ln) for n, ln in numbered_lines(text) if not ln.lstrip().startswith("#")]
+    lines = [(n, ln) for n, ln in logical_lines(text) if not ln.lstrip().startswith("#")]
     if not lines:
         raise InputError(path, "empty cell sheet: expected a header line and one row per cell")
     header_line, header = _sheet_header(path, *lines[0])
@@ -274,11 +274,18 @@ def read_cell_sheet(
     return cells
 
 
+#: the words the pipeline puts between a cell's id and a result's suffix
+#: (``results/fits/{cell}.curves.parquet``; tests/io/test_inputs_round_two.py keeps this
+#: list true to workflow/rules)
+RESULT_TAGS = ("curves", "lr", "parameters", "profiles", "residuals", "starts")
+
+
 def _collisions(path: Path, cells: list[Cell]) -> list[InputError]:
     """Cell ids whose results would share a file: ids equal but for case (one file on a
-    case-insensitive disk, macOS and Windows by default), or one id another's plus a dot
-    and more (cell ``c1.curves`` writes ``results/fits/c1.curves.parquet``, which is cell
-    ``c1``'s curves). The normal form is the case-folded id; each error names both rows."""
+    case-insensitive disk, macOS and Windows by default), or one id another's plus a dot,
+    a word of RESULT_TAGS and maybe more (cell ``c1.curves`` writes
+    ``results/fits/c1.curves.parquet``, which is cell ``c1``'s curves). The normal form is
+    the case-folded id; each error names both rows."""
     first: dict[str, Cell] = {}
     out = []
     for c in cells:
@@ -295,7 +302,8 @@ def _collisions(path: Path, cells: list[Cell]) -> list[InputError]:
         while "." in stem:
             stem = stem.rsplit(".", 1)[0]
             other = first.get(stem)
-            if other is not None:
+            tag = key[len(stem) + 1 :].split(".", 1)[0]
+            if other is not None and tag in RESULT_TAGS:
                 out.append(InputError(
                     path,
                     f"cell_id {c.cell_id!r} is {other.cell_id!r} (line {other.line}) plus "
