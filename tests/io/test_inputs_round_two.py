@@ -621,3 +621,34 @@ def test_a_sheet_note_with_a_line_break_or_of_200_kb_is_read(tmp_path):
     cells = read_cell_sheet(sheet, root=tmp_path)
     assert [(c.cell_id, c.line) for c in cells] == [("k1", 2), ("k2", 4), ("k3", 5)]
     assert cells[0].notes == "bleached at the end\nof the record" and len(cells[1].notes) == 200_000
+
+
+@pytest.mark.parametrize("sep", [",", ";", "\t"])
+def test_a_table_of_another_kind_is_named_as_what_it_is(tmp_path, sep):
+    """A strain-energy trace given as marked paths (or the other way round) is named as
+    what it is, not as a missing column; so is the cell sheet given as data."""
+    w = tmp_path / "w.csv"
+    w.write_text(
+        sep.join(["t_s", "strain_energy_pJ"])
+        + "\n"
+        + "".join(f"{t}{sep}0.5\n" for t in range(10, 60, 10))
+    )
+    p = tmp_path / "p.csv"
+    p.write_text(_paths_text(2, sep=sep))
+    with pytest.raises(
+        InputError, match=r"w.csv:1: this is a strain-energy trace .* not a table of marked paths"
+    ):
+        read_paths(w)
+    with pytest.raises(
+        InputError, match=r"p.csv:1: this is a table of marked paths .* not a strain-energy trace"
+    ):
+        read_strain_energy(p)
+    s = tmp_path / "s.csv"
+    s.write_text(
+        sep.join(["cell_id", "condition", "scene", "data", "t_s"])
+        + "\n"
+        + sep.join(["k1", "3T3", "kymograph", "p.csv", "1"])
+        + "\n"
+    )
+    with pytest.raises(InputError, match=r"s.csv:1: this is a cell sheet"):
+        read_strain_energy(s)

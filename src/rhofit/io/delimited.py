@@ -341,7 +341,36 @@ def _header_of(path: Path, lines: list[tuple[int, str]], columns: tuple[str, ...
     return n, sep, names, body[1:]
 
 
+#: the tables rhofit reads, by the columns that make each: a file asked for as one kind and
+#: holding another's columns is named as what it is
+_KINDS = (
+    (("path_id", "t_s", "x_um"), "a table of marked paths"),
+    (("t_s", "strain_energy_pJ"), "a strain-energy trace"),
+    (("cell_id", "condition", "scene", "data"), "a cell sheet"),
+    (("parameter_id", "scene", "scale", "lower", "upper"), "a parameter table"),
+)
+
+
+def _other_kind(names: list[str], columns) -> str | None:
+    """What the header ``names`` make, if it is another kind of rhofit table."""
+    have = set(names)
+    for cols, kind in _KINDS:
+        if set(cols) <= have and set(cols) != set(columns):
+            return kind
+    return None
+
+
 def _missing_column(path: Path, n: int, col: str, names: list[str], sep: str, columns) -> None:
+    other = _other_kind(names, columns)
+    if other is not None:
+        wanted = next((kind for cols, kind in _KINDS if set(cols) == set(columns)), None)
+        raise InputError(
+            path,
+            f"this is {other} (columns {', '.join(names)}), not "
+            f"{wanted or 'a table with ' + ', '.join(columns)}: the wrong file for this cell, "
+            "or the wrong scene in the sheet?",
+            n,
+        )
     if len(names) == 1:
         raise InputError(
             path,
