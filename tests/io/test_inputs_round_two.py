@@ -328,10 +328,10 @@ VARIANTS = {
     "trailing separators": lambda t: t.replace("\n", ",\n"),
     "quoted ids": lambda t: t.replace("p1,", '"p1",'),
     "spaces around cells": lambda t: t.replace(",", " , "),
-    "a missing value": lambda t: t.replace("p2,300,", "p2,300,NA\nx,", 1),
+    "a missing value": lambda t: t.replace("p2,900,", "p2,900,NA\nx,", 1),
     "a decimal comma": lambda t: t.replace(",", ";").replace(".", ","),
-    "a word for a number": lambda t: t.replace("p3,600,", "p3,six hundred,", 1),
-    "inf": lambda t: t.replace("p3,600,", "p3,inf,", 1),
+    "a word for a number": lambda t: t.replace("p3,900,", "p3,nine hundred,", 1),
+    "inf": lambda t: t.replace("p3,900,", "p3,inf,", 1),
     "an extra field": lambda t: t.replace("p4,0,", "p4,0,1,", 1),
     "a field short": lambda t: t.replace("p4,0,", "p4,", 1),
     "other columns": lambda t: (
@@ -361,7 +361,11 @@ def test_the_vectorised_reader_is_the_line_by_line_one(tmp_path, monkeypatch, va
     """On the same file both paths give the same table (values, lines, dialect) or the same
     error: the vectorised one only takes what it is sure of."""
     path = tmp_path / "p.csv"
-    path.write_text(VARIANTS[variant](_paths_text(40, np.random.default_rng(3))))
+    # 300 paths: more lines than the vectorised reader leaves to the line-by-line one
+    base = _paths_text(300, np.random.default_rng(3))
+    text = VARIANTS[variant](base)
+    assert text != base or variant == "plain"  # the quirk is in the file
+    path.write_text(text)
     columns = {"path_id": str, "t_s": float, "x_um": float}
     (df_a, err_a), (df_b, err_b) = _both(path, columns, monkeypatch)
     assert err_a == err_b

@@ -430,6 +430,10 @@ def read_table(path: str | Path, columns: dict[str, type]) -> pd.DataFrame:
     return df
 
 
+#: a file of fewer lines is read line by line only; the header of a longer one is looked
+#: for among its first lines
+_HEAD_LINES = 1000
+
 #: Excel's first line of a CSV that names its separator
 _EXCEL_SEP = re.compile(r"sep=([,;\t|])")
 
@@ -439,8 +443,8 @@ _ODD_BREAKS = re.compile("[\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]")
 
 
 def _read_plain(path: Path, text: str, columns: dict[str, type]) -> pd.DataFrame | None:
-    """The table of :func:`read_table` by pandas' C parser, for the plain case: a header
-    within the first lines, then one row per line with no blank or comment lines, no
+    """The table of :func:`read_table` by pandas' C parser, for a plain file of more than
+    _HEAD_LINES lines: a header among them, then one row per line with no blank or comment lines, no
     quotes, exactly the header's fields, no missing values, numbers that ``float`` reads
     (decimal points) and that are finite (pandas' own parser of numbers: on 2.7 million
     numbers of every magnitude and length the same doubles as ``float``'s; it is not
@@ -453,20 +457,21 @@ def _read_plain(path: Path, text: str, columns: dict[str, type]) -> pd.DataFrame
         text = text.replace("\r\n", "\n")
     if '"' in text or _ODD_BREAKS.search(text):
         return None
-    found = _plain_header(text)
-    if found is None:
-        return None
-    n_head, line, offset, comments = found
+    head_end = -1  # the end of the first _HEAD_LINES lines
+    for _ in range(_HEAD_LINES):
+        head_end = text.find("\n", head_end + 1)
+        if head_end < 0:
+            return None  # a small file: read line by line, at no cost worth saving
+    head = numbered_lines(text[:head_end])
+    if all(ln.lstrip().startswith("#") for _, ln in head):
+        return None  # no header among the first lines
     wanted = tuple(columns)
-    _check_comment_units(path, comments, wanted)
-    try:
-        sep = header_separator(Path("-"), n_head, line, wanted)
-        names = check_header(Path("-"), n_head, split_fields(Path("-"), line, sep, n_head), sep,
-                             unnamed_first=True)  # fmt: skip
-    except InputError:
-        return None
+    # the header as the line-by-line reader finds it (comments, Excel's sep= line, the
+    # units the comments name): the same errors, raised here
+    n_head, sep, names, _ = _header_of(path, head, wanted)
     if sep == " " or any(c not in names for c in wanted):
         return None
+    offset = sum(len(ln) + 1 for ln in text[:head_end].split("\n")[:n_head])
     data = text[offset:].encode("utf-8").rstrip()  # bytes: no wider copy in the parser
     if not data or re.search(rb"(^|\n)[ \t]*(\n|#)", data):
         return None  # a blank line between rows, or a comment: read line by line
@@ -512,24 +517,6 @@ def _fields_everywhere(data: bytes, sep: str, width: int) -> bool:
     seps = np.flatnonzero(buf == ord(sep))
     per_line = np.bincount(np.searchsorted(breaks, seps), minlength=breaks.size + 1)
     return bool((per_line == width - 1).all())
-
-
-def _plain_header(text: str, limit: int = 1000) -> tuple[int, str, int, list] | None:
-    """(line number, text, offset of the next line, the comments above) of the first line
-    that is neither blank nor a comment, within the first ``limit`` lines; None if there is
-    none or nothing follows it."""
-    pos, comments = 0, []
-    for n in range(1, limit + 1):
-        end = text.find("\n", pos)
-        if end < 0:
-            return None
-        line = text[pos:end]
-        if line.strip() and not line.lstrip().startswith("#"):
-            return n, line, end + 1, comments
-        if line.strip():
-            comments.append((n, line))
-        pos = end + 1
-    return None
 
 
 def _cell(path: Path, n: int, col: str, text: str, kind: type, decimal: str):
