@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from rhofit import MaxwellBar, Pulse, StressProtocol
-from rhofit.fit.cell import _objective, fit_cell
+from rhofit.fit.cell import _objective
 from rhofit.fit.energy import EnergyObjective
 from rhofit.fit.optimize import FitOptions
 from rhofit.fit.record import CellRecord
@@ -90,20 +90,12 @@ def test_amplitudes_held_at_their_bounds_are_the_same(rng):
     assert np.isclose(amp, fast._amp_hi).any()
 
 
-def test_a_whole_energy_fit_is_the_same_with_the_compiled_amplitudes(monkeypatch, rng):
+def test_a_whole_energy_fit_is_the_same_with_the_compiled_amplitudes(same_fit_both_ways, rng):
     """fit_cell with the compiled and the NumPy amplitude solve: the same estimates,
     intervals, classes and status."""
     record = _cell(rng)
     opts = FitOptions(n_starts=1, maxfev_per_dim=60, profile_max_steps=4)
-    fast = fit_cell(record, TABLE, opts)
-    monkeypatch.setattr(EnergyObjective, "kernel", False)
-    slow = fit_cell(record, TABLE, opts)
-    a = fast.parameters.set_index("parameter")
-    b = slow.parameters.set_index("parameter")
-    for col in ("value", "ci_low", "ci_high"):
-        np.testing.assert_allclose(a[col].to_numpy(float), b[col].to_numpy(float), rtol=1e-5)
-    assert (a["identifiability"] == b["identifiability"]).all()
-    assert fast.meta["status"] == slow.meta["status"]
+    same_fit_both_ways(record, TABLE, opts, EnergyObjective, rtol=1e-5)
 
 
 def test_a_stress_the_energy_cannot_see_takes_the_least_squares_step(rng):

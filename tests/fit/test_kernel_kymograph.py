@@ -15,7 +15,6 @@ import pytest
 
 from rhofit import MaxwellBar, Pulse, StressProtocol
 from rhofit.fit import kernel_kymograph, unit_fields
-from rhofit.fit.cell import fit_cell
 from rhofit.fit.coords import KymographCoords
 from rhofit.fit.kymograph import KymographObjective
 from rhofit.fit.optimize import FitOptions
@@ -164,17 +163,9 @@ def test_the_angle_recurrence_keeps_sin_and_cos_to_rounding():
         assert (U[1] == 0.0).all()
 
 
-def test_a_whole_fit_is_the_same_with_the_compiled_inner_problem(monkeypatch, rng):
+def test_a_whole_fit_is_the_same_with_the_compiled_inner_problem(same_fit_both_ways, rng):
     """fit_cell with the compiled and the NumPy inner problem: the same estimate, intervals
     and evaluations (the multistart's path is the same to rounding)."""
     record = _cell(rng, noise=0.08)
     opts = FitOptions(n_starts=2, maxfev_per_dim=80, profile_max_steps=6)
-    fast = fit_cell(record, TABLE, opts)
-    monkeypatch.setattr(KymographObjective, "kernel", False)
-    slow = fit_cell(record, TABLE, opts)
-    a = fast.parameters.set_index("parameter")
-    b = slow.parameters.set_index("parameter")
-    for col in ("value", "ci_low", "ci_high"):
-        np.testing.assert_allclose(a[col].to_numpy(float), b[col].to_numpy(float), rtol=1e-6)
-    assert (a["identifiability"] == b["identifiability"]).all()
-    assert fast.meta["status"] == slow.meta["status"]
+    same_fit_both_ways(record, TABLE, opts, KymographObjective, rtol=1e-6)
