@@ -35,6 +35,11 @@ fit:
   # and the first random one agree on a local optimum 1.7 above the best, which only the
   # third and fourth starts find
   starts_agree: 0
+  # when a profile, the Hessian's differences or a fit without a term meets an f lower than
+  # the estimate's (by more than 0.05), restart the local search there, adopt the better
+  # optimum and compute its intervals again: at most this many times (0: never; the better
+  # point is then named in the status)
+  max_repairs: 3
   # relative accuracy of the exact solver inside the objective
   solver_tol: 1.0e-5
   # profile likelihoods (intervals, identifiability); false for a quick look

@@ -235,3 +235,12 @@ def test_bench_inputs_smoke():
     assert [int(r[1]) for r in rows] == [6000, 60000]
     for r in rows:
         assert all(math.isfinite(_number(v)) and _number(v) > 0 for v in r[2:5])
+
+
+@pytest.mark.slow
+def test_bench_repairs_smoke():
+    """Two shipped cells fitted; the totals line counts them, the restarts and the time."""
+    out = _run("bench_repairs.py", "--smoke")
+    assert out.startswith("shipped cohort: 2 cells, n_starts 1, max_repairs 3"), out
+    assert re.search(r"^repaired \d/2 cells \(\d+ restarts\); a better point left in \d", out, re.M)
+    assert re.search(r"misfit \d/2; fit time median [\d.]+ s", out), out

@@ -278,7 +278,9 @@ def test_a_trace_without_creep_puts_tau_at_its_bound_and_never_calls_it_identifi
 
 def test_a_fit_ends_within_its_time_budget_with_its_best_point():
     cell = _kymograph_cell(np.random.default_rng(4), n_paths=4, n_points=8)
-    fit = fit_cell(cell, TABLE, FitOptions(n_starts=4, time_budget_s=0.5))
+    # a budget the multistart alone overruns (about 0.6 s on a quiet machine): a budget
+    # that ends inside the profiles instead leaves the profiles done by then
+    fit = fit_cell(cell, TABLE, FitOptions(n_starts=4, time_budget_s=0.1))
     assert fit.meta["status"].startswith("time_limit") and "fit.time_budget_s" in fit.meta["status"]
     assert fit.meta["time_total_s"] < 5.0
     assert np.isfinite(fit.meta["f"]) and len(fit.parameters) > 0

@@ -13,10 +13,13 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
 
 from rhofit.fit.objective import Objective
 
-__all__ = ["FitTimeLimit", "Budget", "Budgeted"]
+__all__ = ["FitTimeLimit", "Budget", "Budgeted", "Lowest"]
 
 
 class FitTimeLimit(RuntimeError):
@@ -71,6 +74,23 @@ class Budget:
             raise FitTimeLimit(self.exceeded)
 
 
+@dataclass(eq=False)
+class Lowest:
+    """The lowest f a :class:`Budgeted` objective met since :meth:`Budgeted.watch`: its value,
+    every coordinate there (``theta``, None while nothing went below the reference) and the
+    ``stage`` that was evaluating then (``profile of tau_s``: set by the caller, as it
+    goes)."""
+
+    f: float
+    theta: np.ndarray | None = None
+    source: str = ""
+    stage: str = ""
+
+    def below(self, f_ref: float, tol: float) -> bool:
+        """A point lower than ``f_ref`` by more than ``tol`` was met."""
+        return self.theta is not None and self.f < f_ref - tol
+
+
 class Budgeted(Objective):
     """An objective whose evaluations are counted against a :class:`Budget`.
 
@@ -78,11 +98,32 @@ class Budgeted(Objective):
     the wrapped objective's data, its values with their run times recorded (one evaluation
     each; a Jacobian one per non-linear column), and the reduced objectives of
     :meth:`without` counted against the same budget.
+
+    It also keeps the lowest point its evaluations met since :meth:`watch` (:attr:`lowest`):
+    a profile, a Hessian's differences or a test that walks past the estimate to a lower f
+    leaves that point here, for the fit to restart from (:mod:`rhofit.fit.repair`). The
+    reduced objectives of :meth:`without` are another model: not watched.
     """
 
     def __init__(self, objective: Objective, budget: Budget) -> None:
         self._objective = objective
         self.budget = budget
+        self.lowest: Lowest | None = None
+
+    def watch(self, f_ref: float) -> Lowest:
+        """Keep, from now on, the lowest point below ``f_ref`` (f of the estimate, under the
+        error model it will be compared in)."""
+        self.lowest = Lowest(float(f_ref))
+        return self.lowest
+
+    def unwatch(self) -> None:
+        """Keep no lowest point (the restart's own evaluations are not the stages')."""
+        self.lowest = None
+
+    def _seen(self, f: float, theta) -> None:
+        low = self.lowest
+        if low is not None and f < low.f:
+            low.f, low.theta, low.source = float(f), np.array(theta, dtype=float), low.stage
 
     @property
     def unwrapped(self) -> Objective:
@@ -109,6 +150,7 @@ class Budgeted(Objective):
     def evaluate(self, theta_nl, fixed=None):
         t0 = time.perf_counter()
         ev = self._objective.evaluate(theta_nl, fixed)
+        self._seen(ev.f, ev.theta)
         self.budget.record(time.perf_counter() - t0, ev.f)
         return ev
 
@@ -126,6 +168,7 @@ class Budgeted(Objective):
         (:meth:`EnergyObjective.profiled`), counted as one evaluation."""
         t0 = time.perf_counter()
         f, theta = out = self._objective.profiled(theta_outer)
+        self._seen(f, theta)
         self.budget.record(time.perf_counter() - t0, f)
         return out
 

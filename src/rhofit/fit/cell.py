@@ -67,6 +67,7 @@ from rhofit.fit.objective import Objective
 from rhofit.fit.optimize import FitOptions
 from rhofit.fit.profiles import interval_threshold
 from rhofit.fit.record import CellRecord
+from rhofit.fit.repair import REPAIR_TOL, better_note, repair
 from rhofit.models.parameters import (
     NUISANCE_IDS,
     OPTIONAL_IDS,
@@ -138,6 +139,17 @@ def fit_cell(
     est = _estimate(raw, obj, budget, record, options, progress)
     t_prof = time.perf_counter()
     prof = _profile_all(raw, obj, est, specs[record.scene], options, progress)
+    while len(est.repairs) < options.max_repairs and not prof.timed_out:
+        if not prof.lowest.below(est.ev.f, REPAIR_TOL):
+            break
+        moved = repair(raw, obj, est, prof.lowest, options, progress)
+        if moved is None:
+            break
+        est = moved
+        prof = _profile_all(raw, obj, est, specs[record.scene], options, progress)
+    note = better_note(prof.lowest, est.ev.f)
+    if note:
+        prof.notes.append(note)
     status, bounds_hit = _classify(obj, est, prof, options.bound_margin)
     t_end = time.perf_counter()
     times = {"time_fit_s": est.t_fit, "time_profiles_s": t_end - t_prof,
@@ -163,14 +175,11 @@ def _profile_all(raw, obj, est, scene_specs, options, progress) -> _Profiles:
     out = _Profiles(
         threshold, n_par, _targets(coords, theta), {}, np.full((theta.size, theta.size), np.nan),
         phys, pspecs, set(), {}, np.zeros((len(pspecs), 0)), {}, {}, notes,
-        "time_limit" in est.status,
+        "time_limit" in est.status, lowest=obj.watch(ev.f),
     )  # fmt: skip
     run = options.profiles and not out.timed_out and not est.no_signal
     if run:
         _profile_targets(obj, est, out, options, progress)
-    better = min((p.better for p in out.profiles.values()), default=0.0)
-    if better < -0.05:
-        notes.append(f"a profile found a better optimum (delta f = {better:.3g})")
     if run and not out.timed_out:
         _null_directions(obj, ev, out, progress)
     for term in raw.terms.values():  # the optional terms, in the registry's order
@@ -269,12 +278,32 @@ def _tabulate(record, raw, obj, est, prof, bounds_hit, scene_specs, options) -> 
         "null_directions": {"parameters": list(prof.pspecs), "vectors": prof.null.T.tolist()},
         "truncation": ev.extra.get("truncation", 0.0),
         "coordinates": coords.names,
+        "repairs": est.repairs,
     }
     starts_df = pd.DataFrame(
         [
-            dict(start=s.index, f=s.f, delta_f=s.f - est.f_starts, nfev=s.nfev, status=s.status)
+            dict(
+                start=s.index,
+                origin="multistart",
+                f=s.f,
+                delta_f=s.f - est.f_starts,
+                nfev=s.nfev,
+                status=s.status,
+            )  # fmt: skip
             for s in est.starts
         ]
+        + [
+            dict(
+                start=len(est.starts) + k,
+                origin=r["origin"],
+                f=r["f"],
+                delta_f=r["f"] - r["f_before"],
+                nfev=r["nfev"],
+                status=r["status"],
+            )  # fmt: skip
+            for k, r in enumerate(est.repairs)
+        ],
+        columns=["start", "origin", "f", "delta_f", "nfev", "status"],
     )
     return CellFit(
         record,

@@ -12,7 +12,7 @@ independent-error fit and the optimum refined under it (:func:`_refit_ar1`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.special import fdtrc  # f.sf of scipy.stats, without its import
@@ -44,6 +44,8 @@ class _Estimate:
     hi: np.ndarray
     seed: object
     t_fit: float
+    #: the restarts from better points the later stages met (:mod:`rhofit.fit.repair`)
+    repairs: list = field(default_factory=list)
 
 
 def _estimate(
@@ -81,18 +83,30 @@ def _estimate(
     if options.error_model == "ar1" and status != "time_limit":
         best, ev, status = _refit_ar1(raw, obj, best, ev, lo[nl], hi[nl], options, progress)
         rho = raw.noise.rho
+    est = _Estimate(
+        best, starts, ev, f_starts, status, signal_p, False, rho, {}, False, lo, hi, lo, hi,
+        seed, t_fit,
+    )  # fmt: skip
+    return _assessed(raw, budget, est, best, ev, status, options)
+
+
+def _assessed(raw, budget: Budget, est: _Estimate, best, ev, status: str, options) -> _Estimate:
+    """``est`` at the point ``best``/``ev`` with the optimiser's ``status``: the signal test's
+    verdict (its p is the first fit's), the residual diagnostics, the misfit and the
+    coordinates at their bounds."""
     if status == "time_limit":
         status = f"time_limit ({budget.exceeded})"
-    no_signal = signal_p > options.signal_alpha
+    no_signal = est.signal_p > options.signal_alpha
     if no_signal:
         status = "no_signal" if status == "converged" else f"no_signal; {status}"
     adequacy = diagnostics(raw.noise, ev.residuals)
-    at_lo, at_hi = _at_bounds(ev.theta, lo, hi, options.bound_margin)
+    at_lo, at_hi = _at_bounds(ev.theta, est.lo, est.hi, options.bound_margin)
     if np.any(at_lo | at_hi) and status == "converged":
         status = "at_bound"
-    return _Estimate(
-        best, starts, ev, f_starts, status, signal_p, no_signal, rho, adequacy,
-        bool(adequacy["misfit_p"] < options.misfit_alpha), at_lo, at_hi, lo, hi, seed, t_fit,
+    misfit = bool(adequacy["misfit_p"] < options.misfit_alpha)
+    return replace(
+        est, best=best, ev=ev, status=status, no_signal=no_signal, adequacy=adequacy,
+        misfit=misfit, at_lo=at_lo, at_hi=at_hi,
     )  # fmt: skip
 
 
@@ -179,32 +193,39 @@ def _refit_ar1(raw, obj, best, ev, lo, hi, options, progress):
     raw.noise.rho = rho
     if progress:
         progress(f"error model: AR(1) with rho = {rho:.3f}; refining")
-    seen = {"x": np.asarray(best.x, dtype=float), "f": np.inf, "n": 0}
+    return refine(raw, obj, best, best.x, lo, hi, options)
 
-    # strain energy: the outer coordinates, the stresses solved inside (_multistart_outer)
+
+def refine(raw, obj, best, x, lo, hi, options):
+    """One Nelder–Mead run from ``x`` (every non-linear coordinate), its simplex half the
+    multistart's, over the coordinates the multistart walks (the strain energy's stresses
+    solved inside, :func:`_multistart_outer`); a time limit keeps the best point reached.
+    ``lo``/``hi``: the non-linear coordinates' bounds. Returns ``best`` moved there (its
+    evaluations added), the evaluation and the status."""
+    seen = {"x": np.asarray(x, dtype=float), "f": np.inf, "n": 0}
     out = raw.outer_pos if raw.solves_inside else None
 
-    def tracked(x):
+    def tracked(y):
         if out is None:
-            f = obj.evaluate(x).f
+            f = obj.evaluate(y).f
         else:
-            f, x = obj.profiled(x)
+            f, y = obj.profiled(y)
         seen["n"] += 1
         if f < seen["f"]:
-            seen["x"], seen["f"] = np.array(x, dtype=float), f
+            seen["x"], seen["f"] = np.array(y, dtype=float), f
         return f
 
-    x0, lo0, hi0 = (best.x, lo, hi) if out is None else (best.x[out], lo[out], hi[out])
+    x0, lo0, hi0 = (x, lo, hi) if out is None else (x[out], lo[out], hi[out])
     try:
-        x, f, nfev, status, msg = nelder_mead(
+        y, f, nfev, status, msg = nelder_mead(
             tracked, x0, lo0, hi0, options, step=0.5 * options.simplex_step
         )
         if out is not None:  # the coordinates of the best point, its stresses solved
-            x = seen["x"]
+            y = seen["x"]
     except FitTimeLimit as exc:  # keep the best point the refinement reached
-        x, status, msg, nfev = seen["x"], "time_limit", str(exc), seen["n"]
-    ev = raw.evaluate(x)
-    best = StartResult(best.index, best.x0, x, ev.f, best.nfev + nfev, status, msg)
+        y, status, msg, nfev = seen["x"], "time_limit", str(exc), seen["n"]
+    ev = raw.evaluate(y)
+    best = StartResult(best.index, best.x0, y, ev.f, best.nfev + nfev, status, msg)
     return best, ev, status
 
 

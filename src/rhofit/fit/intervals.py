@@ -15,13 +15,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rhofit.fit.budget import FitTimeLimit
+from rhofit.fit.budget import FitTimeLimit, Lowest
 from rhofit.fit.profiles import (
     flat_profile,
     gauss_newton_hessian,
     null_directions,
     profile,
 )
+from rhofit.fit.repair import REPAIR_TOL, theta_of_physical
 
 
 @dataclass(eq=False)
@@ -43,6 +44,13 @@ class _Profiles:
     notes: list  # appended to the status (time limits, too few points, a better optimum)
     timed_out: bool
     late_notes: list = field(default_factory=list)  # appended after bounds and misfit (drift)
+    #: the lowest point the evaluations met (:mod:`rhofit.fit.repair`); None: not watched
+    lowest: Lowest | None = None
+
+    def stage(self, text: str) -> None:
+        """Name what evaluates next, for the lowest point it may meet."""
+        if self.lowest is not None:
+            self.lowest.stage = text
 
 
 def _targets(coords, theta) -> dict[str, np.ndarray]:
@@ -67,11 +75,13 @@ def _profile_targets(obj, est, out: _Profiles, options, progress) -> None:
     try:
         if progress:
             progress("Gauss-Newton Hessian of the coordinates")
+        out.stage("the Hessian's differences")
         H = coordinate_hessian(obj, theta, lo, hi)
         out.cov = 2.0 * np.linalg.pinv(H)
         for i, (name, a) in enumerate(out.targets.items()):
             if progress:
                 progress(f"profile {i + 1}/{len(out.targets)}: {name}")
+            out.stage(f"the profile of {name}")
             prof = _profile_combination(
                 obj, a, name, theta, est.ev.f, lo, hi, out.cov, options, out.threshold
             )
@@ -114,8 +124,20 @@ def _null_directions(obj, ev, out: _Profiles, progress) -> None:
 
     def f_phys(x):
         r = res_phys(x)
-        return r.size * math.log(max(float(r @ r), 1e-300) / r.size)
+        f = r.size * math.log(max(float(r @ r), 1e-300) / r.size)
+        if f < ev.f - REPAIR_TOL:  # a better point: in the coordinates, for the repair
+            moved = dict(zip(pids, (10.0**x).tolist(), strict=True))
+            theta = theta_of_physical(obj.coords, phys | moved)
+            if theta is not None:
+                obj.evaluate(theta[obj.nl_pos])
+            elif not any(n.startswith("a null-direction walk") for n in out.notes):
+                out.notes.append(
+                    f"a null-direction walk found a better optimum (delta f = {f - ev.f:.3g}) "
+                    "at parameters that have no coordinates: not adopted"
+                )
+        return f
 
+    out.stage("a null-direction walk")
     try:
         null = null_directions(gauss_newton_hessian(res_phys, psi))
         for k in range(null.shape[1]):

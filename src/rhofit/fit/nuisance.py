@@ -21,6 +21,7 @@ from rhofit.fit.intervals import _Profiles
 from rhofit.fit.objective import Term
 from rhofit.fit.optimize import nelder_mead
 from rhofit.fit.profiles import profile
+from rhofit.fit.repair import REPAIR_TOL
 
 
 def _profile_nuisance(raw, obj, est, out: _Profiles, options, progress, term: Term) -> None:
@@ -34,12 +35,14 @@ def _profile_nuisance(raw, obj, est, out: _Profiles, options, progress, term: Te
         if options.profiles and not est.no_signal:
             if progress:
                 progress(f"profile of the {term.label}")
+            out.stage(f"the profile of the {term.label}")
             lo_b, hi_b, ident = _profile_held(obj, ev, est.lo, est.hi, options, out.threshold, term)
             out.nuisance[term.name] = (b, lo_b, hi_b, ident)
     except FitTimeLimit as exc:
         out.timed_out = True
         out.late_notes.append(f"time_limit ({term.label}: {exc})")
         return
+    out.stage(f"the fit without the {term.label}")
     _record_test(raw, obj, est, out, options, term)
 
 
@@ -48,6 +51,7 @@ def _test_term(raw, obj, est, out: _Profiles, options, progress, term: Term) -> 
     coordinate's profile)."""
     if progress:
         progress(f"fit without the {term.label} (its likelihood ratio)")
+    out.stage(f"the fit without the {term.label}")
     _record_test(raw, obj, est, out, options, term)
 
 
@@ -126,9 +130,15 @@ def _nuisance_test(raw, obj, best, ev, lo, hi, options, term: Term) -> dict:
         return value(y)
 
     try:
-        _, f0, *_ = nelder_mead(
+        x0, f0, *_ = nelder_mead(
             f_without, x_start[keep], lo[keep], hi[keep], options, step=0.5 * options.simplex_step
         )
+        if f0 < ev.f - REPAIR_TOL:  # the nested model beats this one: the fit missed its
+            # optimum; its point in this model (a dropped coordinate at its lower bound, the
+            # lag's nearest to 0; a nuisance solved inside) is met by the watched objective
+            y = x_start.copy()
+            y[keep], y[~keep] = x0, lo[~keep]
+            obj.profiled(y) if raw.solves_inside else obj.evaluate(y)
     except FitTimeLimit:  # no optimum without the term in time: no test (its f at this
         # estimate only bounds that optimum from above and would inflate the ratio)
         return {"lr": math.nan, "p": math.nan, "delta_aicc": math.nan, "time_limit": True}

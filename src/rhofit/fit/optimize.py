@@ -42,6 +42,9 @@ class FitOptions:
     # the multistart stops early once two starts reach the best f within this (chi-square
     # units of f; 0: every start runs)
     starts_agree: float = 0.0
+    # restarts from a better point a later stage meets (a profile, the Hessian, a test),
+    # at most (rhofit.fit.repair); 0: none, the better point named in the status
+    max_repairs: int = 3
     solver_tol: float = 1e-5
     profiles: bool = True
     level: float = 0.95
@@ -261,6 +264,7 @@ def fit_options(cfg: dict | None) -> FitOptions:
         "fatol": "fatol",
         "maxfev_per_dim": "maxfev_per_dim",
         "starts_agree": "starts_agree",
+        "max_repairs": "max_repairs",
         "solver_tol": "solver_tol",
         "profiles": "profiles",
         "level": "level",
