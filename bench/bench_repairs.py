@@ -11,8 +11,11 @@ Fits every cell with the settings of ``config/config.yaml`` and reports, per cel
 stage moved (``rhofit.fit.repair``): what met the better point, by how much f fell, the
 restarts it took and whether one was still left over (named in the status). Then the
 totals: cells repaired, restarts, better points left, estimates outside their own
-profile interval, misfit flags, and the fits' median time. ``--max-repairs 0`` fits as
-before the repairs existed (the better point only named), for the time a repair costs.
+profile interval, misfit statuses (the residual test or a located misfit), and the fits'
+median time; then the cells whose misfit was located or whose outliers were excluded
+(``rhofit.fit.locate``: on own-model cells these are its false positives).
+``--max-repairs 0`` fits as before the repairs existed (the better point only named), for
+the time a repair costs.
 A held-out cohort (``--seed``) is drawn with the shipped design and another seed
 (``rhofit.studies.synth.CohortSpec``; strain-energy cells with ``--energy-cells``).
 ``--smoke`` fits two shipped cells with one short start (the test suite runs it).
@@ -56,7 +59,9 @@ def _fit(args: tuple) -> dict:
         "met_by": "; ".join(r["origin"].removeprefix("repair: ") for r in reps),
         "left": "better optimum" in fit.meta["status"],
         "outside": ", ".join(outside.parameter),
-        "misfit": bool(fit.meta["misfit"]),
+        "misfit": "misfit" in fit.meta["status"],
+        "located": fit.meta["located_p"] < options.misfit_alpha,
+        "excluded": int(fit.residuals.excluded.sum()),
         "status": fit.meta["status"],
         "time_s": time.perf_counter() - t0,
     }
@@ -131,6 +136,12 @@ def main() -> None:
         f"{int(df.misfit.sum())}/{len(df)}; fit time median {np.median(df.time_s):.1f} s, "
         f"repaired cells {t_repaired:.1f} s; wall {wall:.0f} s"
     )
+    print(
+        f"misfit located (rhofit.fit.locate) in {int(df.located.sum())}/{len(df)}; points "
+        f"excluded as outliers in {int((df.excluded > 0).sum())}/{len(df)} cells"
+    )
+    for r in df[df.located | (df.excluded > 0)].itertuples():
+        print(f"  {r.cell_id}: {r.status}")
 
 
 if __name__ == "__main__":

@@ -40,6 +40,10 @@ fit:
   # optimum and compute its intervals again: at most this many times (0: never; the better
   # point is then named in the status)
   max_repairs: 3
+  # an isolated outlying point (a trace's frame far from both its neighbourhoods, a mark far
+  # from its path; at most 3, Bonferroni at misfit_alpha): exclude it from the fit (named in
+  # the status, the diagnostics and the residuals table) or keep it (named only)
+  outliers: exclude
   # relative accuracy of the exact solver inside the objective
   solver_tol: 1.0e-5
   # profile likelihoods (intervals, identifiability); false for a quick look

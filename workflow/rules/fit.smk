@@ -1,5 +1,6 @@
 # One fit per cell, in the cell's own scene (kymograph: glass; strain energy: substrate). Each
-# job writes the parameters, curves, multistart, residuals and profiles of its cell; it gets
+# job writes the parameters, curves, multistart, residuals, profiles and diagnostics (where a
+# misfit is) of its cell; it gets
 # the cell's sheet row as a parameter (editing another row does not rerun it) and the hash of
 # the code it runs (a change of the fit, the solvers or the readers reruns it).
 
@@ -15,6 +16,7 @@ rule fit:
         starts="results/fits/{cell}.starts.parquet",
         residuals="results/fits/{cell}.residuals.parquet",
         profiles="results/fits/{cell}.profiles.parquet",
+        diagnostics="results/fits/{cell}.diagnostics.parquet",
     params:
         cell=cell_params,
         fit=config["fit"],

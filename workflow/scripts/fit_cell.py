@@ -32,6 +32,7 @@ with logged(snakemake.log[0]):
             "starts": out.starts,
             "residuals": out.residuals,
             "profiles": out.profiles,
+            "diagnostics": out.diagnostics,
         },
         {"parameters_file": snakemake.input.params, "sheet": snakemake.config["cells"]},
     )

@@ -36,6 +36,7 @@ semicolon (too few points, a better optimum found by a profile).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -62,6 +63,16 @@ from rhofit.fit.intervals import (  # noqa: F401
     coordinate_hessian,
 )
 from rhofit.fit.kymograph import KymographObjective
+from rhofit.fit.locate import findings, outliers
+from rhofit.fit.misfit import (
+    degraded,
+    excluded_rows,
+    finding_rows,
+    finding_text,
+    outlier_note,
+    trace_outliers,
+    without_outliers,
+)
 from rhofit.fit.nuisance import _profile_nuisance, _test_term
 from rhofit.fit.objective import Objective
 from rhofit.fit.optimize import FitOptions
@@ -89,6 +100,7 @@ class CellFit:
     residuals: pd.DataFrame
     profiles: pd.DataFrame
     meta: dict
+    diagnostics: pd.DataFrame | None = None
 
 
 def cell_history(record: CellRecord, options: FitOptions) -> float:
@@ -132,11 +144,30 @@ def fit_cell(
     if options.error_model not in ("ar1", "iid"):
         msg = f"fit.error_model must be ar1 or iid, got {options.error_model!r}"
         raise ValueError(msg)
+    if options.outliers not in ("exclude", "keep"):
+        msg = f"fit.outliers must be exclude or keep, got {options.outliers!r}"
+        raise ValueError(msg)
     t_start = time.perf_counter()
-    raw = _objective(record, specs, options)
+    alpha = options.misfit_alpha
     budget = Budget(options.time_budget_s, options.evaluation_budget_s, progress)
+    # a trace's bad frames, from the data alone: left out before the multistart
+    first = trace_outliers(record, alpha)
+    excluded = excluded_rows(first, record.table.reset_index(drop=True), options)
+    record = without_outliers(record, first, record.table.reset_index(drop=True), options)
+    raw = _objective(record, specs, options)
     obj = Budgeted(raw, budget)
     est = _estimate(raw, obj, budget, record, options, progress)
+    if record.scene == "kymograph":  # marks far off their path: fitted again without them
+        res0 = obj.residual_table(est.ev)
+        first = [f for f in outliers(res0, alpha) if f.kind in ("outlier", "tails")]
+        excluded = excluded_rows(first, res0, options)
+        if len(excluded):
+            if progress:
+                progress(f"{len(excluded)} outlying mark(s) excluded: fitting again")
+            record = without_outliers(record, first, res0, options)
+            raw = _objective(record, specs, options)
+            obj = Budgeted(raw, budget)
+            est = _estimate(raw, obj, budget, record, options, progress)
     t_prof = time.perf_counter()
     prof = _profile_all(raw, obj, est, specs[record.scene], options, progress)
     while len(est.repairs) < options.max_repairs and not prof.timed_out:
@@ -150,13 +181,35 @@ def fit_cell(
     note = better_note(prof.lowest, est.ev.f)
     if note:
         prof.notes.append(note)
-    status, bounds_hit = _classify(obj, est, prof, options.bound_margin)
+    # where the residuals keep structure: a located misfit is a misfit, named
+    diag, found, located_p = findings(obj.residual_table(est.ev), record.pulses, est.rho, alpha)
+    located_misfit = located_p < alpha or any(f.kind == "tails" for f in found)
+    est.misfit = est.misfit or located_misfit
+    kept = (
+        "kept (fit.outliers: keep)"
+        if options.outliers == "keep"
+        else "kept (found after the exclusion)"
+    )
+    notes = (outlier_note(first, "excluded") if len(excluded) else None, outlier_note(found, kept))
+    tail = [n for n in notes if n]
+    status, bounds_hit = _classify(obj, est, prof, options.bound_margin, finding_text(found))
+    status = "; ".join([status, *tail])
     t_end = time.perf_counter()
     times = {"time_fit_s": est.t_fit, "time_profiles_s": t_end - t_prof,
              "time_total_s": time.perf_counter() - t_start}  # fmt: skip
-    tables = _tabulate(record, raw, obj, est, prof, bounds_hit, specs[record.scene], options)
-    tables.meta.update(status=status, **times)
-    return tables
+    tables = _tabulate(record, raw, obj, est, prof, bounds_hit, specs[record.scene], options,
+                       found)  # fmt: skip
+    tables.meta.update(status=status, located_p=located_p, **times)
+    residuals = tables.residuals.assign(excluded=False)
+    flagged = excluded.assign(excluded=True)
+    for col in residuals.columns.difference(flagged.columns.drop(_FITTED, errors="ignore")):
+        flagged[col] = np.nan  # the excluded points have data, no fit
+    if len(flagged):
+        residuals = pd.concat([residuals, flagged[list(residuals.columns)]], ignore_index=True)
+    if len(excluded):  # the excluded points' findings (the others are the final fit's)
+        gone = finding_rows([f for f in first if f.kind == "outlier"], "excluded")
+        diag = pd.concat([diag, gone], ignore_index=True)
+    return dataclasses.replace(tables, residuals=residuals, diagnostics=diag)
 
 
 def _profile_all(raw, obj, est, scene_specs, options, progress) -> _Profiles:
@@ -190,9 +243,9 @@ def _profile_all(raw, obj, est, scene_specs, options, progress) -> _Profiles:
     return out
 
 
-def _classify(obj, est: _Estimate, prof: _Profiles, margin: float) -> tuple[str, dict]:
-    """The cell's status (the estimate's, the profiles' notes, bounds hit, misfit) and which
-    reported quantity lies at which bound."""
+def _classify(obj, est: _Estimate, prof: _Profiles, margin: float, where: str = ""):
+    """The cell's status (the estimate's, the profiles' notes, bounds hit, misfit and
+    ``where`` it is) and which reported quantity lies at which bound."""
     status = est.status
     for note in prof.notes:
         status = _with_note(status, note) if note.startswith("time_limit") else f"{status}; {note}"
@@ -200,7 +253,8 @@ def _classify(obj, est: _Estimate, prof: _Profiles, margin: float) -> tuple[str,
     if bounds_hit and status == "converged":
         status = "at_bound"
     if est.misfit:
-        status = "misfit" if status == "converged" else f"{status}; misfit"
+        word = f"misfit ({where})" if where else "misfit"
+        status = word if status == "converged" else f"{status}; {word}"
     for note in prof.late_notes:
         status = _with_note(status, note)
     return status, bounds_hit
@@ -227,14 +281,16 @@ def _physical_bounds_hit(phys: dict, pspecs: dict, margin: float) -> dict[str, s
     return hit
 
 
-def _tabulate(record, raw, obj, est, prof, bounds_hit, scene_specs, options) -> CellFit:
-    """The tables and the meta of the fit (its status and run times are the caller's)."""
+def _tabulate(record, raw, obj, est, prof, bounds_hit, scene_specs, options, found) -> CellFit:
+    """The tables and the meta of the fit (its status, run times, diagnostics and excluded
+    points are the caller's)."""
     coords, ev, theta = obj.coords, est.ev, est.ev.theta
     rows = _rows(record, obj, theta, prof, scene_specs)
     for row in rows:
         row["bound"] = bounds_hit.get(row["parameter"], "")
         if (row["bound"] or est.no_signal) and row["identifiability"] == "identifiable":
             row["identifiability"] = "practically_non_identifiable"
+    degraded(rows, _weights(coords, theta, prof, rows), prof.jacobian, found, est.misfit)
     prof_rows = [
         dict(parameter=name, value=10.0**v, delta_f=d)
         for name, p in prof.profiles.items()
@@ -314,6 +370,25 @@ def _tabulate(record, raw, obj, est, prof, bounds_hit, scene_specs, options) -> 
         pd.DataFrame(prof_rows),
         meta,
     )
+
+
+#: the residual tables' columns of the fit at a point (not the data)
+_FITTED = ["fit_um", "residual_um", "whitened_um", "fit_pJ", "residual_pJ", "whitened_pJ"]
+
+
+def _weights(coords, theta, prof: _Profiles, rows) -> dict:
+    """c = a . theta weights of every row called identifiable (a coordinate, a combination,
+    a physical parameter identified through them)."""
+    out = {}
+    for row in rows:
+        name = row["parameter"]
+        if row["identifiability"] != "identifiable":
+            continue
+        if name in prof.targets:
+            out[name] = prof.targets[name]
+        elif name in prof.phys:
+            out[name] = _log_gradient(lambda th, name=name: coords.to_physical(th)[name], theta)
+    return out
 
 
 def _with_note(status: str, note: str) -> str:

@@ -21,6 +21,7 @@ from rhofit.fit.profiles import (
     gauss_newton_hessian,
     null_directions,
     profile,
+    residual_jacobian,
 )
 from rhofit.fit.repair import REPAIR_TOL, theta_of_physical
 
@@ -44,6 +45,8 @@ class _Profiles:
     notes: list  # appended to the status (time limits, too few points, a better optimum)
     timed_out: bool
     late_notes: list = field(default_factory=list)  # appended after bounds and misfit (drift)
+    #: the whitened residuals' Jacobian in the coordinates at the estimate (None: not formed)
+    jacobian: np.ndarray | None = None
     #: the lowest point the evaluations met (:mod:`rhofit.fit.repair`); None: not watched
     lowest: Lowest | None = None
 
@@ -76,8 +79,9 @@ def _profile_targets(obj, est, out: _Profiles, options, progress) -> None:
         if progress:
             progress("Gauss-Newton Hessian of the coordinates")
         out.stage("the Hessian's differences")
-        H = coordinate_hessian(obj, theta, lo, hi)
-        out.cov = 2.0 * np.linalg.pinv(H)
+        J, r0 = coordinate_jacobian(obj, theta, lo, hi)
+        H = (2 * r0.size / float(r0 @ r0)) * (J.T @ J)
+        out.jacobian, out.cov = J, 2.0 * np.linalg.pinv(0.5 * (H + H.T))
         for i, (name, a) in enumerate(out.targets.items()):
             if progress:
                 progress(f"profile {i + 1}/{len(out.targets)}: {name}")
@@ -98,14 +102,23 @@ def coordinate_hessian(obj, theta: np.ndarray, lo: np.ndarray, hi: np.ndarray) -
     (held at their values rather than solved inside), at ``theta`` moved 1e-3 decades
     inside its bounds (:func:`~rhofit.fit.profiles.gauss_newton_hessian`); symmetric.
     2 evaluations per coordinate. Half the inverse is the coordinates' covariance."""
+    J, r0 = coordinate_jacobian(obj, theta, lo, hi)
+    H = (2 * r0.size / float(r0 @ r0)) * (J.T @ J)
+    return 0.5 * (H + H.T)
+
+
+def coordinate_jacobian(obj, theta, lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """The whitened residuals' Jacobian in every coordinate (central differences, the
+    linear coordinates held) and the residuals, at ``theta`` moved 1e-3 decades inside its
+    bounds (:func:`coordinate_hessian`; the misfit's information shares,
+    :func:`~rhofit.fit.locate.information_share`)."""
     nl, lin = obj.nl_pos, obj.lin_pos
 
     def res_full(th):
         fixed = {name: 10.0 ** th[pos] for name, pos in zip(obj.linear, lin, strict=True)}
         return obj.evaluate(th[nl], fixed=fixed).residuals
 
-    H = gauss_newton_hessian(res_full, np.clip(theta, lo + 1e-3, hi - 1e-3))
-    return 0.5 * (H + H.T)
+    return residual_jacobian(res_full, np.clip(theta, lo + 1e-3, hi - 1e-3))
 
 
 def _null_directions(obj, ev, out: _Profiles, progress) -> None:

@@ -45,6 +45,9 @@ class FitOptions:
     # restarts from a better point a later stage meets (a profile, the Hessian, a test),
     # at most (rhofit.fit.repair); 0: none, the better point named in the status
     max_repairs: int = 3
+    # an isolated outlying point (a bad frame of a trace, a mark far off its path): "exclude"
+    # it from the fit, named in the status and the diagnostics; "keep" it, named only
+    outliers: str = "exclude"
     solver_tol: float = 1e-5
     profiles: bool = True
     level: float = 0.95
@@ -265,6 +268,7 @@ def fit_options(cfg: dict | None) -> FitOptions:
         "maxfev_per_dim": "maxfev_per_dim",
         "starts_agree": "starts_agree",
         "max_repairs": "max_repairs",
+        "outliers": "outliers",
         "solver_tol": "solver_tol",
         "profiles": "profiles",
         "level": "level",

@@ -92,6 +92,14 @@ def gauss_newton_hessian(
     positive semi-definite and exactly singular along directions that leave every residual
     unchanged, unlike a second-difference Hessian of a slightly noisy f.
     """
+    J, r0 = residual_jacobian(res_fun, x, h)
+    return (2 * r0.size / float(r0 @ r0)) * (J.T @ J)
+
+
+def residual_jacobian(
+    res_fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray, h: float = 1e-4
+) -> tuple[np.ndarray, np.ndarray]:
+    """Central differences of the residuals at x (step h in the units of x): (J, r(x))."""
     x = np.asarray(x, dtype=float)
     r0 = res_fun(x)
     J = np.empty((r0.size, x.size))
@@ -99,7 +107,7 @@ def gauss_newton_hessian(
         e = np.zeros(x.size)
         e[i] = h
         J[:, i] = (res_fun(x + e) - res_fun(x - e)) / (2 * h)
-    return (2 * r0.size / float(r0 @ r0)) * (J.T @ J)
+    return J, r0
 
 
 def null_directions(H: np.ndarray, flat: float = 0.1) -> np.ndarray:

@@ -6,7 +6,8 @@
   ``meta`` (objective, noise, status, evaluations, seed, run times, scale choice, null
   directions) in the parquet metadata (:func:`rhofit.io.tables.read_metadata`);
 * ``FIT.curves.parquet``, ``FIT.starts.parquet``, ``FIT.residuals.parquet``,
-  ``FIT.profiles.parquet``.
+  ``FIT.profiles.parquet``, ``FIT.diagnostics.parquet`` (where a misfit is:
+  :mod:`rhofit.fit.locate`).
 
 Every file is written atomically, so an interrupted run leaves no partial output.
 """
@@ -31,9 +32,9 @@ def write_fit(
 ) -> list[Path]:
     """Write a cell's tables; ``out``: ``FIT.parquet`` (the others beside it, by
     :func:`sibling`) or every file by name (``parameters, curves, starts, residuals,
-    profiles``), as a workflow declares them."""
+    profiles, diagnostics``), as a workflow declares them."""
     meta = dict(fit.meta) | (extra_meta or {})
-    names = ("curves", "starts", "residuals", "profiles")
+    names = ("curves", "starts", "residuals", "profiles", "diagnostics")
     if isinstance(out, dict):
         paths = {key: Path(out[key]) for key in ("parameters", *names)}
     else:

@@ -277,7 +277,7 @@ def read_cell_sheet(
 #: the words the pipeline puts between a cell's id and a result's suffix
 #: (``results/fits/{cell}.curves.parquet``; tests/io/test_inputs_round_two.py keeps this
 #: list true to workflow/rules)
-RESULT_TAGS = ("curves", "lr", "parameters", "profiles", "residuals", "starts")
+RESULT_TAGS = ("curves", "diagnostics", "lr", "parameters", "profiles", "residuals", "starts")
 
 
 def _collisions(path: Path, cells: list[Cell]) -> list[InputError]:

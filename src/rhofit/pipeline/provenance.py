@@ -67,12 +67,15 @@ _FIT = tuple(
         "kernel_energy",
         "kernel_kymograph",
         "kymograph",
+        "locate",
+        "misfit",
         "noise",
         "nuisance",
         "objective",
         "optimize",
         "profiles",
         "record",
+        "repair",
         "unit_fields",
     )
 )

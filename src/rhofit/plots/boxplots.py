@@ -3,8 +3,9 @@
 Each cell is a point with its 95 % interval over the box of its condition: filled where the
 cell's data identify the quantity, hollow where they do not (practically or structurally
 non-identifiable; the value of a structurally non-identifiable parameter is set by the scale
-choice, stated in the title). Between conditions: the Holm-corrected p-values of two-sided
-Mann–Whitney U tests over the pairs of a panel, from the table of
+choice, stated in the title), hollow and crossed where a located misfit touches it
+(class ``misfit``: drawn, left out of the tests). Between conditions: the Holm-corrected
+p-values of two-sided Mann–Whitney U tests over the pairs of a panel, from the table of
 :func:`rhofit.studies.conditions.condition_tests` (``results/condition_tests.parquet``).
 Where the truth is known (synthetic cohort) it is drawn as a grey cross.
 """
@@ -93,6 +94,8 @@ def boxplots(
                     mew=1.2,
                     zorder=3,
                 )
+                if r.identifiability == "misfit":  # drawn, not tested (condition_tests)
+                    ax.plot(x, r.value, "x", color=palette[cond], ms=5, mew=1.0, zorder=4)
                 if "truth" in r and np.isfinite(r.get("truth", np.nan)):
                     ax.plot(x, r.truth, "x", color="0.35", ms=4, zorder=4)
         panel = _panel_tests(tests, scene, name)

@@ -60,12 +60,16 @@ def condition_tests(
 
     ``params``: the pooled table (``results/parameters.parquet``: ``scene, parameter,
     condition, value``). The values tested are those the boxplots draw: the cells of
-    ``scene`` with a positive value (a stress fixed at 0 has no panel). A pair enters when
+    ``scene`` with a positive value (a stress fixed at 0 has no panel), less those classed
+    ``misfit`` (:mod:`rhofit.fit.misfit`: the data that inform them contradict the model;
+    the boxplots draw them, hollow and crossed). A pair enters when
     both conditions have at least two cells; ``p_holm`` is corrected over the pairs of one
     quantity (one panel). Returns one row per quantity and pair (columns ``TEST_COLUMNS``).
     """
     df = params[(params.scene == scene) & params.parameter.isin(names)]
     df = df[df.condition.isin(conditions) & (df.value > 0)]
+    if "identifiability" in df:  # a quantity a located misfit touches is no measurement
+        df = df[df.identifiability != "misfit"]
     rows = []
     for name in dict.fromkeys(names):  # a quantity in two lists is tested once
         d = df[df.parameter == name]

@@ -1,0 +1,318 @@
+r"""Where a misfit is: residual diagnostics per window, path and point, and the findings they
+name in words (the fit's ``diagnostics`` table).
+
+The misfit test of :mod:`rhofit.fit.noise` says *that* the whitened residuals keep
+structure; this module says *where*, from the residual table of the fit
+(:meth:`~rhofit.fit.objective.Objective.residual_table`). Under the error model the
+whitened residuals :math:`e_i` are independent with one variance, so each check compares a
+part of them with the rest:
+
+* **windows**: the record cut at the light's edges (before pulse 1, pulse 1, after it up to
+  the next pulse, ...; kymographs: every path together). Per window the mean square of
+  :math:`e` over that of the other windows (an F ratio, :math:`p` from
+  :math:`F_{n_w,\,n-n_w}`) and the runs test of its signs; a window is a finding when
+  either :math:`p`, Bonferroni-corrected over the windows and the two tests, is below
+  ``alpha``.
+* **paths** (kymographs): the same F ratio per path against the other paths.
+* **an isolated outlier**: a mark's :math:`|e_i|` over the rms of the other whitened
+  residuals (under a wrong model their structure widens it, so a point must stand out
+  beyond the structure); a trace's frame from the data alone, before any fit
+  (:func:`_spikes`: its distance to the medians of both neighbourhoods over a robust sd of
+  the second differences), so that a bad frame cannot derail the fit. :math:`p =
+  n\,\mathrm{erfc}(|z|/\sqrt2)` (Bonferroni over the points) and at least :data:`GROSS` sd;
+  up to :data:`MAX_OUTLIERS` points. More than that is no isolated outlier but heavier
+  tails than the error model (named as such).
+* **a step** (strain energy): the CUSUM of :math:`e` (outliers left out),
+  :math:`\max_k |S_k| / (s\sqrt n)`, whose null distribution is Kolmogorov's; where it is
+  significant and the raw residuals jump across its :math:`k` by more than 4 standard errors
+  (medians of :data:`STEP_SIDE` samples either side), the step is named with its time and
+  its size relative to the fit there.
+* **a drift** (strain energy): the slope of the raw residuals in time, its standard error
+  inflated for the AR(1) correlation; named when significant and no step is.
+
+Bonferroni over the located checks (windows, paths, step, drift): :func:`findings` names the
+most specific significant ones, and ``located_p`` is the smallest corrected p. A finding's
+``t_s``/``t_end_s``/``path_id``/``rows`` say which data it concerns, for
+:func:`information_share` (what a misfit degrades).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from scipy.special import erfc, fdtrc, kolmogorov
+
+from rhofit.fit.noise import runs_test
+
+__all__ = ["Finding", "diagnostics_table", "findings", "information_share", "MAX_OUTLIERS"]
+
+#: isolated outliers named, at most; more significant points are heavier tails
+MAX_OUTLIERS = 3
+#: an outlier is a gross error: at least this many sd from the rest, whatever the
+#: Bonferroni threshold (3.6 sd for 32 marks), which a fit under a wrong model meets where
+#: several paths leave it at once
+GROSS = 5.0
+#: samples either side of a step for its size (medians)
+STEP_SIDE = 8
+#: the jump across a step, in standard errors, for it to be named a step (not a slope)
+STEP_SHARP = 4.0
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One located structure of the residuals: ``kind`` (``outlier``, ``tails``, ``step``,
+    ``drift``, ``window``, ``path``), the words a user reads, its corrected p, the data it
+    concerns (times ``t_s``..``t_end_s``, a ``path_id``, ``rows`` of the residual table) and
+    its ``size`` (outlier: its ratio to its neighbours or its offset in the data's unit;
+    step: relative; drift: relative per hour; window and path: the mean-square ratio)."""
+
+    kind: str
+    text: str
+    p: float
+    t_s: float = math.nan
+    t_end_s: float = math.nan
+    path_id: str = ""
+    size: float = math.nan
+    rows: tuple = field(default=(), repr=False)
+
+
+def _columns(res: pd.DataFrame) -> tuple[str, str, str, str]:
+    """(data, fit, raw residual, whitened residual) columns of a scene's residual table."""
+    if "strain_energy_pJ" in res:
+        return "strain_energy_pJ", "fit_pJ", "residual_pJ", "whitened_pJ"
+    return "x_um", "fit_um", "residual_um", "whitened_um"
+
+
+def _robust_sd(e: np.ndarray) -> float:
+    mad = 1.4826 * float(np.median(np.abs(e - np.median(e))))
+    return mad if mad > 0 else float(np.std(e)) or 1.0
+
+
+def _windows(t: np.ndarray, pulses) -> list[tuple[str, float, float]]:
+    """The record cut at the light's edges: (label, start, end), half open."""
+    edges = [-math.inf]
+    labels = []
+    for k, (on, off) in enumerate(pulses, start=1):
+        labels += [("before pulse 1" if k == 1 else f"after pulse {k - 1}"), f"pulse {k}"]
+        edges += [on, off]
+    labels.append(f"after pulse {len(pulses)}" if pulses else "the record")
+    edges.append(math.inf)
+    out = []
+    for label, a, b in zip(labels, edges[:-1], edges[1:], strict=True):
+        inside = (t >= a) & (t < b)
+        if inside.any():
+            out.append((label, float(t[inside].min()), float(t[inside].max())))
+    return out
+
+
+def _part_tests(e: np.ndarray, mask: np.ndarray, groups: np.ndarray) -> tuple[float, float, float]:
+    """(mean-square ratio, its F p, the runs test's p) of the residuals in ``mask``."""
+    n_in, n_out = int(mask.sum()), int((~mask).sum())
+    if n_in < 3 or n_out < 3:
+        return math.nan, 1.0, 1.0
+    ms_in, ms_out = float(np.mean(e[mask] ** 2)), float(np.mean(e[~mask] ** 2))
+    ratio = ms_in / ms_out if ms_out > 0 else math.inf
+    p_f = float(fdtrc(n_in, n_out, ratio)) if np.isfinite(ratio) else 0.0
+    series = [np.sign(e[mask & (groups == g)]) for g in np.unique(groups[mask])]
+    _, _, p_runs = runs_test([s for s in series if s.size > 1])
+    return ratio, p_f, float(p_runs)
+
+
+def diagnostics_table(res: pd.DataFrame, pulses, alpha: float) -> tuple[pd.DataFrame, list]:
+    """Per window (and per path of a kymograph): points, mean-square ratio, F p, runs p and
+    the corrected p; and the findings among them (:class:`Finding` of kind window/path)."""
+    _, _, _, wcol = _columns(res)
+    e = res[wcol].to_numpy(float)
+    t = res.t_s.to_numpy(float)
+    groups = res.path_id.astype(str).to_numpy() if "path_id" in res else np.zeros(t.size, str)
+    parts = [
+        ("window", label, (t >= a) & (t <= b), a, b, "") for label, a, b in _windows(t, pulses)
+    ]
+    if "path_id" in res and len(np.unique(groups)) > 1:
+        for g in dict.fromkeys(groups):
+            m = groups == g
+            parts.append(("path", f"path {g}", m, float(t[m].min()), float(t[m].max()), g))
+    n_tests = 2 * max(len(parts), 1)
+    rows, found = [], []
+    for kind, label, m, a, b, g in parts:
+        ratio, p_f, p_runs = _part_tests(e, m, groups)
+        p = min(1.0, n_tests * min(p_f, p_runs))
+        rows.append(dict(kind=kind, label=label, path_id=g, t_start_s=a, t_end_s=b,
+                         n=int(m.sum()), mean_square_ratio=ratio, f_p=p_f, runs_p=p_runs,
+                         p=p))  # fmt: skip
+        if p < alpha:
+            why = (f"residuals {ratio:.2g}× the rest's (mean square)" if p_f <= p_runs
+                   else "residuals in long runs of one sign")  # fmt: skip
+            where = f"during {label}" if label.startswith("pulse") else label
+            if kind == "path":
+                text = f"path {g} disagrees with the rest: {why}"
+            else:
+                text = f"the model does not follow the record {where} ({a:.0f}–{b:.0f} s): {why}"
+            found.append(Finding(kind, text, p, a, b, g, ratio, tuple(np.flatnonzero(m))))
+    return pd.DataFrame(rows), found
+
+
+def outliers(res: pd.DataFrame, alpha: float) -> list[Finding]:
+    """Isolated outlying points (module docstring); one ``tails`` finding where more than
+    :data:`MAX_OUTLIERS` points are significant. A trace (strain energy) is judged by
+    :func:`_spikes`, from the data alone; marks by their whitened residuals."""
+    dcol, fcol, rcol, wcol = _columns(res)
+    n = len(res)
+    if n < 10:
+        return []
+    if dcol == "strain_energy_pJ":
+        z = _spikes(res[dcol].to_numpy(float))
+    else:  # against the sd of the other residuals: under a wrong model their structure
+        # widens it, so that only a point far beyond the structure is an outlier
+        e = res[wcol].to_numpy(float)
+        ss = float(e @ e)
+        z = np.abs(e) / np.sqrt(np.maximum(ss - e**2, 1e-300) / (n - 1))
+    groups = res.path_id.astype(str).to_numpy() if "path_id" in res else np.zeros(n, str)
+    pz = n * erfc(z / math.sqrt(2.0))
+    hits = np.flatnonzero((pz < alpha) & (z >= GROSS))
+    if hits.size > MAX_OUTLIERS:
+        text = (f"{hits.size} points lie far from the fit (beyond what the error model's normal "
+                "errors allow): heavier tails, not one bad point")  # fmt: skip
+        return [Finding("tails", text, float(min(1.0, pz.min())))]
+    out = []
+    for i in hits[np.argsort(-z[hits])]:
+        out.append(_outlier(res, int(i), z[i], float(min(1.0, pz[i])), groups, dcol, fcol, rcol))
+    return out
+
+
+def _spikes(y: np.ndarray, side: int = 3) -> np.ndarray:
+    """|z| of each sample of a trace against both its neighbourhoods: the smaller of its
+    distances to the medians of the ``side`` samples before and after it, where both lie
+    on one side of it (a spike; a step or a steep rise is near one of them), over a
+    robust sd of the trace's second differences (the scatter, not the shape)."""
+    n = y.size
+    d = np.zeros(n)
+    for i in range(n):
+        lo, hi = y[max(i - side, 0) : i], y[i + 1 : i + 1 + side]
+        if lo.size == 0 or hi.size == 0:
+            continue
+        a, b = y[i] - np.median(lo), y[i] - np.median(hi)
+        if a * b > 0:
+            d[i] = min(abs(a), abs(b))
+    sd = _robust_sd(np.diff(y, 2)) / math.sqrt(6.0)  # var of a 2nd difference: 6 sd^2
+    return d / sd
+
+
+def _outlier(res, i, z, p, groups, dcol, fcol, rcol) -> Finding:
+    t = float(res.t_s.iloc[i])
+    if dcol == "strain_energy_pJ":
+        data = res[dcol].to_numpy(float)
+        near = [j for j in range(max(i - 3, 0), min(i + 4, data.size)) if j != i]
+        base = float(np.median(data[near])) if near else math.nan
+        ratio = data[i] / base if base > 0 else math.nan
+        if np.isfinite(ratio) and ratio >= 2.0:
+            how = f"{ratio:.3g}× its neighbours"
+        elif np.isfinite(ratio) and 0 < ratio <= 0.5:
+            how = f"1/{1 / ratio:.3g} of its neighbours"
+        else:
+            how = f"{data[i] - base:+.3g} pJ off its neighbours"
+        text = f"one frame at {t:.0f} s is {how} ({z:.0f} sd)"
+        return Finding("outlier", text, p, t, t, "", ratio, (i,))
+    off = float(res[rcol].iloc[i])
+    text = f"one mark of path {groups[i]} at {t:.0f} s lies {off:+.2g} µm off its path ({z:.0f} sd)"
+    return Finding("outlier", text, p, t, t, str(groups[i]), off, (i,))
+
+
+def step_or_drift(res: pd.DataFrame, rho: float, alpha: float, keep: np.ndarray) -> list[Finding]:
+    """A step in the trace (CUSUM and a sharp jump) or else a drift (module docstring), over
+    the samples in ``keep`` (outliers left out); strain energy only."""
+    if "path_id" in res:
+        return []
+    idx = np.flatnonzero(keep)
+    if idx.size < 4 * STEP_SIDE:
+        return []
+    e = res.whitened_pJ.to_numpy(float)[idx]
+    r = res.residual_pJ.to_numpy(float)[idx]
+    fit = res.fit_pJ.to_numpy(float)[idx]
+    t = res.t_s.to_numpy(float)[idx]
+    n = e.size
+    s = float(np.std(e)) or 1.0
+    S = np.cumsum(e - e.mean())
+    inner = np.arange(STEP_SIDE, n - STEP_SIDE)
+    k = int(inner[np.argmax(np.abs(S[inner]))])
+    p_step = float(kolmogorov(abs(S[k]) / (s * math.sqrt(n))))
+    before, after = r[k - STEP_SIDE + 1 : k + 1], r[k + 1 : k + 1 + STEP_SIDE]
+    inflate = math.sqrt((1 + abs(rho)) / (1 - abs(rho))) if abs(rho) < 1 else math.inf
+    sd_r = _robust_sd(np.diff(r)) / math.sqrt(2.0)  # the scatter, not the structure
+    jump = float(np.median(after) - np.median(before))
+    se = 1.2533 * sd_r * math.sqrt(2.0 / STEP_SIDE) * inflate
+    level = float(np.median(fit[k - STEP_SIDE + 1 : k + 1 + STEP_SIDE]))
+    if p_step < alpha and abs(jump) > STEP_SHARP * se and level > 0:
+        t_step = float(t[k + 1])
+        text = f"a step of {jump / level:+.0%} at {t_step:.0f} s"
+        rows = tuple(idx[k + 1 :])
+        return [
+            Finding(
+                "step", text, min(1.0, 2 * p_step), t_step, float(t[-1]), "", jump / level, rows
+            )
+        ]
+    # a drift: the raw residuals' slope, least squares, its se inflated for AR(1)
+    tc = t - t.mean()
+    slope = float(tc @ (r - r.mean()) / (tc @ tc))
+    resid = r - r.mean() - slope * tc
+    se_slope = math.sqrt(float(resid @ resid) / (n - 2) / float(tc @ tc)) * inflate
+    p_drift = float(erfc(abs(slope) / se_slope / math.sqrt(2.0))) if se_slope > 0 else 1.0
+    mean_fit = float(np.mean(fit))
+    if p_drift < alpha and mean_fit > 0:
+        per_h = slope * 3600.0 / mean_fit
+        text = f"a drift of {per_h:+.0%} of the mean energy per hour the model lacks"
+        return [Finding("drift", text, min(1.0, 2 * p_drift), float(t[0]), float(t[-1]), "",
+                        per_h, tuple(idx))]  # fmt: skip
+    return []
+
+
+def findings(
+    res: pd.DataFrame, pulses, rho: float, alpha: float
+) -> tuple[pd.DataFrame, list, float]:
+    """The diagnostics table, the findings (outliers first, then a step or drift, then the
+    windows and paths), and ``located_p``: the smallest p of the located checks, Bonferroni
+    over them (windows and paths together, the step, the drift)."""
+    out = outliers(res, alpha)
+    keep = np.ones(len(res), bool)
+    for f in out:
+        keep[list(f.rows)] = False
+    table, parts = diagnostics_table(res, pulses, alpha)
+    shape = step_or_drift(res, rho, alpha, keep)
+    located = [f.p for f in shape] + [float(table.p.min()) if len(table) else 1.0]
+    located_p = min(1.0, 2.0 * min(located))
+    rows = [dict(kind=f.kind, label=f.text, path_id=f.path_id, t_start_s=f.t_s,
+                 t_end_s=f.t_end_s, n=len(f.rows), size=f.size, p=f.p, finding=True)
+            for f in [*out, *shape]]  # fmt: skip
+    table = pd.concat([table.assign(finding=table.p < alpha), pd.DataFrame(rows)],
+                      ignore_index=True)  # fmt: skip
+    # the windows a step or a drift explains are not named again
+    named = shape + ([p for p in parts if not shape])
+    return table, [*out, *named], located_p
+
+
+def information_share(J: np.ndarray, rows, a: np.ndarray) -> float:
+    r"""The share of what the data know of :math:`c = a\cdot\theta` that comes from ``rows``:
+    :math:`1 - \mathrm{var}(c)/\mathrm{var}_{-W}(c)`, the variances from the Gauss–Newton
+    information :math:`J^TJ` of all rows and of the rows outside W (1 where c is not
+    estimable without them)."""
+    rows = np.asarray(rows, dtype=int)
+    if rows.size == 0:
+        return 0.0
+    out = np.ones(J.shape[0], bool)
+    out[rows] = False
+    v_all, v_out = _variance(J, a), _variance(J[out], a)
+    if not np.isfinite(v_all):
+        return math.nan
+    return 1.0 if not np.isfinite(v_out) else float(max(0.0, 1.0 - v_all / v_out))
+
+
+def _variance(J: np.ndarray, a: np.ndarray) -> float:
+    w, V = np.linalg.eigh(J.T @ J)
+    keep = w > 1e-10 * max(float(w.max()), 1e-300)
+    proj = V.T @ a
+    if np.any(np.abs(proj[~keep]) > 1e-6 * np.linalg.norm(a)):
+        return math.inf
+    return float(np.sum(proj[keep] ** 2 / w[keep]))
