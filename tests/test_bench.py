@@ -244,3 +244,15 @@ def test_bench_repairs_smoke():
     assert out.startswith("shipped cohort: 2 cells, n_starts 1, max_repairs 3"), out
     assert re.search(r"^repaired \d/2 cells \(\d+ restarts\); a better point left in \d", out, re.M)
     assert re.search(r"misfit \d/2; fit time median [\d.]+ s", out), out
+
+
+@pytest.mark.slow
+def test_bench_misfit_smoke():
+    """Own-model cells of both scenes and their artefacts fitted: a table row per scene,
+    marking and variant, and the false-positive lines."""
+    out = _run("bench_misfit.py", "--smoke")
+    rows = _table(out)
+    variants = {(r[0], r[2]) for r in rows}
+    assert {("kymograph", "clean"), ("kymograph", "mark"), ("strain_energy", "step"),
+            ("strain_energy", "frame"), ("strain_energy", "drift")} <= variants  # fmt: skip
+    assert re.search(r"^all own-model cells: \d+/4 = [\d.]+%, 95 % upper bound", out, re.M), out

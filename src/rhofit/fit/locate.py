@@ -17,16 +17,21 @@ part of them with the rest:
 * **an isolated outlier**: a mark's :math:`|e_i|` over the rms of the other whitened
   residuals (under a wrong model their structure widens it, so a point must stand out
   beyond the structure); a trace's frame from the data alone, before any fit
-  (:func:`_spikes`: its distance to the medians of both neighbourhoods over a robust sd of
-  the second differences), so that a bad frame cannot derail the fit. :math:`p =
-  n\,\mathrm{erfc}(|z|/\sqrt2)` (Bonferroni over the points) and at least :data:`GROSS` sd;
-  up to :data:`MAX_OUTLIERS` points. More than that is no isolated outlier but heavier
-  tails than the error model (named as such).
-* **a step** (strain energy): the CUSUM of :math:`e` (outliers left out),
-  :math:`\max_k |S_k| / (s\sqrt n)`, whose null distribution is Kolmogorov's; where it is
-  significant and the raw residuals jump across its :math:`k` by more than 4 standard errors
-  (medians of :data:`STEP_SIDE` samples either side), the step is named with its time and
-  its size relative to the fit there.
+  (:func:`_spikes`: its distance to the lines through both its neighbourhoods, over the sd
+  that distance has under the trace's scatter), so that a bad frame cannot derail the fit.
+  :math:`p = n\,\mathrm{erfc}(|z|/\sqrt2)` (Bonferroni over the points) and at least
+  :data:`GROSS` sd; up to :data:`MAX_OUTLIERS` points. More than that is no isolated
+  outlier but heavier tails than the error model (named as such).
+* **a step** (strain energy): the jump of the raw residuals' means over :data:`STEP_SIDE`
+  samples either side of each sample (outliers left out), in standard errors from the
+  scatter of their first differences (not inflated for the AR(1) correlation, which the
+  misfit itself drives up: a trace whose noise is strongly correlated at low frequencies
+  makes this test anticonservative, hence the threshold); the largest is a step
+  when it is significant (Bonferroni over the samples), at least :data:`STEP_SHARP`
+  standard errors, and lasting (over three times as many samples either side at least half
+  of it stays): named with its time and its size relative to the fit there. A smooth model
+  cannot follow a jump of the data, so its residuals keep it, whatever the fit does
+  elsewhere.
 * **a drift** (strain energy): the slope of the raw residuals in time, its standard error
   inflated for the AR(1) correlation; named when significant and no step is.
 
@@ -43,7 +48,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from scipy.special import erfc, fdtrc, kolmogorov
+from scipy.special import erfc, fdtrc
 
 from rhofit.fit.noise import runs_test
 
@@ -58,7 +63,7 @@ GROSS = 5.0
 #: samples either side of a step for its size (medians)
 STEP_SIDE = 8
 #: the jump across a step, in standard errors, for it to be named a step (not a slope)
-STEP_SHARP = 4.0
+STEP_SHARP = 6.0
 
 
 @dataclass(frozen=True)
@@ -155,16 +160,17 @@ def diagnostics_table(res: pd.DataFrame, pulses, alpha: float) -> tuple[pd.DataF
     return pd.DataFrame(rows), found
 
 
-def outliers(res: pd.DataFrame, alpha: float) -> list[Finding]:
+def outliers(res: pd.DataFrame, alpha: float, pulses=()) -> list[Finding]:
     """Isolated outlying points (module docstring); one ``tails`` finding where more than
     :data:`MAX_OUTLIERS` points are significant. A trace (strain energy) is judged by
-    :func:`_spikes`, from the data alone; marks by their whitened residuals."""
-    dcol, fcol, rcol, wcol = _columns(res)
+    :func:`_spikes`, from the data alone; marks by their whitened residuals. ``pulses``:
+    the light's edges (unused: a kink there is followed by one of the two lines)."""
+    dcol, _, rcol, wcol = _columns(res)
     n = len(res)
     if n < 10:
         return []
     if dcol == "strain_energy_pJ":
-        z = _spikes(res[dcol].to_numpy(float))
+        z = _spikes(res.t_s.to_numpy(float), res[dcol].to_numpy(float))
     else:  # against the sd of the other residuals: under a wrong model their structure
         # widens it, so that only a point far beyond the structure is an outlier
         e = res[wcol].to_numpy(float)
@@ -179,29 +185,40 @@ def outliers(res: pd.DataFrame, alpha: float) -> list[Finding]:
         return [Finding("tails", text, float(min(1.0, pz.min())))]
     out = []
     for i in hits[np.argsort(-z[hits])]:
-        out.append(_outlier(res, int(i), z[i], float(min(1.0, pz[i])), groups, dcol, fcol, rcol))
+        out.append(_outlier(res, int(i), z[i], float(min(1.0, pz[i])), groups, dcol, rcol))
     return out
 
 
-def _spikes(y: np.ndarray, side: int = 3) -> np.ndarray:
+def _spikes(t: np.ndarray, y: np.ndarray, side: int = 4) -> np.ndarray:
     """|z| of each sample of a trace against both its neighbourhoods: the smaller of its
-    distances to the medians of the ``side`` samples before and after it, where both lie
-    on one side of it (a spike; a step or a steep rise is near one of them), over a
-    robust sd of the trace's second differences (the scatter, not the shape)."""
+    distances to the straight lines through the ``side`` samples before and after it,
+    extrapolated to it, where both lie on one side of it (a spike; at a kink, a step or a
+    steep rise, the light's edges, one line continues through it), over the sd such a
+    distance has under noise alone: the scatter (a robust sd of the second differences)
+    times sqrt(1 + the extrapolation's variance)."""
     n = y.size
     d = np.zeros(n)
-    for i in range(n):
-        lo, hi = y[max(i - side, 0) : i], y[i + 1 : i + 1 + side]
-        if lo.size == 0 or hi.size == 0:
-            continue
-        a, b = y[i] - np.median(lo), y[i] - np.median(hi)
-        if a * b > 0:
-            d[i] = min(abs(a), abs(b))
+    var_pred = np.full(n, np.inf)
+    for i in range(side, n - side):
+        best, ok, v = np.inf, True, 0.0
+        sign = 0.0
+        for sl in (slice(i - side, i), slice(i + 1, i + 1 + side)):
+            tt, yy = t[sl], y[sl]
+            tc = tt - tt.mean()
+            slope = float(tc @ (yy - yy.mean()) / (tc @ tc))
+            pred = yy.mean() + slope * (t[i] - tt.mean())
+            r = y[i] - pred
+            ok &= sign == 0.0 or np.sign(r) == sign
+            sign = np.sign(r)
+            best = min(best, abs(r))
+            v = max(v, 1.0 / side + (t[i] - tt.mean()) ** 2 / float(tc @ tc))
+        if ok:
+            d[i], var_pred[i] = best, v
     sd = _robust_sd(np.diff(y, 2)) / math.sqrt(6.0)  # var of a 2nd difference: 6 sd^2
-    return d / sd
+    return d / (sd * np.sqrt(1.0 + var_pred))
 
 
-def _outlier(res, i, z, p, groups, dcol, fcol, rcol) -> Finding:
+def _outlier(res, i, z, p, groups, dcol, rcol) -> Finding:
     t = float(res.t_s.iloc[i])
     if dcol == "strain_energy_pJ":
         data = res[dcol].to_numpy(float)
@@ -222,38 +239,40 @@ def _outlier(res, i, z, p, groups, dcol, fcol, rcol) -> Finding:
 
 
 def step_or_drift(res: pd.DataFrame, rho: float, alpha: float, keep: np.ndarray) -> list[Finding]:
-    """A step in the trace (CUSUM and a sharp jump) or else a drift (module docstring), over
-    the samples in ``keep`` (outliers left out); strain energy only."""
+    """A step in the trace (a sharp, lasting jump of the residuals) or else a drift (module
+    docstring), over the samples in ``keep`` (outliers left out); strain energy only."""
     if "path_id" in res:
         return []
     idx = np.flatnonzero(keep)
     if idx.size < 4 * STEP_SIDE:
         return []
-    e = res.whitened_pJ.to_numpy(float)[idx]
     r = res.residual_pJ.to_numpy(float)[idx]
     fit = res.fit_pJ.to_numpy(float)[idx]
     t = res.t_s.to_numpy(float)[idx]
-    n = e.size
-    s = float(np.std(e)) or 1.0
-    S = np.cumsum(e - e.mean())
-    inner = np.arange(STEP_SIDE, n - STEP_SIDE)
-    k = int(inner[np.argmax(np.abs(S[inner]))])
-    p_step = float(kolmogorov(abs(S[k]) / (s * math.sqrt(n))))
-    before, after = r[k - STEP_SIDE + 1 : k + 1], r[k + 1 : k + 1 + STEP_SIDE]
+    n = r.size
     inflate = math.sqrt((1 + abs(rho)) / (1 - abs(rho))) if abs(rho) < 1 else math.inf
     sd_r = _robust_sd(np.diff(r)) / math.sqrt(2.0)  # the scatter, not the structure
-    jump = float(np.median(after) - np.median(before))
-    se = 1.2533 * sd_r * math.sqrt(2.0 / STEP_SIDE) * inflate
-    level = float(np.median(fit[k - STEP_SIDE + 1 : k + 1 + STEP_SIDE]))
-    if p_step < alpha and abs(jump) > STEP_SHARP * se and level > 0:
-        t_step = float(t[k + 1])
-        text = f"a step of {jump / level:+.0%} at {t_step:.0f} s"
-        rows = tuple(idx[k + 1 :])
-        return [
-            Finding(
-                "step", text, min(1.0, 2 * p_step), t_step, float(t[-1]), "", jump / level, rows
-            )
-        ]
+    # the step's standard error from the trace's scatter alone: a misfit drives the AR(1)
+    # estimate up (rho 0.72 on a +30 % step, against 0 for the clean trace), and inflating
+    # for it would hide the step behind its own correlation
+    m = STEP_SIDE
+    c = np.concatenate([[0.0], np.cumsum(r)])
+    k = np.arange(m - 1, n - 3 * m)  # the step between sample k and k + 1
+    jump = (c[k + 1 + m] - c[k + 1]) / m - (c[k + 1] - c[k + 1 - m]) / m
+    z = jump / (sd_r * math.sqrt(2.0 / m)) if sd_r > 0 else np.zeros(k.size)
+    if k.size:
+        best = int(np.argmax(np.abs(z)))
+        kb, zb = int(k[best]), float(z[best])
+        p_step = min(1.0, n * float(erfc(abs(zb) / math.sqrt(2.0))))
+        lo = max(kb + 1 - 3 * m, 0)
+        lasting = (np.mean(r[kb + 1 : kb + 1 + 3 * m]) - np.mean(r[lo : kb + 1])) / jump[best]
+        level = float(np.median(fit[kb + 1 - m : kb + 1 + m]))
+        if p_step < alpha and abs(zb) >= STEP_SHARP and lasting >= 0.5 and level > 0:
+            t_step = float(t[kb + 1])
+            size = float(jump[best]) / level
+            text = f"a step of {size:+.0%} at {t_step:.0f} s"
+            return [Finding("step", text, p_step, t_step, float(t[-1]), "", size,
+                            tuple(idx[kb + 1 :]))]  # fmt: skip
     # a drift: the raw residuals' slope, least squares, its se inflated for AR(1)
     tc = t - t.mean()
     slope = float(tc @ (r - r.mean()) / (tc @ tc))
@@ -275,7 +294,7 @@ def findings(
     """The diagnostics table, the findings (outliers first, then a step or drift, then the
     windows and paths), and ``located_p``: the smallest p of the located checks, Bonferroni
     over them (windows and paths together, the step, the drift)."""
-    out = outliers(res, alpha)
+    out = outliers(res, alpha, pulses)
     keep = np.ones(len(res), bool)
     for f in out:
         keep[list(f.rows)] = False

@@ -67,7 +67,8 @@ def trace_outliers(record: CellRecord, alpha: float) -> list[Finding]:
     """A trace's outlying frames, from its data (before any fit); none for kymographs."""
     if record.scene != "strain_energy":
         return []
-    return [f for f in outliers(_data_table(record), alpha) if f.kind in ("outlier", "tails")]
+    found = outliers(_data_table(record), alpha, record.pulses)
+    return [f for f in found if f.kind in ("outlier", "tails")]
 
 
 def excluded_rows(found: list[Finding], table: pd.DataFrame, options) -> pd.DataFrame:

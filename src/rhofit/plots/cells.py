@@ -81,6 +81,10 @@ def kymograph_figure(
         for _, g in residuals.groupby("path_id", sort=False):
             res_ax.plot(g.t_s, g.residual_um, "-o", ms=2, lw=0.6, alpha=0.7)
         residual_panel(res_ax, pulses, "residual (um)", meta)
+        gone = _excluded(residuals)
+        if len(gone):  # an excluded mark: drawn where it was marked, crossed
+            ax.plot(gone.x_um, gone.t_s, "x", color="tab:orange", ms=7, mew=1.5, zorder=5,
+                    label="excluded (outlier)")  # fmt: skip
     if image is not None and Path(image).is_file() and pixel_size_um and frame_interval_s:
         import tifffile
 
@@ -150,6 +154,14 @@ def adequacy_text(meta: dict) -> str:
     return f"{status}; errors {model}, rho = {rho:.2f}; misfit test p = {p:.2g}"
 
 
+def _excluded(residuals: pd.DataFrame | None) -> pd.DataFrame:
+    """The rows of the points a fit left out as outliers (``excluded``; none in older
+    residual tables)."""
+    if residuals is None or "excluded" not in residuals:
+        return pd.DataFrame()
+    return residuals[residuals.excluded.astype(bool)]
+
+
 def strain_energy_figure(
     trace: pd.DataFrame,
     curve: pd.DataFrame,
@@ -173,6 +185,10 @@ def strain_energy_figure(
         ax.axvspan(t_on, t_off, color="tab:blue", alpha=0.15, lw=0)
     ax.plot(trace.t_s, trace.strain_energy_pJ, ".", ms=2.5, color="0.3", label="measured")
     ax.plot(curve.t_s, curve.strain_energy_pJ, color="tab:red", lw=1.3, label="fit")
+    gone = _excluded(residuals)
+    if len(gone):  # named in the status: drawn, marked, not fitted
+        ax.plot(gone.t_s, gone.strain_energy_pJ, "x", color="tab:orange", ms=6, mew=1.5,
+                label="excluded (outlier)")  # fmt: skip
     ax.set(xlabel="" if residuals is not None else "time (s)", ylabel="strain energy (pJ)")
     ax.set_title(title)
     ax.legend(fontsize=8)
