@@ -26,10 +26,11 @@ part of them with the rest:
   samples either side of each sample (outliers left out), in standard errors from the
   scatter of their first differences (not inflated for the AR(1) correlation, which the
   misfit itself drives up: a trace whose noise is strongly correlated at low frequencies
-  makes this test anticonservative, hence the threshold); the largest is a step
-  when it is significant (Bonferroni over the samples), at least :data:`STEP_SHARP`
-  standard errors, and lasting (over three times as many samples either side at least half
-  of it stays): named with its time and its size relative to the fit there. A smooth model
+  makes this test anticonservative, hence the threshold); the largest that is
+  significant (Bonferroni over the samples), at least :data:`STEP_SHARP` standard errors
+  and sharp (:data:`STEP_SHARPNESS`: the jump over 2 samples either side is most of it;
+  the fit's own bends after a light edge are not) is a step, named with its time and its
+  size relative to the fit there. A smooth model
   cannot follow a jump of the data, so its residuals keep it, whatever the fit does
   elsewhere.
 * **a drift** (strain energy): the slope of the raw residuals in time, its standard error
@@ -64,6 +65,9 @@ GROSS = 5.0
 STEP_SIDE = 8
 #: the jump across a step, in standard errors, for it to be named a step (not a slope)
 STEP_SHARP = 6.0
+#: a step is sharp: the jump over 2 samples either side at least this share of the jump
+#: over :data:`STEP_SIDE` (a ramp or a slow misfit: about 2 / STEP_SIDE)
+STEP_SHARPNESS = 0.6
 
 
 @dataclass(frozen=True)
@@ -239,7 +243,7 @@ def _outlier(res, i, z, p, groups, dcol, rcol) -> Finding:
 
 
 def step_or_drift(res: pd.DataFrame, rho: float, alpha: float, keep: np.ndarray) -> list[Finding]:
-    """A step in the trace (a sharp, lasting jump of the residuals) or else a drift (module
+    """A step in the trace (a sharp jump of the residuals) or else a drift (module
     docstring), over the samples in ``keep`` (outliers left out); strain energy only."""
     if "path_id" in res:
         return []
@@ -257,22 +261,27 @@ def step_or_drift(res: pd.DataFrame, rho: float, alpha: float, keep: np.ndarray)
     # for it would hide the step behind its own correlation
     m = STEP_SIDE
     c = np.concatenate([[0.0], np.cumsum(r)])
-    k = np.arange(m - 1, n - 3 * m)  # the step between sample k and k + 1
-    jump = (c[k + 1 + m] - c[k + 1]) / m - (c[k + 1] - c[k + 1 - m]) / m
-    z = jump / (sd_r * math.sqrt(2.0 / m)) if sd_r > 0 else np.zeros(k.size)
-    if k.size:
-        best = int(np.argmax(np.abs(z)))
-        kb, zb = int(k[best]), float(z[best])
-        p_step = min(1.0, n * float(erfc(abs(zb) / math.sqrt(2.0))))
-        lo = max(kb + 1 - 3 * m, 0)
-        lasting = (np.mean(r[kb + 1 : kb + 1 + 3 * m]) - np.mean(r[lo : kb + 1])) / jump[best]
+    k = np.arange(m - 1, n - m)  # the step between sample k and k + 1
+
+    def jump(w: int) -> np.ndarray:  # the means of w samples after k + 1 less those before
+        return (c[k + 1 + w] - c[k + 1]) / w - (c[k + 1] - c[k + 1 - w]) / w
+
+    wide = jump(m)
+    z = wide / (sd_r * math.sqrt(2.0 / m)) if sd_r > 0 else np.zeros(k.size)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sharp = jump(2) / wide  # a step: about 1; a bend or a slow misfit: about 2/m
+    p_k = n * erfc(np.abs(z) / math.sqrt(2.0))
+    ok = (p_k < alpha) & (np.abs(z) >= STEP_SHARP) & (sharp >= STEP_SHARPNESS)
+    if ok.any():
+        best = int(np.argmax(np.where(ok, np.abs(z), 0.0)))
+        kb = int(k[best])
         level = float(np.median(fit[kb + 1 - m : kb + 1 + m]))
-        if p_step < alpha and abs(zb) >= STEP_SHARP and lasting >= 0.5 and level > 0:
+        if level > 0:
             t_step = float(t[kb + 1])
-            size = float(jump[best]) / level
+            size = float(wide[best]) / level
             text = f"a step of {size:+.0%} at {t_step:.0f} s"
-            return [Finding("step", text, p_step, t_step, float(t[-1]), "", size,
-                            tuple(idx[kb + 1 :]))]  # fmt: skip
+            return [Finding("step", text, float(min(1.0, p_k[best])), t_step, float(t[-1]), "",
+                            size, tuple(idx[kb + 1 :]))]  # fmt: skip
     # a drift: the raw residuals' slope, least squares, its se inflated for AR(1)
     tc = t - t.mean()
     slope = float(tc @ (r - r.mean()) / (tc @ tc))
