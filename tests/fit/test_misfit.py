@@ -5,6 +5,7 @@ generate as they are: a refocus step, one bad frame, one bad mark."""
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from pathlib import Path
 
@@ -162,3 +163,36 @@ def test_information_share_is_that_of_the_rows_a_quantity_is_measured_by():
     assert information_share(J, range(10), both) == 1.0
     J[:, 1] = 1.0  # correlated: without the first half the two cannot be told apart
     assert information_share(J, range(10), a) == 1.0
+
+
+def test_clean_traces_under_ar1_noise_have_no_step_and_no_located_misfit():
+    """The step's standard error comes from the noise's own correlation, read from the
+    first differences (a flat trace with AR(1) noise rho 0.5 was named a step 84 times in
+    200 when it came from their scatter alone)."""
+    rng = np.random.default_rng(11)
+    rho, n, located = 0.5, 360, 0
+    t = np.arange(n) * 10.0
+    fit = np.full(n, 100.0)
+    for _ in range(100):
+        e = np.empty(n)
+        e[0] = rng.normal()
+        for i in range(1, n):
+            e[i] = rho * e[i - 1] + math.sqrt(1 - rho**2) * rng.normal()
+        w = np.concatenate([[e[0]], e[1:] - rho * e[:-1]])
+        res = pd.DataFrame({"t_s": t, "strain_energy_pJ": fit + e, "fit_pJ": fit,
+                            "residual_pJ": e, "whitened_pJ": w})  # fmt: skip
+        _, found, p = findings(res, PULSES, rho, 0.01)
+        assert not any(f.kind == "step" for f in found)
+        located += p < 0.01
+    assert located <= 3
+
+
+def test_a_bad_frame_at_an_end_or_beside_another_is_found():
+    rng = np.random.default_rng(3)
+    t = np.arange(200) * 10.0
+    w = 10.0 + rng.normal(0, 0.1, t.size)
+    for bad in ([0], [199], [3], [50, 51]):
+        y = w.copy()
+        y[bad] *= 3
+        found = outliers(pd.DataFrame({"t_s": t, "strain_energy_pJ": y}), 0.01)
+        assert sorted(i for f in found for i in f.rows) == bad, bad

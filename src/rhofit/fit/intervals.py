@@ -141,12 +141,14 @@ def _null_directions(obj, ev, out: _Profiles, progress) -> None:
         if f < ev.f - REPAIR_TOL:  # a better point: in the coordinates, for the repair
             moved = dict(zip(pids, (10.0**x).tolist(), strict=True))
             theta = theta_of_physical(obj.coords, phys | moved)
-            if theta is not None:
+            lo_c, hi_c, _ = obj.bounds()
+            if theta is not None and np.all((theta >= lo_c) & (theta <= hi_c)):
                 obj.evaluate(theta[obj.nl_pos])
             elif not any(n.startswith("a null-direction walk") for n in out.notes):
+                where = "no coordinates" if theta is None else "coordinates beyond their bounds"
                 out.notes.append(
-                    f"a null-direction walk found a better optimum (delta f = {f - ev.f:.3g}) "
-                    "at parameters that have no coordinates: not adopted"
+                    f"a null-direction walk met a lower f (delta f = {f - ev.f:.3g}) at "
+                    f"parameters with {where}: not adopted"
                 )
         return f
 

@@ -23,21 +23,23 @@ part of them with the rest:
   :data:`GROSS` sd; up to :data:`MAX_OUTLIERS` points. More than that is no isolated
   outlier but heavier tails than the error model (named as such).
 * **a step** (strain energy): the jump of the raw residuals' means over :data:`STEP_SIDE`
-  samples either side of each sample (outliers left out), in standard errors from the
-  scatter of their first differences (not inflated for the AR(1) correlation, which the
-  misfit itself drives up: a trace whose noise is strongly correlated at low frequencies
-  makes this test anticonservative, hence the threshold); the largest that is
-  significant (Bonferroni over the samples), at least :data:`STEP_SHARP` standard errors
-  and sharp (:data:`STEP_SHARPNESS`: the jump over 2 samples either side is most of it;
-  the fit's own bends after a light edge are not) is a step, named with its time and its
-  size relative to the fit there. A smooth model
-  cannot follow a jump of the data, so its residuals keep it, whatever the fit does
+  samples either side of each sample (outliers left out), in standard errors of the noise
+  read from their first differences (:func:`_noise_rho`: AR(1) noise of correlation rho
+  gives them the lag-1 correlation -(1 - rho)/2, a smooth misfit barely moves them; the
+  whitening's rho, which a misfit drives up, would hide the step behind itself); the
+  largest that is significant (Bonferroni over the samples), at least
+  :data:`STEP_SHARP` standard errors and sharp (:data:`STEP_SHARPNESS`: the jump over 2
+  samples either side is most of it; the fit's own bends after a light edge are not) is a
+  step, named with its time and its size relative to the fit there. A smooth model cannot
+  follow a jump of the data, so its residuals keep it, whatever the fit does
   elsewhere.
 * **a drift** (strain energy): the slope of the raw residuals in time, its standard error
   inflated for the AR(1) correlation; named when significant and no step is.
 
-Bonferroni over the located checks (windows, paths, step, drift): :func:`findings` names the
-most specific significant ones, and ``located_p`` is the smallest corrected p. A finding's
+Every p is Bonferroni-corrected within its check and over the family (:data:`FAMILY`: the
+windows and paths, the trace's shape); a finding is a check whose corrected p is below
+``alpha``, :func:`findings` names the most specific ones, and ``located_p`` is the smallest
+corrected p: a finding and a located misfit are one thing. A finding's
 ``t_s``/``t_end_s``/``path_id``/``rows`` say which data it concerns, for
 :func:`information_share` (what a misfit degrades).
 """
@@ -57,6 +59,9 @@ __all__ = ["Finding", "diagnostics_table", "findings", "information_share", "MAX
 
 #: isolated outliers named, at most; more significant points are heavier tails
 MAX_OUTLIERS = 3
+#: the located checks' family: the windows and paths, and the trace's shape (a step or a
+#: drift); each p is Bonferroni-corrected within its check and for the family
+FAMILY = 2
 #: an outlier is a gross error: at least this many sd from the rest, whatever the
 #: Bonferroni threshold (3.6 sd for 32 marks), which a fit under a wrong model meets where
 #: several paths leave it at once
@@ -123,6 +128,8 @@ def _part_tests(e: np.ndarray, mask: np.ndarray, groups: np.ndarray) -> tuple[fl
     if n_in < 3 or n_out < 3:
         return math.nan, 1.0, 1.0
     ms_in, ms_out = float(np.mean(e[mask] ** 2)), float(np.mean(e[~mask] ** 2))
+    if ms_in <= 1e-300 and ms_out <= 1e-300:  # an exact fit: nothing to compare
+        return math.nan, 1.0, 1.0
     ratio = ms_in / ms_out if ms_out > 0 else math.inf
     p_f = float(fdtrc(n_in, n_out, ratio)) if np.isfinite(ratio) else 0.0
     series = [np.sign(e[mask & (groups == g)]) for g in np.unique(groups[mask])]
@@ -144,7 +151,7 @@ def diagnostics_table(res: pd.DataFrame, pulses, alpha: float) -> tuple[pd.DataF
         for g in dict.fromkeys(groups):
             m = groups == g
             parts.append(("path", f"path {g}", m, float(t[m].min()), float(t[m].max()), g))
-    n_tests = 2 * max(len(parts), 1)
+    n_tests = FAMILY * 2 * max(len(parts), 1)
     rows, found = [], []
     for kind, label, m, a, b, g in parts:
         ratio, p_f, p_runs = _part_tests(e, m, groups)
@@ -175,9 +182,10 @@ def outliers(res: pd.DataFrame, alpha: float, pulses=()) -> list[Finding]:
         return []
     if dcol == "strain_energy_pJ":
         z = _spikes(res.t_s.to_numpy(float), res[dcol].to_numpy(float))
-    else:  # against the sd of the other residuals: under a wrong model their structure
-        # widens it, so that only a point far beyond the structure is an outlier
-        e = res[wcol].to_numpy(float)
+    else:  # the raw residual (its whitened one echoes in the next mark's) against the rms
+        # of the others: under a wrong model their structure widens it, so that only a
+        # point far beyond the structure is an outlier
+        e = res[rcol].to_numpy(float)
         ss = float(e @ e)
         z = np.abs(e) / np.sqrt(np.maximum(ss - e**2, 1e-300) / (n - 1))
     groups = res.path_id.astype(str).to_numpy() if "path_id" in res else np.zeros(n, str)
@@ -195,26 +203,32 @@ def outliers(res: pd.DataFrame, alpha: float, pulses=()) -> list[Finding]:
 
 def _spikes(t: np.ndarray, y: np.ndarray, side: int = 4) -> np.ndarray:
     """|z| of each sample of a trace against both its neighbourhoods: the smaller of its
-    distances to the straight lines through the ``side`` samples before and after it,
-    extrapolated to it, where both lie on one side of it (a spike; at a kink, a step or a
-    steep rise, the light's edges, one line continues through it), over the sd such a
-    distance has under noise alone: the scatter (a robust sd of the second differences)
-    times sqrt(1 + the extrapolation's variance)."""
+    distances to the straight lines through the ``side`` samples before and after it (its
+    next neighbours left out, so that two bad frames in a row do not hide each other),
+    extrapolated to it, and to their medians, where all lie on one side of it (a spike; at
+    a kink, a step or a steep rise, the light's edges, one line continues through it; a bad
+    frame among a side's samples moves its line, not its median); near an end of the trace,
+    the one side there is. Over the sd such a distance has under noise alone: the
+    scatter (a robust sd of the second differences) times sqrt(1 + the extrapolation's
+    variance)."""
     n = y.size
     d = np.zeros(n)
     var_pred = np.full(n, np.inf)
-    for i in range(side, n - side):
-        best, ok, v = np.inf, True, 0.0
-        sign = 0.0
-        for sl in (slice(i - side, i), slice(i + 1, i + 1 + side)):
+    for i in range(n):
+        sides = [sl for sl in (slice(i - 1 - side, i - 1), slice(i + 2, i + 2 + side))
+                 if sl.start >= 0 and sl.stop <= n]  # fmt: skip
+        if not sides:
+            continue
+        best, ok, v, sign = np.inf, True, 0.0, 0.0
+        for sl in sides:
             tt, yy = t[sl], y[sl]
             tc = tt - tt.mean()
             slope = float(tc @ (yy - yy.mean()) / (tc @ tc))
-            pred = yy.mean() + slope * (t[i] - tt.mean())
-            r = y[i] - pred
-            ok &= sign == 0.0 or np.sign(r) == sign
-            sign = np.sign(r)
-            best = min(best, abs(r))
+            # the line, and the side's median (robust to a bad frame among its samples)
+            for r in (y[i] - (yy.mean() + slope * (t[i] - tt.mean())), y[i] - np.median(yy)):
+                ok &= sign == 0.0 or np.sign(r) == sign
+                sign = np.sign(r)
+                best = min(best, abs(r))
             v = max(v, 1.0 / side + (t[i] - tt.mean()) ** 2 / float(tc @ tc))
         if ok:
             d[i], var_pred[i] = best, v
@@ -242,6 +256,21 @@ def _outlier(res, i, z, p, groups, dcol, rcol) -> Finding:
     return Finding("outlier", text, p, t, t, str(groups[i]), off, (i,))
 
 
+def _noise_rho(dr: np.ndarray) -> float:
+    """The AR(1) correlation of a noise from its first differences ``dr``: their lag-1
+    correlation is -(1 - rho)/2 (-1/2 for independent noise), robust to a few large ones (a
+    step, a bad frame: the largest 2 % left out); in [0, 0.95]."""
+    if dr.size < 10:
+        return 0.0
+    d = dr - np.median(dr)
+    keep = np.abs(d) <= np.quantile(np.abs(d), 0.98)
+    a, b = d[:-1][keep[:-1] & keep[1:]], d[1:][keep[:-1] & keep[1:]]
+    denom = math.sqrt(float(a @ a) * float(b @ b))
+    if denom <= 0:
+        return 0.0
+    return float(np.clip(1.0 + 2.0 * float(a @ b) / denom, 0.0, 0.95))
+
+
 def step_or_drift(res: pd.DataFrame, rho: float, alpha: float, keep: np.ndarray) -> list[Finding]:
     """A step in the trace (a sharp jump of the residuals) or else a drift (module
     docstring), over the samples in ``keep`` (outliers left out); strain energy only."""
@@ -255,10 +284,15 @@ def step_or_drift(res: pd.DataFrame, rho: float, alpha: float, keep: np.ndarray)
     t = res.t_s.to_numpy(float)[idx]
     n = r.size
     inflate = math.sqrt((1 + abs(rho)) / (1 - abs(rho))) if abs(rho) < 1 else math.inf
-    sd_r = _robust_sd(np.diff(r)) / math.sqrt(2.0)  # the scatter, not the structure
-    # the step's standard error from the trace's scatter alone: a misfit drives the AR(1)
-    # estimate up (rho 0.72 on a +30 % step, against 0 for the clean trace), and inflating
-    # for it would hide the step behind its own correlation
+    # the step's standard error from the noise alone, seen in the first differences: a
+    # smooth misfit barely moves them (the AR(1) rho of the whitening, which a +30 % step
+    # drives to 0.7 against 0 for the clean trace, would hide the step behind itself), while
+    # AR(1) noise of correlation rho gives them the lag-1 correlation -(1 - rho)/2 and the
+    # variance 2 sigma^2 (1 - rho)
+    dr = np.diff(r)
+    rho_n = _noise_rho(dr)
+    sigma = _robust_sd(dr) / math.sqrt(2.0 * (1.0 - rho_n))  # the noise's marginal sd
+    sd_r = sigma * math.sqrt((1.0 + rho_n) / (1.0 - rho_n))  # that of a mean, per sample
     m = STEP_SIDE
     c = np.concatenate([[0.0], np.cumsum(r)])
     k = np.arange(m - 1, n - m)  # the step between sample k and k + 1
@@ -270,7 +304,7 @@ def step_or_drift(res: pd.DataFrame, rho: float, alpha: float, keep: np.ndarray)
     z = wide / (sd_r * math.sqrt(2.0 / m)) if sd_r > 0 else np.zeros(k.size)
     with np.errstate(divide="ignore", invalid="ignore"):
         sharp = jump(2) / wide  # a step: about 1; a bend or a slow misfit: about 2/m
-    p_k = n * erfc(np.abs(z) / math.sqrt(2.0))
+    p_k = np.minimum(1.0, FAMILY * n * erfc(np.abs(z) / math.sqrt(2.0)))
     ok = (p_k < alpha) & (np.abs(z) >= STEP_SHARP) & (sharp >= STEP_SHARPNESS)
     if ok.any():
         best = int(np.argmax(np.where(ok, np.abs(z), 0.0)))
@@ -288,11 +322,12 @@ def step_or_drift(res: pd.DataFrame, rho: float, alpha: float, keep: np.ndarray)
     resid = r - r.mean() - slope * tc
     se_slope = math.sqrt(float(resid @ resid) / (n - 2) / float(tc @ tc)) * inflate
     p_drift = float(erfc(abs(slope) / se_slope / math.sqrt(2.0))) if se_slope > 0 else 1.0
+    p_drift = min(1.0, FAMILY * p_drift)
     mean_fit = float(np.mean(fit))
     if p_drift < alpha and mean_fit > 0:
         per_h = slope * 3600.0 / mean_fit
         text = f"a drift of {per_h:+.0%} of the mean energy per hour the model lacks"
-        return [Finding("drift", text, min(1.0, 2 * p_drift), float(t[0]), float(t[-1]), "",
+        return [Finding("drift", text, p_drift, float(t[0]), float(t[-1]), "",
                         per_h, tuple(idx))]  # fmt: skip
     return []
 
@@ -310,7 +345,7 @@ def findings(
     table, parts = diagnostics_table(res, pulses, alpha)
     shape = step_or_drift(res, rho, alpha, keep)
     located = [f.p for f in shape] + [float(table.p.min()) if len(table) else 1.0]
-    located_p = min(1.0, 2.0 * min(located))
+    located_p = min(located)  # each p is corrected within its check and for the family
     rows = [dict(kind=f.kind, label=f.text, path_id=f.path_id, t_start_s=f.t_s,
                  t_end_s=f.t_end_s, n=len(f.rows), size=f.size, p=f.p, finding=True)
             for f in [*out, *shape]]  # fmt: skip

@@ -24,7 +24,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import pandas as pd
 
@@ -83,6 +82,8 @@ def degraded(rows: list[dict], weights: dict, J, found: list[Finding], misfit: b
     """Class ``misfit`` for the rows called identifiable that a finding touches (module
     docstring); ``weights``: each row's c = a . theta weights (None: not a power law of the
     coordinates)."""
+    if not misfit:  # a finding below the family's threshold touches nothing
+        return
     shaped = [f for f in found if f.kind in ("step", "drift", "window", "path") and f.rows]
     for row in rows:
         if row["identifiability"] != "identifiable":
@@ -95,7 +96,7 @@ def degraded(rows: list[dict], weights: dict, J, found: list[Finding], misfit: b
             continue
         for f in shaped:
             share = information_share(J, f.rows, a)
-            if math.isnan(share) or share > SHARE:
+            if share > SHARE:  # NaN (not estimable from all the data): left as it is
                 row["identifiability"] = "misfit"
                 break
 
