@@ -30,8 +30,10 @@ bounded from below).
 Statuses: ``converged``; ``at_bound``; ``max_evaluations`` (Nelder–Mead ran out of
 evaluations); ``time_limit (...)`` (the fit's or one evaluation's time budget ran out,
 ``fit.time_budget_s``/``fit.evaluation_budget_s``: the best point seen is reported, and
-quantities not profiled in time are ``not_profiled`` with open intervals); notes after a
-semicolon (too few points, a better optimum found by a profile).
+quantities not profiled in time are ``not_profiled`` with open intervals); ``misfit`` or
+``misfit (where)`` (:mod:`rhofit.fit.misfit`); notes after a semicolon (too few points, a
+better optimum a later stage met and the fit did not adopt, :mod:`rhofit.fit.repair`; an
+outlying point excluded or kept).
 """
 
 from __future__ import annotations
@@ -66,7 +68,6 @@ from rhofit.fit.kymograph import KymographObjective
 from rhofit.fit.locate import findings, outliers
 from rhofit.fit.misfit import (
     degraded,
-    excluded_rows,
     finding_rows,
     finding_text,
     outlier_note,
@@ -150,24 +151,24 @@ def fit_cell(
     t_start = time.perf_counter()
     alpha = options.misfit_alpha
     budget = Budget(options.time_budget_s, options.evaluation_budget_s, progress)
+
+    def estimated(record):
+        raw = _objective(record, specs, options)
+        obj = Budgeted(raw, budget)
+        return raw, obj, _estimate(raw, obj, budget, record, options, progress)
+
     # a trace's bad frames, from the data alone: left out before the multistart
     first = trace_outliers(record, alpha)
-    excluded = excluded_rows(first, record.table.reset_index(drop=True), options)
-    record = without_outliers(record, first, record.table.reset_index(drop=True), options)
-    raw = _objective(record, specs, options)
-    obj = Budgeted(raw, budget)
-    est = _estimate(raw, obj, budget, record, options, progress)
+    record, excluded = without_outliers(record, first, record.table.reset_index(drop=True), options)
+    raw, obj, est = estimated(record)
     if record.scene == "kymograph":  # marks far off their path: fitted again without them
         res0 = obj.residual_table(est.ev)
         first = [f for f in outliers(res0, alpha) if f.kind in ("outlier", "tails")]
-        excluded = excluded_rows(first, res0, options)
+        record, excluded = without_outliers(record, first, res0, options)
         if len(excluded):
             if progress:
                 progress(f"{len(excluded)} outlying mark(s) excluded: fitting again")
-            record = without_outliers(record, first, res0, options)
-            raw = _objective(record, specs, options)
-            obj = Budgeted(raw, budget)
-            est = _estimate(raw, obj, budget, record, options, progress)
+            raw, obj, est = estimated(record)
     t_prof = time.perf_counter()
     prof = _profile_all(raw, obj, est, specs[record.scene], options, progress)
     while len(est.repairs) < options.max_repairs and not prof.timed_out:

@@ -2,10 +2,10 @@
 (stages of :func:`rhofit.fit.cell.fit_cell` around the estimate and after the intervals).
 
 * **Outliers** (:func:`without_outliers`): a trace's frames are judged from the data alone,
-  before any fit (:func:`rhofit.fit.locate.outliers`: a frame far from the medians of both
-  its neighbourhoods), so that a bad frame cannot derail the multistart; a kymograph's
-  marks by the whitened residuals of the first estimate, which is then fitted again
-  without them. With ``fit.outliers: exclude`` (default) at most
+  before any fit (:func:`rhofit.fit.locate.outliers`: a frame far from the lines through
+  both its neighbourhoods and from their medians), so that a bad frame cannot derail the
+  multistart; a kymograph's marks by the raw residuals of the first estimate, which is
+  then fitted again without them. With ``fit.outliers: exclude`` (default) at most
   :data:`~rhofit.fit.locate.MAX_OUTLIERS` points are left out of the fit, each named in the
   status (``one frame at 1510 s is 18.9× its neighbours (350 sd): excluded``), the
   diagnostics table and the residuals table (its ``excluded`` rows, no fit); with ``keep``
@@ -30,7 +30,7 @@ import pandas as pd
 from rhofit.fit.locate import Finding, information_share, outliers
 from rhofit.fit.record import CellRecord
 
-__all__ = ["SHARE", "without_outliers", "trace_outliers", "excluded_rows", "degraded"]
+__all__ = ["SHARE", "without_outliers", "trace_outliers", "degraded"]
 
 #: a quantity is touched by a finding when the finding's data hold more than this share of
 #: what the record tells of it
@@ -43,23 +43,19 @@ def _data_table(record: CellRecord) -> pd.DataFrame:
 
 def without_outliers(record: CellRecord, found: list[Finding], table: pd.DataFrame, options):
     """The record without the outlying points of ``found`` (positions in ``table``, a table
-    with the record's columns), when ``fit.outliers`` excludes them; else the record."""
+    with the record's columns: its data, or a fit's residual table), and ``table``'s rows of
+    those points; the record and no rows when ``fit.outliers`` keeps them or there are
+    none."""
     points = [f for f in found if f.kind == "outlier"]
     if options.outliers != "exclude" or not points:
-        return record
+        return record, table.iloc[:0]
+    gone = table.iloc[[i for f in points for i in f.rows]]
     key = ["path_id", "t_s", "x_um"] if record.scene == "kymograph" else ["t_s", "strain_energy_pJ"]
-    drop = table.iloc[[i for f in points for i in f.rows]][key]
+    as_str = {"path_id": str} if "path_id" in key else {}
     data = _data_table(record)
-    hit = (
-        data[key]
-        .astype({"path_id": str} if "path_id" in key else {})
-        .merge(
-            drop.astype({"path_id": str} if "path_id" in key else {}), how="left", indicator=True
-        )["_merge"]
-        .eq("both")
-        .to_numpy()
-    )
-    return dataclasses.replace(record, table=data[~hit].reset_index(drop=True))
+    merged = data[key].astype(as_str).merge(gone[key].astype(as_str), how="left", indicator=True)
+    hit = merged["_merge"].eq("both").to_numpy()
+    return dataclasses.replace(record, table=data[~hit].reset_index(drop=True)), gone
 
 
 def trace_outliers(record: CellRecord, alpha: float) -> list[Finding]:
@@ -68,14 +64,6 @@ def trace_outliers(record: CellRecord, alpha: float) -> list[Finding]:
         return []
     found = outliers(_data_table(record), alpha, record.pulses)
     return [f for f in found if f.kind in ("outlier", "tails")]
-
-
-def excluded_rows(found: list[Finding], table: pd.DataFrame, options) -> pd.DataFrame:
-    """The residual table's rows of the excluded points: the data, no fit."""
-    points = [f for f in found if f.kind == "outlier"]
-    if options.outliers != "exclude" or not points:
-        return table.iloc[:0]
-    return table.iloc[[i for f in points for i in f.rows]]
 
 
 def degraded(rows: list[dict], weights: dict, J, found: list[Finding], misfit: bool) -> None:
