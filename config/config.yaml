@@ -44,6 +44,9 @@ fit:
   # from its path; at most 3, Bonferroni at misfit_alpha): exclude it from the fit (named in
   # the status, the diagnostics and the residuals table) or keep it (named only)
   outliers: exclude
+  # widen the intervals by the residuals' own correlation (a sandwich covariance,
+  # docs/fitting.md): of a misfit only (misfit), of every fit (always) or never
+  widen: misfit
   # relative accuracy of the exact solver inside the objective
   solver_tol: 1.0e-5
   # profile likelihoods (intervals, identifiability); false for a quick look

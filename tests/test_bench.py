@@ -256,3 +256,15 @@ def test_bench_misfit_smoke():
     assert {("kymograph", "clean"), ("kymograph", "mark"), ("strain_energy", "step"),
             ("strain_energy", "frame"), ("strain_energy", "drift")} <= variants  # fmt: skip
     assert re.search(r"^all own-model cells: \d+/4 = [\d.]+%, 95 % upper bound", out, re.M), out
+
+
+@pytest.mark.slow
+def test_bench_widening_smoke():
+    """Own-model cells of both scenes and the errors their model lacks fitted: a table row
+    per scene and variant with the coverage columns."""
+    out = _run("bench_widening.py", "--smoke")
+    rows = _table(out)
+    assert {(r[0], r[1]) for r in rows} == {("kymograph", "own"), ("kymograph", "hand"),
+                                           ("strain_energy", "own"),
+                                           ("strain_energy", "wander")}  # fmt: skip
+    assert all(len(r) == 11 for r in rows), rows

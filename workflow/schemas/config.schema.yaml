@@ -26,6 +26,7 @@ properties:
       starts_agree: {type: number, minimum: 0, description: "stop the multistart once two starts reach the best f within this; 0: every start runs"}
       max_repairs: {type: integer, minimum: 0, description: "restarts from a better point a profile, the Hessian or a test meets, at most; 0: none (the better point named in the status)"}
       outliers: {enum: [exclude, keep], description: "an isolated outlying point: excluded from the fit (named) or kept (named only)"}
+      widen: {enum: [misfit, always, never], description: "sandwich widening of the intervals: of a misfit fit, of every fit, or never"}
       solver_tol: {type: number, exclusiveMinimum: 0, maximum: 0.1}
       profiles: {type: boolean}
       level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}

@@ -4,9 +4,11 @@ Tables of a cell fit (:class:`CellFit`):
 
 * ``parameters``: one row per physical parameter and identifiable combination:
   ``cell_id, condition, scene, parameter, kind, value, ci_low, ci_high, identifiability,
-  unit, bound``. Physical parameters are named as the keys of ``rhofit simulate``'s P.yaml
-  (pulse-numbered in the strain-energy scene, e.g. ``tau_act_s_2``); combinations as
-  ``tau_s``, ``ell_um``, ``sigma_act_over_gamma_um2_per_s``, ``sigma_act_sq_over_E_Pa_1``...;
+  unit, interval, bound, widening`` (the sandwich widening of a misfit's interval,
+  :mod:`rhofit.fit.robust`; NaN where none). Physical parameters are named as the keys
+  of ``rhofit simulate``'s P.yaml (pulse-numbered in the strain-energy scene, e.g.
+  ``tau_act_s_2``); combinations as ``tau_s``, ``ell_um``,
+  ``sigma_act_over_gamma_um2_per_s``, ``sigma_act_sq_over_E_Pa_1``...;
   values in the unit of the name. Intervals: 95 % profile-likelihood intervals for the
   fitted coordinates (``-inf``/``inf`` where open); for physical parameters the data do not
   identify, the interval is conditional on the scale choice (Wald, from the coordinates'
@@ -80,6 +82,7 @@ from rhofit.fit.optimize import FitOptions
 from rhofit.fit.profiles import interval_threshold
 from rhofit.fit.record import CellRecord
 from rhofit.fit.repair import REPAIR_TOL, better_note, repair
+from rhofit.fit.robust import sandwich_widening
 from rhofit.models.parameters import (
     NUISANCE_IDS,
     OPTIONAL_IDS,
@@ -148,6 +151,9 @@ def fit_cell(
     if options.outliers not in ("exclude", "keep"):
         msg = f"fit.outliers must be exclude or keep, got {options.outliers!r}"
         raise ValueError(msg)
+    if options.widen not in ("misfit", "always", "never"):
+        msg = f"fit.widen must be misfit, always or never, got {options.widen!r}"
+        raise ValueError(msg)
     t_start = time.perf_counter()
     alpha = options.misfit_alpha
     budget = Budget(options.time_budget_s, options.evaluation_budget_s, progress)
@@ -200,6 +206,9 @@ def fit_cell(
              "time_total_s": time.perf_counter() - t_start}  # fmt: skip
     tables = _tabulate(record, raw, obj, est, prof, bounds_hit, specs[record.scene], options,
                        found)  # fmt: skip
+    widest = tables.parameters["widening"].max()
+    if widest > 1.0:  # the residuals' own correlation, where the error model's is wrong
+        status = f"{status}; intervals widened up to {widest:.2g}x (sandwich)"
     tables.meta.update(status=status, located_p=located_p, **times)
     residuals = tables.residuals.assign(excluded=False)
     flagged = excluded.assign(excluded=True)
@@ -291,7 +300,11 @@ def _tabulate(record, raw, obj, est, prof, bounds_hit, scene_specs, options, fou
         row["bound"] = bounds_hit.get(row["parameter"], "")
         if (row["bound"] or est.no_signal) and row["identifiability"] == "identifiable":
             row["identifiability"] = "practically_non_identifiable"
-    degraded(rows, _weights(coords, theta, prof, rows), prof.jacobian, found, est.misfit)
+    weights = _weights(coords, theta, prof, rows)
+    wide = options.widen == "always" or (options.widen == "misfit" and est.misfit)
+    factors = _widenings(obj, ev, prof, weights) if wide else {}
+    degraded(rows, weights, prof.jacobian, found, est.misfit, factors,
+             options.identifiable_max_ratio)  # fmt: skip
     prof_rows = [
         dict(parameter=name, value=10.0**v, delta_f=d)
         for name, p in prof.profiles.items()
@@ -390,6 +403,18 @@ def _weights(coords, theta, prof: _Profiles, rows) -> dict:
         elif name in prof.phys:
             out[name] = _log_gradient(lambda th, name=name: coords.to_physical(th)[name], theta)
     return out
+
+
+def _widenings(obj, ev, prof: _Profiles, weights: dict) -> dict[str, float]:
+    """The sandwich widening of every weighted row (:mod:`rhofit.fit.robust`), from the
+    Jacobian the profiles formed and the whitened residuals at the estimate; none without
+    the Jacobian (profiles off or out of time)."""
+    if prof.jacobian is None:
+        return {}
+    res = obj.residual_table(ev)
+    white = next(c for c in ("whitened_um", "whitened_pJ") if c in res)
+    series = res["path_id"] if "path_id" in res else np.zeros(len(res))
+    return sandwich_widening(prof.jacobian, res[white].to_numpy(), series, res["t_s"], weights)
 
 
 def _with_note(status: str, note: str) -> str:

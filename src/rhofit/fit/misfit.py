@@ -19,16 +19,26 @@
   (:func:`rhofit.fit.locate.information_share`) is classed ``misfit`` instead: its interval
   is that of a model the data there contradict. A misfit the test flags but no check
   locates touches every quantity: none of them is ``identifiable``.
+* **Widened** (:mod:`rhofit.fit.robust`): every interval of a misfit fit is stretched by
+  its sandwich widening κ ≥ 1 (the row's ``widening``), the variance the residuals' own
+  correlation gives over the model's; a quantity still ``identifiable`` after it that the
+  widening makes wider than ``fit.identifiable_max_ratio`` is
+  ``practically_non_identifiable``, one widened by more than
+  :data:`~rhofit.fit.robust.KAPPA_MAX` is ``misfit``. The widening makes the interval a
+  user reads more honest; it does not make a misfit's quantities measurements (on slowly
+  wandering traces it lifts the coverage from 70 % to 77 %, ``bench/bench_widening.py``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import pandas as pd
 
 from rhofit.fit.locate import Finding, information_share, outliers
 from rhofit.fit.record import CellRecord
+from rhofit.fit.robust import KAPPA_MAX, widen
 
 __all__ = ["SHARE", "without_outliers", "trace_outliers", "degraded"]
 
@@ -66,20 +76,32 @@ def trace_outliers(record: CellRecord, alpha: float) -> list[Finding]:
     return [f for f in found if f.kind in ("outlier", "tails")]
 
 
-def degraded(rows: list[dict], weights: dict, J, found: list[Finding], misfit: bool) -> None:
-    """Class ``misfit`` for the rows called identifiable that a finding touches (module
-    docstring); ``weights``: each row's c = a . theta weights (None: not a power law of the
-    coordinates)."""
-    if not misfit:  # a finding below the family's threshold touches nothing
-        return
+def degraded(
+    rows: list[dict],
+    weights: dict,
+    J,
+    found: list[Finding],
+    misfit: bool,
+    factors: dict,
+    max_ratio: float,
+) -> None:
+    """Class ``misfit`` for the rows called identifiable that a finding of a ``misfit`` fit
+    touches (all of them when nothing is located), then every row of ``factors`` widened
+    by its sandwich factor (module docstring; ``fit.widen`` decides which fits have
+    factors); ``weights``: each row's c = a . theta weights (None: not a power law of the
+    coordinates); ``factors``: their widenings (:func:`rhofit.fit.robust.sandwich_widening`);
+    ``max_ratio``: the widest interval still ``identifiable`` (``fit.identifiable_max_ratio``).
+    Every row gets a ``widening``: the factor applied, NaN where none was."""
+    for row in rows:
+        row["widening"] = math.nan
     shaped = [f for f in found if f.kind in ("step", "drift", "window", "path") and f.rows]
     for row in rows:
-        if row["identifiability"] != "identifiable":
-            continue
-        a = weights.get(row["parameter"])
-        if misfit and not shaped:  # flagged, not located: it may touch anything
+        if row["identifiability"] != "identifiable" or not misfit:
+            continue  # a finding below the family's threshold touches nothing
+        if not shaped:  # flagged, not located: it may touch anything
             row["identifiability"] = "misfit"
             continue
+        a = weights.get(row["parameter"])
         if a is None or J is None:
             continue
         for f in shaped:
@@ -87,6 +109,19 @@ def degraded(rows: list[dict], weights: dict, J, found: list[Finding], misfit: b
             if share > SHARE:  # NaN (not estimable from all the data): left as it is
                 row["identifiability"] = "misfit"
                 break
+    for row in rows:  # the intervals widened by what the residuals say
+        kappa = factors.get(row["parameter"], math.nan)
+        if not math.isfinite(kappa):
+            continue
+        kappa = max(1.0, kappa)
+        row["ci_low"], row["ci_high"] = widen(row["value"], row["ci_low"], row["ci_high"], kappa)
+        row["widening"] = kappa
+        if row["identifiability"] != "identifiable":
+            continue
+        if kappa > KAPPA_MAX:
+            row["identifiability"] = "misfit"
+        elif not row["ci_high"] <= row["ci_low"] * max_ratio:
+            row["identifiability"] = "practically_non_identifiable"
 
 
 def outlier_note(found: list[Finding], how: str) -> str | None:

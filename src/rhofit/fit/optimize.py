@@ -48,6 +48,9 @@ class FitOptions:
     # an isolated outlying point (a bad frame of a trace, a mark far off its path): "exclude"
     # it from the fit, named in the status and the diagnostics; "keep" it, named only
     outliers: str = "exclude"
+    # the sandwich widening of the intervals (rhofit.fit.robust): of a "misfit" fit only,
+    # of "always" every fit, or "never"
+    widen: str = "misfit"
     solver_tol: float = 1e-5
     profiles: bool = True
     level: float = 0.95
@@ -269,6 +272,7 @@ def fit_options(cfg: dict | None) -> FitOptions:
         "starts_agree": "starts_agree",
         "max_repairs": "max_repairs",
         "outliers": "outliers",
+        "widen": "widen",
         "solver_tol": "solver_tol",
         "profiles": "profiles",
         "level": "level",

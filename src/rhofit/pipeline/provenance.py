@@ -76,6 +76,7 @@ _FIT = tuple(
         "profiles",
         "record",
         "repair",
+        "robust",
         "unit_fields",
     )
 )
