@@ -19,6 +19,7 @@ from rhofit.fit.budget import FitTimeLimit, Lowest
 from rhofit.fit.profiles import (
     flat_profile,
     gauss_newton_hessian,
+    gauss_newton_of,
     null_directions,
     profile,
     residual_jacobian,
@@ -80,7 +81,7 @@ def _profile_targets(obj, est, out: _Profiles, options, progress) -> None:
             progress("Gauss-Newton Hessian of the coordinates")
         out.stage("the Hessian's differences")
         J, r0 = coordinate_jacobian(obj, theta, lo, hi)
-        H = (2 * r0.size / float(r0 @ r0)) * (J.T @ J)
+        H = gauss_newton_of(J, r0)
         out.jacobian, out.cov = J, 2.0 * np.linalg.pinv(0.5 * (H + H.T))
         for i, (name, a) in enumerate(out.targets.items()):
             if progress:
@@ -102,8 +103,7 @@ def coordinate_hessian(obj, theta: np.ndarray, lo: np.ndarray, hi: np.ndarray) -
     (held at their values rather than solved inside), at ``theta`` moved 1e-3 decades
     inside its bounds (:func:`~rhofit.fit.profiles.gauss_newton_hessian`); symmetric.
     2 evaluations per coordinate. Half the inverse is the coordinates' covariance."""
-    J, r0 = coordinate_jacobian(obj, theta, lo, hi)
-    H = (2 * r0.size / float(r0 @ r0)) * (J.T @ J)
+    H = gauss_newton_of(*coordinate_jacobian(obj, theta, lo, hi))
     return 0.5 * (H + H.T)
 
 

@@ -54,6 +54,7 @@ import pandas as pd
 from scipy.special import erfc, fdtrc
 
 from rhofit.fit.noise import runs_test
+from rhofit.fit.profiles import Information
 
 __all__ = ["Finding", "diagnostics_table", "findings", "information_share", "MAX_OUTLIERS"]
 
@@ -373,9 +374,4 @@ def information_share(J: np.ndarray, rows, a: np.ndarray) -> float:
 
 
 def _variance(J: np.ndarray, a: np.ndarray) -> float:
-    w, V = np.linalg.eigh(J.T @ J)
-    keep = w > 1e-10 * max(float(w.max()), 1e-300)
-    proj = V.T @ a
-    if np.any(np.abs(proj[~keep]) > 1e-6 * np.linalg.norm(a)):
-        return math.inf
-    return float(np.sum(proj[keep] ** 2 / w[keep]))
+    return Information.of(J).variance(np.asarray(a, dtype=float))

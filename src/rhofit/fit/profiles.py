@@ -43,6 +43,8 @@ __all__ = [
     "profile",
     "interval_threshold",
     "gauss_newton_hessian",
+    "gauss_newton_of",
+    "Information",
     "classify",
     "null_directions",
     "flat_profile",
@@ -92,8 +94,38 @@ def gauss_newton_hessian(
     positive semi-definite and exactly singular along directions that leave every residual
     unchanged, unlike a second-difference Hessian of a slightly noisy f.
     """
-    J, r0 = residual_jacobian(res_fun, x, h)
+    return gauss_newton_of(*residual_jacobian(res_fun, x, h))
+
+
+def gauss_newton_of(J: np.ndarray, r0: np.ndarray) -> np.ndarray:
+    """The Gauss–Newton Hessian (2n/RSS) JᵀJ of f from the residuals ``r0`` and their
+    Jacobian ``J`` (:func:`gauss_newton_hessian`)."""
     return (2 * r0.size / float(r0 @ r0)) * (J.T @ J)
+
+
+@dataclass(frozen=True, eq=False)
+class Information:
+    """The Gauss–Newton information JᵀJ of residuals: its pseudo-inverse over the
+    directions the data see (``plus``) and a basis of those no residual moves along
+    (``unseen``, columns; eigenvalues below 1e-10 of the largest)."""
+
+    plus: np.ndarray
+    unseen: np.ndarray
+
+    @classmethod
+    def of(cls, J: np.ndarray) -> Information:
+        w, V = np.linalg.eigh(J.T @ J)
+        keep = w > 1e-10 * max(float(w.max()), 1e-300)
+        return cls((V[:, keep] / w[keep]) @ V[:, keep].T, V[:, ~keep])
+
+    def sees(self, a: np.ndarray) -> bool:
+        """c = a . theta is estimable: ``a`` has no share (1e-6 of its norm) in the unseen."""
+        return not np.any(np.abs(self.unseen.T @ a) > 1e-6 * np.linalg.norm(a))
+
+    def variance(self, a: np.ndarray) -> float:
+        """aᵀ(JᵀJ)⁺a, the variance of c = a . theta per unit noise variance; inf where the
+        data do not see c."""
+        return float(a @ self.plus @ a) if self.sees(a) else float("inf")
 
 
 def residual_jacobian(

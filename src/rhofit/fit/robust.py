@@ -55,6 +55,8 @@ import math
 
 import numpy as np
 
+from rhofit.fit.profiles import Information
+
 __all__ = ["KAPPA_MAX", "sandwich_widening", "widen"]
 
 #: a widening above this (a variance nine times the model's) is no measurement
@@ -86,20 +88,14 @@ def sandwich_widening(
     """κ of every quantity of ``weights`` (c = a . theta; module docstring), unclipped: NaN
     where c is not estimable from the data (or ``a`` is None)."""
     J, r = np.asarray(J, dtype=float), np.asarray(r, dtype=float)
-    w, V = np.linalg.eigh(J.T @ J)
-    keep = w > 1e-10 * max(float(w.max()), 1e-300)
-    A_plus = (V[:, keep] / w[keep]) @ V[:, keep].T
+    info = Information.of(J)
     s2 = float(r @ r) / r.size
-    V_sand = A_plus @ _meat(J * r[:, None], series, order) @ A_plus
+    V_sand = info.plus @ _meat(J * r[:, None], series, order) @ info.plus
     out = {}
     for name, a in weights.items():
-        if a is None:
-            out[name] = math.nan
-            continue
-        a = np.asarray(a, dtype=float)
-        proj = V.T @ a
-        v_model = s2 * float(a @ A_plus @ a)
-        if np.any(np.abs(proj[~keep]) > 1e-6 * np.linalg.norm(a)) or not v_model > 0:
+        a = None if a is None else np.asarray(a, dtype=float)
+        v_model = math.nan if a is None else s2 * info.variance(a)
+        if not 0 < v_model < math.inf:
             out[name] = math.nan
             continue
         out[name] = math.sqrt(max(float(a @ V_sand @ a), 0.0) / v_model)
