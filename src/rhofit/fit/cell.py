@@ -189,7 +189,8 @@ def fit_cell(
     if note:
         prof.notes.append(note)
     # where the residuals keep structure: a located misfit is a misfit, named
-    diag, found, located_p = findings(obj.residual_table(est.ev), record.pulses, est.rho, alpha)
+    res = obj.residual_table(est.ev)
+    diag, found, located_p = findings(res, record.pulses, est.rho, alpha)
     located_misfit = located_p < alpha or any(f.kind == "tails" for f in found)
     est.misfit = est.misfit or located_misfit
     kept = (
@@ -205,7 +206,7 @@ def fit_cell(
     times = {"time_fit_s": est.t_fit, "time_profiles_s": t_end - t_prof,
              "time_total_s": time.perf_counter() - t_start}  # fmt: skip
     tables = _tabulate(record, raw, obj, est, prof, bounds_hit, specs[record.scene], options,
-                       found)  # fmt: skip
+                       found, res)  # fmt: skip
     widest = tables.parameters["widening"].max()
     if widest > 1.0:  # the residuals' own correlation, where the error model's is wrong
         status = f"{status}; intervals widened up to {widest:.2g}x (sandwich)"
@@ -291,9 +292,11 @@ def _physical_bounds_hit(phys: dict, pspecs: dict, margin: float) -> dict[str, s
     return hit
 
 
-def _tabulate(record, raw, obj, est, prof, bounds_hit, scene_specs, options, found) -> CellFit:
+def _tabulate(
+    record, raw, obj, est, prof, bounds_hit, scene_specs, options, found, residuals
+) -> CellFit:
     """The tables and the meta of the fit (its status, run times, diagnostics and excluded
-    points are the caller's)."""
+    points are the caller's; ``residuals``: the residual table at the estimate)."""
     coords, ev, theta = obj.coords, est.ev, est.ev.theta
     rows = _rows(record, obj, theta, prof, scene_specs)
     for row in rows:
@@ -302,7 +305,7 @@ def _tabulate(record, raw, obj, est, prof, bounds_hit, scene_specs, options, fou
             row["identifiability"] = "practically_non_identifiable"
     weights = _weights(coords, theta, prof, rows)
     wide = options.widen == "always" or (options.widen == "misfit" and est.misfit)
-    factors = _widenings(obj, ev, prof, weights) if wide else {}
+    factors = _widenings(ev, residuals, prof, weights) if wide else {}
     degraded(rows, weights, prof.jacobian, found, est.misfit, factors,
              options.identifiable_max_ratio)  # fmt: skip
     prof_rows = [
@@ -380,7 +383,7 @@ def _tabulate(record, raw, obj, est, prof, bounds_hit, scene_specs, options, fou
         pd.DataFrame(rows),
         obj.curves(ev),
         starts_df,
-        obj.residual_table(ev),
+        residuals,
         pd.DataFrame(prof_rows),
         meta,
     )
@@ -405,16 +408,15 @@ def _weights(coords, theta, prof: _Profiles, rows) -> dict:
     return out
 
 
-def _widenings(obj, ev, prof: _Profiles, weights: dict) -> dict[str, float]:
+def _widenings(ev, residuals: pd.DataFrame, prof: _Profiles, weights: dict) -> dict[str, float]:
     """The sandwich widening of every weighted row (:mod:`rhofit.fit.robust`), from the
-    Jacobian the profiles formed and the whitened residuals at the estimate; none without
-    the Jacobian (profiles off or out of time)."""
+    Jacobian the profiles formed and the whitened residuals at the estimate (their series
+    and times from the residual table); none without the Jacobian (profiles off or out of
+    time)."""
     if prof.jacobian is None:
         return {}
-    res = obj.residual_table(ev)
-    white = next(c for c in ("whitened_um", "whitened_pJ") if c in res)
-    series = res["path_id"] if "path_id" in res else np.zeros(len(res))
-    return sandwich_widening(prof.jacobian, res[white].to_numpy(), series, res["t_s"], weights)
+    series = residuals["path_id"] if "path_id" in residuals else np.zeros(len(residuals))
+    return sandwich_widening(prof.jacobian, ev.residuals, series, residuals["t_s"], weights)
 
 
 def _with_note(status: str, note: str) -> str:
