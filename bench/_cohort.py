@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import yaml
@@ -20,3 +21,9 @@ def shipped() -> tuple[dict, FitOptions, dict[str, Cell]]:
     sheet = ROOT / "data" / "synthetic" / "cells.tsv"
     cells = {c.cell_id: c for c in read_cell_sheet(sheet, root=ROOT)}
     return table, fit_options(cfg["fit"]), cells
+
+
+def smoke_options(options: FitOptions) -> FitOptions:
+    """The fit settings of a benchmark's ``--smoke`` run: its code paths, not its numbers
+    (one short start, short profiles)."""
+    return dataclasses.replace(options, n_starts=1, maxfev_per_dim=40, profile_max_steps=4)

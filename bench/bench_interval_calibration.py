@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from _cohort import smoke_options
 from rhofit.fit.cell import fit_cell
 from rhofit.fit.optimize import fit_options
 from rhofit.io.cells import read_cell_data
@@ -77,7 +78,7 @@ def main() -> None:
     if args.error_model:
         options = dataclasses.replace(options, error_model=args.error_model)
     if args.smoke:  # the code paths, not the coverage
-        options = dataclasses.replace(options, n_starts=1, maxfev_per_dim=40, profile_max_steps=4)
+        options = smoke_options(options)
     table = read_parameter_table(ROOT / "config" / "parameters.tsv")
     cells = read_cell_sheet(out / "cells.tsv", tuple(cfg["conditions"]), root="/")
     with Pool(args.jobs) as pool:

@@ -42,7 +42,7 @@ import pandas as pd
 import yaml
 from scipy.special import betaincinv
 
-from _cohort import ROOT, shipped
+from _cohort import ROOT, shipped, smoke_options
 from rhofit.fit.cell import fit_cell
 from rhofit.io.cells import read_cell_data
 from rhofit.io.sheet import read_cell_sheet
@@ -142,7 +142,7 @@ def main() -> None:
         args.kymograph_cells, args.energy_cells = 1, 2
     table, options, _ = shipped()
     if args.smoke:
-        options = dataclasses.replace(options, n_starts=1, maxfev_per_dim=40, profile_max_steps=4)
+        options = smoke_options(options)
     out = Path(tempfile.mkdtemp(prefix="rhofit-misfit-"))
     cells = _cohort(args, out)
     jobs = [(c, table, options, "clean", m) for c, m in cells]

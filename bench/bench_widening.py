@@ -40,7 +40,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from _cohort import ROOT, shipped
+from _cohort import ROOT, shipped, smoke_options
 from rhofit.fit.cell import fit_cell
 from rhofit.io.cells import read_cell_data
 from rhofit.io.sheet import read_cell_sheet
@@ -113,7 +113,7 @@ def main() -> None:
     table, options, _ = shipped()
     options = dataclasses.replace(options, widen=args.widen)
     if args.smoke:
-        options = dataclasses.replace(options, n_starts=1, maxfev_per_dim=40, profile_max_steps=4)
+        options = smoke_options(options)
     out = Path(tempfile.mkdtemp(prefix="rhofit-widening-"))
     spec = CohortSpec(seed=args.seed, kymograph_cells={"3T3": args.kymograph_cells},
                       control_cells={}, strain_energy_cells=args.energy_cells)  # fmt: skip
